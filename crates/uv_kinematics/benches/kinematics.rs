@@ -1,0 +1,34 @@
+//! FK and all-solutions IK on the shipped KR210 model.
+//! Targets (issue 2): FK ≤ 0.3 µs, IK (8 solutions) ≤ 2 µs per pose.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use uv_kinematics::{default_robot_params_path, load_robot, IkOptions};
+
+fn bench(c: &mut Criterion) {
+    let robot = load_robot(default_robot_params_path()).expect("robot params");
+    let tcp = robot.frame("tcp").expect("tcp frame");
+    let q_rad = [10.0f64, -80.0, 100.0, 20.0, 45.0, -30.0].map(f64::to_radians);
+    let target = robot.fk(&q_rad, tcp);
+    let ik = robot.ik().expect("opw robot");
+    let opts = IkOptions::default();
+    assert_eq!(
+        ik.solve(&robot, tcp, &target, &opts)
+            .map(|s| s.len())
+            .unwrap_or(0),
+        8
+    );
+
+    c.bench_function("fk_tcp", |b| b.iter(|| robot.fk(black_box(&q_rad), tcp)));
+    c.bench_function("jacobian_tcp", |b| {
+        b.iter(|| robot.jacobian(black_box(&q_rad), tcp))
+    });
+    c.bench_function("ik_all_8_solutions", |b| {
+        b.iter(|| ik.solve(&robot, tcp, black_box(&target), &opts))
+    });
+    c.bench_function("ik_within_limits_with_turns", |b| {
+        b.iter(|| ik.solve_within_limits(&robot, tcp, black_box(&target), &opts))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

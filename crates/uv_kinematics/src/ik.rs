@@ -1,0 +1,659 @@
+//! Closed-form inverse kinematics for ortho-parallel 6R arms with a spherical wrist
+//! (the "OPW" class: KUKA, ABB, Fanuc, … industrial arms).
+//!
+//! The solver does not use a hand-written parameter table. At load it reads the joint
+//! axes of the URDF chain at the zero configuration (product-of-exponentials form, with
+//! the URDF's own joint variables, so no sign or offset mapping is needed) and checks the
+//! structure it relies on:
+//! * axes 2 and 3 are parallel (the arm moves in one plane), axis 1 is not parallel to them;
+//! * axes 4, 5 and 6 meet in one point, the wrist centre (spherical wrist);
+//! * axis 4 is not parallel to axis 5, nor axis 5 to axis 6.
+//!
+//! It then solves, in closed form, with Paden–Kahan sub-problems:
+//! 1. joint 1 from the arm plane's lateral offset (two roots: shoulder front/back),
+//! 2. joint 3 from the distance between axis 2 and the wrist centre (two roots: elbow
+//!    up/down), then joint 2 by a rotation about axis 2,
+//! 3. joints 4 and 5 by two rotations that carry axis 6 onto its target (two roots:
+//!    wrist flip/no-flip), then joint 6 about its own axis.
+//!
+//! That gives up to 8 solutions, each labelled with its configuration like KUKA's Status
+//! bits and with a measure of its distance to the shoulder, elbow and wrist singularities.
+//! Branches within tolerance of a singularity (where the solution stops being isolated or
+//! numerically meaningful) are dropped; when none is left the pose gets a typed error.
+
+use nalgebra::{Isometry3, Rotation3, Unit, Vector3};
+
+use crate::error::{KinematicsError, SingularityKind};
+use crate::robot::{FrameId, Joints, Robot, N_JOINTS};
+
+use std::f64::consts::{PI, TAU};
+
+/// Shoulder: wrist centre in front of axis 1 or behind it (reaching over the top).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shoulder {
+    Front,
+    Back,
+}
+/// Elbow above (up) or below (down) the line from axis 2 to the wrist centre.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Elbow {
+    Up,
+    Down,
+}
+/// Wrist: joint 5 positive (no flip) or negative (flip).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wrist {
+    NoFlip,
+    Flip,
+}
+
+/// The arm configuration of one IK solution.
+///
+/// Its [`Config::kuka_status`] follows KUKA's Status bits: bit 0 = wrist centre behind
+/// axis 1 ("overhead area"), bit 1 = joint 3 at or beyond the stretched angle φ
+/// (elbow up, KUKA's "A3 ≥ φ"), bit 2 = joint 5 negative. For the KUKA home position
+/// (A2 = −90°, A3 = 90°, A5 = 0°) this gives Status 2 ('B010'), as on the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Config {
+    pub shoulder: Shoulder,
+    pub elbow: Elbow,
+    pub wrist: Wrist,
+}
+
+impl Config {
+    /// KUKA Status bits (see the type's doc).
+    pub fn kuka_status(&self) -> u8 {
+        (self.shoulder == Shoulder::Back) as u8
+            | ((self.elbow == Elbow::Up) as u8) << 1
+            | ((self.wrist == Wrist::Flip) as u8) << 2
+    }
+}
+
+impl std::fmt::Display for Config {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = match self.shoulder {
+            Shoulder::Front => "front",
+            Shoulder::Back => "back",
+        };
+        let e = match self.elbow {
+            Elbow::Up => "up",
+            Elbow::Down => "down",
+        };
+        let w = match self.wrist {
+            Wrist::NoFlip => "noflip",
+            Wrist::Flip => "flip",
+        };
+        write!(f, "{s}/{e}/{w}")
+    }
+}
+
+/// Distance of a solution to each singularity; small means close.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SingularityMeasures {
+    /// Distance of the wrist centre from axis 1, metres.
+    pub shoulder_m: f64,
+    /// |sin| of the elbow angle away from the stretched/folded arm (0 = singular).
+    pub elbow: f64,
+    /// |sin| of the angle between axes 4 and 6 (0 = singular; = |sin q5| for KUKA).
+    pub wrist: f64,
+}
+
+impl SingularityMeasures {
+    /// The smallest normalised measure and its kind (shoulder measured against `scale_m`).
+    pub fn closest(&self, scale_m: f64) -> (SingularityKind, f64) {
+        let s = self.shoulder_m / scale_m;
+        let mut best = (SingularityKind::Shoulder, s);
+        if self.elbow < best.1 {
+            best = (SingularityKind::Elbow, self.elbow);
+        }
+        if self.wrist < best.1 {
+            best = (SingularityKind::Wrist, self.wrist);
+        }
+        best
+    }
+}
+
+/// One IK solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkSolution {
+    /// Joint values, radians. [`OpwSolver::solve`] wraps them to (−π, π];
+    /// [`OpwSolver::solve_within_limits`] may add whole turns where the limits allow.
+    pub q_rad: Joints,
+    pub config: Config,
+    pub singularity: SingularityMeasures,
+    /// Whole turns added to each joint relative to the (−π, π] solution.
+    pub turns: [i8; N_JOINTS],
+}
+
+/// Tolerances of the solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkOptions {
+    /// Branches whose wrist centre is closer than this to axis 1 are dropped (m).
+    pub shoulder_tolerance_m: f64,
+    /// Branches whose elbow measure is below this are dropped.
+    pub elbow_tolerance: f64,
+    /// Branches whose wrist measure is below this are dropped.
+    pub wrist_tolerance: f64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        IkOptions {
+            shoulder_tolerance_m: 1e-6,
+            elbow_tolerance: 1e-6,
+            wrist_tolerance: 1e-6,
+        }
+    }
+}
+
+/// Up to eight IK solutions, stored inline (no allocation on the solve path).
+#[derive(Debug, Clone, Copy)]
+pub struct IkSolutions {
+    items: [Option<IkSolution>; 8],
+    len: usize,
+}
+
+impl IkSolutions {
+    fn new() -> Self {
+        IkSolutions {
+            items: [None; 8],
+            len: 0,
+        }
+    }
+    fn push(&mut self, s: IkSolution) {
+        if self.len < self.items.len() {
+            self.items[self.len] = Some(s);
+            self.len += 1;
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    pub fn iter(&self) -> impl Iterator<Item = &IkSolution> {
+        self.items[..self.len].iter().flatten()
+    }
+    pub fn to_vec(&self) -> Vec<IkSolution> {
+        self.iter().copied().collect()
+    }
+}
+
+/// Geometry of an ortho-parallel arm, derived from the robot's URDF at load.
+#[derive(Debug, Clone)]
+pub struct OpwSolver {
+    omega: [Vector3<f64>; N_JOINTS],
+    p1: Vector3<f64>,
+    /// Point of axis 2 in the arm plane (the plane through the wrist centre ⊥ axis 2).
+    p2: Vector3<f64>,
+    p3: Vector3<f64>,
+    /// Wrist centre at the zero configuration, root frame.
+    w0: Vector3<f64>,
+    /// Wrist centre in link 6.
+    wrist_in_link6: Vector3<f64>,
+    /// Rotation of link 6 at the zero configuration.
+    rot_link6_zero: Rotation3<f64>,
+    /// Right-hand side of the joint-1 equation: (w0 − p1)·ω2.
+    lateral_offset: f64,
+    /// In-plane vectors of the elbow triangle at zero: u = w0 − p3, v = p2 − p3 (⊥ ω3).
+    u_norm: f64,
+    v_norm: f64,
+    psi: f64,
+    /// Joint-3 value at which the arm is stretched (KUKA's φ).
+    stretched_q3: f64,
+    /// Unit vector ⊥ ω6, for joint 6.
+    x6: Vector3<f64>,
+    /// Direction from axis 1 to the wrist centre at zero, ⊥ ω1 ("front").
+    front: Vector3<f64>,
+    limits: [(f64, f64); N_JOINTS],
+    scale_m: f64,
+}
+
+fn perp(v: Vector3<f64>, axis: &Vector3<f64>) -> Vector3<f64> {
+    v - axis * axis.dot(&v)
+}
+
+/// Signed angle that rotates `a` onto `b` about `axis` (both projected ⊥ axis).
+fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
+    let a = perp(*a, axis);
+    let b = perp(*b, axis);
+    axis.dot(&a.cross(&b)).atan2(a.dot(&b))
+}
+
+/// Wrap an angle to (−π, π].
+pub fn wrap_pi(a: f64) -> f64 {
+    let mut x = a % TAU;
+    if x <= -PI {
+        x += TAU;
+    } else if x > PI {
+        x -= TAU;
+    }
+    x
+}
+
+fn rot(axis: &Vector3<f64>, angle: f64) -> Rotation3<f64> {
+    Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), angle)
+}
+
+/// Closest points of two lines (p + s·u, q + t·v); None if parallel.
+fn closest_points(
+    p: &Vector3<f64>,
+    u: &Vector3<f64>,
+    q: &Vector3<f64>,
+    v: &Vector3<f64>,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let w = p - q;
+    let a = u.dot(u);
+    let b = u.dot(v);
+    let c = v.dot(v);
+    let d = u.dot(&w);
+    let e = v.dot(&w);
+    let den = a * c - b * b;
+    if den.abs() < 1e-12 {
+        return None;
+    }
+    let s = (b * e - c * d) / den;
+    let t = (a * e - b * d) / den;
+    Some((p + u * s, q + v * t))
+}
+
+impl OpwSolver {
+    /// Derive the solver's geometry from the robot, or say why the robot is not of
+    /// the ortho-parallel / spherical-wrist kind.
+    pub fn from_robot(robot: &Robot) -> Result<Self, KinematicsError> {
+        let bad = |reason: String| KinematicsError::NotOrthoParallel {
+            robot: robot.name().to_string(),
+            reason,
+        };
+        let (omega, p) = robot.axes_at_zero();
+        let names = robot.joint_names();
+        let scale_m = p.iter().map(|x| x.norm()).fold(1.0_f64, f64::max);
+        let geo_tol = 1e-9 * scale_m;
+        let par = |a: usize, b: usize| omega[a].cross(&omega[b]).norm() < 1e-9;
+        if !par(1, 2) {
+            return Err(bad(format!(
+                "axes of {} and {} are not parallel (angle {:.4}°)",
+                names[1],
+                names[2],
+                omega[1].angle(&omega[2]).to_degrees()
+            )));
+        }
+        if par(0, 1) {
+            return Err(bad(format!(
+                "axes of {} and {} are parallel",
+                names[0], names[1]
+            )));
+        }
+        if par(3, 4) || par(4, 5) {
+            return Err(bad(format!(
+                "wrist axes {} / {} / {} include a parallel pair",
+                names[3], names[4], names[5]
+            )));
+        }
+        let (c4, c5) = closest_points(&p[3], &omega[3], &p[4], &omega[4])
+            .ok_or_else(|| bad("axes 4 and 5 are parallel".into()))?;
+        if (c4 - c5).norm() > geo_tol {
+            return Err(bad(format!(
+                "axes of {} and {} do not meet (they pass {:.6} m apart)",
+                names[3],
+                names[4],
+                (c4 - c5).norm()
+            )));
+        }
+        let w0 = (c4 + c5) * 0.5;
+        let d6 = perp(w0 - p[5], &omega[5]).norm();
+        if d6 > geo_tol {
+            return Err(bad(format!(
+                "axis of {} misses the wrist centre of {} and {} by {:.6} m",
+                names[5], names[3], names[4], d6
+            )));
+        }
+        let m = robot.joint_frames(&[0.0; N_JOINTS])[N_JOINTS - 1];
+        let wrist_in_link6 = m.inverse_transform_point(&w0.into()).coords;
+
+        let p1 = p[0];
+        let o2 = omega[1];
+        let o3 = omega[2];
+        let p2 = p[1] + o2 * o2.dot(&(w0 - p[1]));
+        let p3 = p[2];
+        let u = perp(w0 - p3, &o3);
+        let v = perp(p2 - p3, &o3);
+        let u_norm = u.norm();
+        let v_norm = v.norm();
+        if u_norm < geo_tol || v_norm < geo_tol {
+            return Err(bad("wrist centre or axis 2 lies on axis 3".into()));
+        }
+        let e1 = u / u_norm;
+        let e2 = o3.cross(&e1);
+        let psi = v.dot(&e2).atan2(v.dot(&e1));
+        let stretched_q3 = wrap_pi(psi + PI);
+        let x6 = {
+            let t = if omega[5].x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
+            perp(t, &omega[5]).normalize()
+        };
+        let front = perp(w0 - p1, &omega[0]);
+        if front.norm() < geo_tol {
+            return Err(bad(
+                "wrist centre lies on axis 1 at the zero configuration".into()
+            ));
+        }
+        let mut limits = [(0.0, 0.0); N_JOINTS];
+        for (l, j) in limits.iter_mut().zip(robot.joints()) {
+            *l = (j.lower_rad, j.upper_rad);
+        }
+        Ok(OpwSolver {
+            omega,
+            p1,
+            p2,
+            p3,
+            w0,
+            wrist_in_link6,
+            rot_link6_zero: m.rotation.to_rotation_matrix(),
+            lateral_offset: (w0 - p1).dot(&o2),
+            u_norm,
+            v_norm,
+            psi,
+            stretched_q3,
+            x6,
+            front: front.normalize(),
+            limits,
+            scale_m,
+        })
+    }
+
+    /// Joint-3 value (rad) at which the arm is stretched: KUKA's φ of Status bit 1.
+    pub fn stretched_q3_rad(&self) -> f64 {
+        self.stretched_q3
+    }
+
+    /// Reach of the wrist centre from axis 2 (min, max), metres.
+    pub fn reach_m(&self) -> (f64, f64) {
+        ((self.u_norm - self.v_norm).abs(), self.u_norm + self.v_norm)
+    }
+
+    /// All solutions (up to 8) for `frame` at `target` (pose in the root frame), joint
+    /// values wrapped to (−π, π], not filtered by joint limits.
+    pub fn solve(
+        &self,
+        robot: &Robot,
+        frame: FrameId,
+        target: &Isometry3<f64>,
+        opts: &IkOptions,
+    ) -> Result<IkSolutions, KinematicsError> {
+        let link6_from_frame = robot.link6_from_frame(frame)?;
+        self.solve_link6(&(target * link6_from_frame.inverse()), opts)
+    }
+
+    /// All solutions for a target pose of link 6 (the last joint's child link).
+    pub fn solve_link6(
+        &self,
+        base_from_link6: &Isometry3<f64>,
+        opts: &IkOptions,
+    ) -> Result<IkSolutions, KinematicsError> {
+        let t = base_from_link6.translation.vector;
+        let q = base_from_link6.rotation;
+        for (name, v) in [
+            ("x", t.x),
+            ("y", t.y),
+            ("z", t.z),
+            ("qw", q.w),
+            ("qx", q.i),
+            ("qy", q.j),
+            ("qz", q.k),
+        ] {
+            if !v.is_finite() {
+                return Err(KinematicsError::NonFinite {
+                    what: format!("target pose {name}"),
+                    value: v,
+                });
+            }
+        }
+        let om = &self.omega;
+        let w = base_from_link6
+            .transform_point(&self.wrist_in_link6.into())
+            .coords;
+        let rot_target = base_from_link6.rotation.to_rotation_matrix();
+
+        // --- joint 1: (w − p1)·R1(q1)ω2 = lateral offset
+        let d = w - self.p1;
+        let k12 = om[0].dot(&om[1]);
+        let a = d.dot(&om[1]) - d.dot(&om[0]) * k12;
+        let b = d.dot(&om[0].cross(&om[1]));
+        let c = self.lateral_offset - d.dot(&om[0]) * k12;
+        let r = a.hypot(b);
+        let shoulder_m = perp(d, &om[0]).norm();
+        if shoulder_m < opts.shoulder_tolerance_m {
+            return Err(KinematicsError::Singular {
+                kind: SingularityKind::Shoulder,
+                measure: shoulder_m,
+                tolerance: opts.shoulder_tolerance_m,
+            });
+        }
+        let (reach_min, reach_max) = self.reach_m();
+        if c.abs() > r {
+            return Err(KinematicsError::OutOfReach {
+                distance_m: shoulder_m,
+                min_m: c.abs(),
+                max_m: f64::INFINITY,
+            });
+        }
+        let alpha = b.atan2(a);
+        let beta = (c / r).clamp(-1.0, 1.0).acos();
+
+        let mut out = IkSolutions::new();
+        let mut closest_singular: Option<(SingularityKind, f64, f64)> = None;
+        let mut note_singular = |kind, measure: f64, tol: f64| {
+            if closest_singular.is_none_or(|(_, m, _)| measure < m) {
+                closest_singular = Some((kind, measure, tol));
+            }
+        };
+        let mut reach_evidence: Option<f64> = None;
+
+        for q1 in [alpha + beta, alpha - beta] {
+            let r1 = rot(&om[0], q1);
+            let w1 = r1.inverse() * d + self.p1; // wrist centre with joint 1 undone
+                                                 // --- joint 3 from the elbow triangle
+            let delta2 = (w1 - self.p2).norm_squared();
+            let kappa = (self.u_norm * self.u_norm + self.v_norm * self.v_norm - delta2)
+                / (2.0 * self.u_norm * self.v_norm);
+            if kappa.abs() > 1.0 + 1e-12 {
+                reach_evidence = Some(delta2.sqrt());
+                continue;
+            }
+            let kappa = kappa.clamp(-1.0, 1.0);
+            let gamma = kappa.acos();
+            let elbow = (1.0 - kappa * kappa).max(0.0).sqrt();
+            if elbow < opts.elbow_tolerance {
+                note_singular(SingularityKind::Elbow, elbow, opts.elbow_tolerance);
+                // both elbow roots coincide here; still skip the degenerate branch
+                continue;
+            }
+            let shoulder = if (w1 - self.p1).dot(&self.front) >= 0.0 {
+                Shoulder::Front
+            } else {
+                Shoulder::Back
+            };
+            for q3 in [self.psi + gamma, self.psi - gamma] {
+                let r3 = rot(&om[2], q3);
+                let x = self.p3 + r3 * (self.w0 - self.p3);
+                let q2 = signed_angle(&(x - self.p2), &(w1 - self.p2), &om[1]);
+                let r123 = r1 * rot(&om[1], q2) * r3;
+                // --- wrist: R4 R5 R6 = G
+                let g = r123.inverse() * rot_target * self.rot_link6_zero.inverse();
+                let v = om[5];
+                let u = g * v;
+                let k45 = om[3].dot(&om[4]);
+                let den = 1.0 - k45 * k45;
+                let al = (om[3].dot(&u) - k45 * om[4].dot(&v)) / den;
+                let be = (om[4].dot(&v) - k45 * om[3].dot(&u)) / den;
+                let cr = om[3].cross(&om[4]);
+                let g2 = (1.0 - al * al - be * be - 2.0 * al * be * k45) / cr.norm_squared();
+                let ga = g2.max(0.0).sqrt();
+                let elbow_cfg = if wrap_pi(q3 - self.stretched_q3) >= 0.0 {
+                    Elbow::Up
+                } else {
+                    Elbow::Down
+                };
+                for sgn in [1.0, -1.0] {
+                    let cvec = om[3] * al + om[4] * be + cr * (ga * sgn);
+                    let wrist_m = perp(cvec, &om[3]).norm();
+                    if wrist_m < opts.wrist_tolerance {
+                        note_singular(SingularityKind::Wrist, wrist_m, opts.wrist_tolerance);
+                        continue;
+                    }
+                    let q5 = signed_angle(&v, &cvec, &om[4]);
+                    let q4 = signed_angle(&cvec, &u, &om[3]);
+                    let r45 = rot(&om[3], q4) * rot(&om[4], q5);
+                    let y = r45.inverse() * (g * self.x6);
+                    let q6 = signed_angle(&self.x6, &y, &om[5]);
+                    let q_rad = [
+                        wrap_pi(q1),
+                        wrap_pi(q2),
+                        wrap_pi(q3),
+                        wrap_pi(q4),
+                        wrap_pi(q5),
+                        wrap_pi(q6),
+                    ];
+                    if q_rad.iter().any(|x| !x.is_finite()) {
+                        continue;
+                    }
+                    out.push(IkSolution {
+                        q_rad,
+                        config: Config {
+                            shoulder,
+                            elbow: elbow_cfg,
+                            wrist: if q_rad[4] < 0.0 {
+                                Wrist::Flip
+                            } else {
+                                Wrist::NoFlip
+                            },
+                        },
+                        singularity: SingularityMeasures {
+                            shoulder_m,
+                            elbow,
+                            wrist: wrist_m,
+                        },
+                        turns: [0; N_JOINTS],
+                    });
+                }
+            }
+        }
+        if out.is_empty() {
+            if let Some((kind, measure, tolerance)) = closest_singular {
+                return Err(KinematicsError::Singular {
+                    kind,
+                    measure,
+                    tolerance,
+                });
+            }
+            return Err(KinematicsError::OutOfReach {
+                distance_m: reach_evidence.unwrap_or(f64::NAN),
+                min_m: reach_min,
+                max_m: reach_max,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Solutions inside the joint limits, including the whole-turn variants of joints
+    /// whose range exceeds 360° (KUKA A1, A4, A6). Errors if none is inside the limits.
+    pub fn solve_within_limits(
+        &self,
+        robot: &Robot,
+        frame: FrameId,
+        target: &Isometry3<f64>,
+        opts: &IkOptions,
+    ) -> Result<Vec<IkSolution>, KinematicsError> {
+        let sols = self.solve(robot, frame, target, opts)?;
+        let mut out = Vec::new();
+        let mut closest: Option<(f64, String)> = None;
+        for s in sols.iter() {
+            let before = out.len();
+            self.turn_variants(s, &mut out);
+            if out.len() == before {
+                // remember the least violation for the error message
+                for (i, (&q, &(lo, hi))) in s.q_rad.iter().zip(&self.limits).enumerate() {
+                    let excess = if q < lo {
+                        lo - q
+                    } else if q > hi {
+                        q - hi
+                    } else {
+                        0.0
+                    };
+                    if excess > 0.0 && closest.as_ref().is_none_or(|(e, _)| excess < *e) {
+                        let name = robot.joints()[i].name.clone();
+                        closest = Some((
+                            excess,
+                            format!(
+                                "{} {}: joint {name} = {:.3}° outside [{:.3}°, {:.3}°]",
+                                s.config,
+                                s.config.kuka_status(),
+                                q.to_degrees(),
+                                lo.to_degrees(),
+                                hi.to_degrees()
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        if out.is_empty() {
+            return Err(KinematicsError::NoSolutionWithinLimits {
+                candidates: sols.len(),
+                closest: closest.map(|c| c.1).unwrap_or_default(),
+            });
+        }
+        Ok(out)
+    }
+
+    fn turn_variants(&self, s: &IkSolution, out: &mut Vec<IkSolution>) {
+        // candidate values per joint: q + 2πk inside the limits, k in −2..=2
+        let mut cand: [[(f64, i8); 5]; N_JOINTS] = [[(0.0, 0); 5]; N_JOINTS];
+        let mut n = [0usize; N_JOINTS];
+        for i in 0..N_JOINTS {
+            let (lo, hi) = self.limits[i];
+            for k in -2i8..=2 {
+                let v = s.q_rad[i] + TAU * f64::from(k);
+                if v >= lo - 1e-12 && v <= hi + 1e-12 {
+                    cand[i][n[i]] = (v.clamp(lo, hi), k);
+                    n[i] += 1;
+                }
+            }
+            if n[i] == 0 {
+                return;
+            }
+        }
+        let mut idx = [0usize; N_JOINTS];
+        loop {
+            let mut sol = *s;
+            for i in 0..N_JOINTS {
+                sol.q_rad[i] = cand[i][idx[i]].0;
+                sol.turns[i] = cand[i][idx[i]].1;
+            }
+            out.push(sol);
+            // odometer increment
+            let mut i = 0;
+            loop {
+                if i == N_JOINTS {
+                    return;
+                }
+                idx[i] += 1;
+                if idx[i] < n[i] {
+                    break;
+                }
+                idx[i] = 0;
+                i += 1;
+            }
+        }
+    }
+
+    /// Characteristic length of the robot (largest joint-origin distance from the root).
+    pub fn scale_m(&self) -> f64 {
+        self.scale_m
+    }
+}

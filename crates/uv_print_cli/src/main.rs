@@ -1,0 +1,126 @@
+//! `uv_print`: the command line of the UV print-path planner.
+//!
+//! Every subcommand is a thin layer over the domain crates; errors become one short line
+//! on stderr and a non-zero exit code.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cmd_kin;
+mod robot_args;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "uv_print",
+    version,
+    about = "Robot path planning for UV inkjet printing on curved parts (KUKA KR210)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Forward kinematics: pose of a frame for given joint angles.
+    Fk(cmd_kin::FkArgs),
+    /// Inverse kinematics: every joint solution (inside the limits) of a frame pose.
+    Ik(cmd_kin::IkArgs),
+    /// Kinematics round trip on the robot: random joint vectors → FK → all IK solutions → FK.
+    Roundtrip(cmd_kin::RoundtripArgs),
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Fk(a) => cmd_kin::fk(&a),
+        Command::Ik(a) => cmd_kin::ik(&a),
+        Command::Roundtrip(a) => cmd_kin::roundtrip(&a),
+    }
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                print!("{e}");
+                return ExitCode::SUCCESS;
+            }
+            // one line: clap's first line, without the usage block
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments");
+            eprintln!("uv_print: {}", first.trim_start_matches("error: "));
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("uv_print: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_fk_with_negative_angles() {
+        let cli = Cli::try_parse_from([
+            "uv_print",
+            "fk",
+            "--joints-deg",
+            "0",
+            "-90",
+            "90",
+            "0",
+            "-45",
+            "0",
+            "--frame",
+            "tcp",
+            "--json",
+        ])
+        .unwrap();
+        match cli.command {
+            Command::Fk(a) => {
+                assert_eq!(a.joints_deg, vec![0.0, -90.0, 90.0, 0.0, -45.0, 0.0]);
+                assert!(a.json);
+            }
+            _ => panic!("wrong subcommand"),
+        }
+    }
+
+    #[test]
+    fn rejects_wrong_joint_count() {
+        assert!(Cli::try_parse_from(["uv_print", "fk", "--joints-deg", "0", "1", "2"]).is_err());
+    }
+
+    #[test]
+    fn parses_ik() {
+        let cli = Cli::try_parse_from([
+            "uv_print",
+            "ik",
+            "--position-m",
+            "1.8",
+            "0",
+            "0.5",
+            "--rotation",
+            "-1",
+            "0",
+            "0",
+            "0",
+            "1",
+            "0",
+            "0",
+            "0",
+            "-1",
+        ])
+        .unwrap();
+        assert!(matches!(cli.command, Command::Ik(_)));
+    }
+}
