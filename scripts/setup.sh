@@ -17,3 +17,9 @@ if [ ! -f "$TORCH_TARGET/torch/lib/libtorch_cpu.so" ]; then
     python3 -m pip install --quiet --disable-pip-version-check --no-deps --target "$TORCH_TARGET" \
         torch==2.13.0 nvidia-cuda-runtime==13.0.96 nvidia-cuda-cupti==13.0.85
 fi
+
+# A TTF for the text in the PNG figures (plotters renders through ab_glyph, no fontconfig).
+if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] && [ -z "${UV_PRINT_FONT:-}" ]; then
+    echo "setup: installing fonts-dejavu-core (font for the figures)" >&2
+    apt-get update -qq && apt-get install -y -qq fonts-dejavu-core >/dev/null
+fi

@@ -7,7 +7,10 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod cmd_evaluate;
+mod cmd_import;
 mod cmd_kin;
+mod cmd_plan;
 mod robot_args;
 
 #[derive(Parser, Debug)]
@@ -27,6 +30,12 @@ enum Command {
     Fk(cmd_kin::FkArgs),
     /// Inverse kinematics: every joint solution (inside the limits) of a frame pose.
     Ik(cmd_kin::IkArgs),
+    /// Import a CNC tool path (G-code, CLSF/APT, CSV) as print-head TCP frames (ref.json).
+    Import(cmd_import::ImportArgs),
+    /// Plan a reference path: timed joint trajectory (traj.json).
+    Plan(cmd_plan::PlanArgs),
+    /// Evaluate trajectories against a reference path: the paper's accuracy and smoothness metrics.
+    Evaluate(cmd_evaluate::EvaluateArgs),
     /// Kinematics round trip on the robot: random joint vectors → FK → all IK solutions → FK.
     Roundtrip(cmd_kin::RoundtripArgs),
 }
@@ -36,6 +45,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fk(a) => cmd_kin::fk(&a),
         Command::Ik(a) => cmd_kin::ik(&a),
         Command::Roundtrip(a) => cmd_kin::roundtrip(&a),
+        Command::Import(a) => cmd_import::run(&a),
+        Command::Plan(a) => cmd_plan::run(&a),
+        Command::Evaluate(a) => cmd_evaluate::run(&a),
     }
 }
 

@@ -1,0 +1,69 @@
+//! The crate's one error type. Every variant names the file (or input), the point and the
+//! field at fault, and the limit or expectation it broke.
+
+/// Errors of the evaluator.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MetricsError {
+    /// A file could not be read or written. The OS error is part of the message (and not
+    /// a `source()`, so that `{:#}` chains do not print it twice).
+    #[error("{file}: cannot {action}: {os_error}")]
+    Io {
+        file: String,
+        action: &'static str,
+        os_error: std::io::Error,
+    },
+    /// `traj.json` is not valid JSON of the documented layout.
+    #[error("{file}:{line}:{col}: not a trajectory (traj.json): {why}")]
+    Document {
+        file: String,
+        line: usize,
+        col: usize,
+        why: String,
+    },
+    /// A value of the trajectory breaks a rule (NaN, wrong count, time not increasing …).
+    #[error("{file}: {field}: {why}")]
+    InvalidValue {
+        file: String,
+        /// e.g. `points[12].positions_rad[3]`.
+        field: String,
+        why: String,
+    },
+    /// The trajectory's joints are not the robot's.
+    #[error("{file}: joint_names {found:?} do not match the robot's {expected:?}")]
+    JointNames {
+        file: String,
+        found: Vec<String>,
+        expected: Vec<String>,
+    },
+    /// Without `ref_index`, point k is compared with reference point k: counts must match.
+    #[error(
+        "{file}: {trajectory_points} trajectory points but {reference_points} reference points; \
+         without ref_index the counts must match (or give each compared point its ref_index)"
+    )]
+    LengthMismatch {
+        file: String,
+        trajectory_points: usize,
+        reference_points: usize,
+    },
+    /// A `ref_index` outside the reference, or not increasing along the trajectory.
+    #[error("{file}: points[{point}].ref_index = {ref_index}: {why}")]
+    RefIndex {
+        file: String,
+        point: usize,
+        ref_index: usize,
+        why: String,
+    },
+    /// The reference path cannot be used (empty, non-finite).
+    #[error("reference path: {why}")]
+    Reference { why: String },
+    /// Forward kinematics gave a non-finite pose (joint values are checked before).
+    #[error("points[{point}]: forward kinematics of the TCP is not finite")]
+    NonFiniteFk { point: usize },
+    /// A figure could not be drawn or written.
+    #[error("{file}: cannot draw the figure: {why}")]
+    Plot { file: String, why: String },
+}
+
+/// Result with [`MetricsError`].
+pub type Result<T, E = MetricsError> = std::result::Result<T, E>;

@@ -1,0 +1,427 @@
+//! # uv_planning
+//!
+//! Planners turn a reference path (`ref.json`, print-head TCP frames) into a timed joint
+//! trajectory (`traj.json`, [`uv_metrics::trajectory::JointTrajectory`]). Every trajectory
+//! point that sits on a reference point carries its `ref_index`.
+//!
+//! This crate so far holds the common interface and the paper's conventional baseline,
+//! MOVE ([`plan_move`]): per-point closed-form IK, the solution nearest the previous one,
+//! no optimisation — with its failure modes left visible, point by point, in the
+//! [`PointDiagnostic`]s instead of being patched over.
+
+pub mod metaheuristic;
+pub mod optimal;
+pub mod rng;
+pub mod timing;
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use uv_kinematics::{FrameId, IkOptions, Joints, KinematicsError, Robot, N_JOINTS};
+use uv_metrics::trajectory::{JointTrajectory, TrajectoryPoint};
+use uv_toolpath::reference::{FrameId as RefFrame, ReferencePath};
+
+/// Errors of the planners.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    #[error("{path}: {reason}")]
+    Params { path: String, reason: String },
+    #[error("reference path has no points")]
+    EmptyReference,
+    #[error("no reference point is reachable inside the joint limits (first problem at point {index}: {reason})")]
+    NothingReachable { index: usize, reason: String },
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+}
+
+/// Planner parameters (`params/planner.yaml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerParams {
+    /// TCP speed on print segments, mm/s.
+    pub print_speed_mm_s: f64,
+    /// TCP speed on rapid / link segments, mm/s.
+    pub link_speed_mm_s: f64,
+    /// Configuration the first point's IK solution is chosen closest to, degrees.
+    pub seed_joints_deg: [f64; N_JOINTS],
+    /// Weights of |Δq| per joint when choosing the nearest IK solution.
+    pub joint_weights: [f64; N_JOINTS],
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams {
+            print_speed_mm_s: 200.0,
+            link_speed_mm_s: 500.0,
+            seed_joints_deg: [0.0, -90.0, 90.0, 0.0, 45.0, 0.0],
+            joint_weights: [1.0; N_JOINTS],
+        }
+    }
+}
+
+impl PlannerParams {
+    /// Read the planner section of a YAML file; unknown keys are errors.
+    pub fn from_yaml_file(path: &Path) -> Result<Self, PlanError> {
+        let err = |reason: String| PlanError::Params {
+            path: path.display().to_string(),
+            reason,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let p: PlannerParams = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        p.validate().map_err(err)?;
+        Ok(p)
+    }
+
+    /// Check ranges; the message names the field and the limit.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("print_speed_mm_s", self.print_speed_mm_s),
+            ("link_speed_mm_s", self.link_speed_mm_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} = {v} must be a positive number of mm/s"));
+            }
+        }
+        if let Some((i, w)) = self
+            .joint_weights
+            .iter()
+            .enumerate()
+            .find(|(_, w)| !(w.is_finite() && **w >= 0.0))
+        {
+            return Err(format!(
+                "joint_weights[{i}] = {w} must be a non-negative number"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What stands in the way at one reference point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "issue", rename_all = "snake_case")]
+pub enum PointIssue {
+    /// No IK solution at all; the previous joint values are held.
+    OutOfReach { reason: String },
+    /// Solutions exist, none inside the joint limits; the previous joint values are held.
+    JointLimit { reason: String },
+    /// Pose at or near a singularity (measure below the warning threshold).
+    NearSingular { kind: String, measure: f64 },
+    /// The chosen solution is on another configuration branch than the previous point.
+    BranchChange { from: String, to: String },
+    /// No branch could be reached from the previous point within the joint speed limits.
+    BranchJump { reason: String },
+    /// The swath starting here runs slower than requested: the joints cannot follow.
+    SpeedLowered {
+        swath_first: usize,
+        swath_last: usize,
+        speed_mm_s: f64,
+        requested_mm_s: f64,
+    },
+    /// This print point is passed below its swath speed (acceleration near the swath end).
+    SpeedNotHeld { speed_mm_s: f64 },
+}
+
+/// Diagnostics of one reference point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PointDiagnostic {
+    pub ref_index: usize,
+    pub issues: Vec<PointIssue>,
+}
+
+/// A planned trajectory with its diagnostics.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub trajectory: JointTrajectory,
+    /// Only points with at least one issue are listed.
+    pub diagnostics: Vec<PointDiagnostic>,
+    /// One-line facts about the run (budgets, fitness, lowered speeds).
+    pub notes: Vec<String>,
+}
+
+/// Reference poses of the TCP in the robot base frame.
+pub fn reference_in_base(reference: &ReferencePath) -> Vec<Isometry3<f64>> {
+    let b = &reference.base_from_workpiece;
+    let base_from_frame = match reference.frame_id {
+        RefFrame::BaseLink => Isometry3::identity(),
+        RefFrame::Workpiece => iso(&b.rotation, &b.position_m),
+    };
+    reference
+        .points
+        .iter()
+        .map(|p| base_from_frame * iso(&p.rotation, &p.position_m))
+        .collect()
+}
+
+fn iso(r: &[[f64; 3]; 3], t: &[f64; 3]) -> Isometry3<f64> {
+    let m = Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    );
+    // ReferencePath::check has verified orthonormality; re-orthonormalise the rounding away.
+    let rot = Rotation3::from_matrix_eps(&m, 1e-12, 50, Rotation3::identity());
+    Isometry3::from_parts(
+        Translation3::from(Vector3::from(*t)),
+        UnitQuaternion::from_rotation_matrix(&rot),
+    )
+}
+
+fn weighted_distance(a: &Joints, b: &Joints, w: &[f64; N_JOINTS]) -> f64 {
+    (0..N_JOINTS).map(|j| w[j] * (a[j] - b[j]).abs()).sum()
+}
+
+/// Singularity measure below which a point is reported as near-singular.
+pub const NEAR_SINGULAR_WARNING: f64 = 0.02;
+
+/// The paper's MOVE baseline: per-point closed-form IK inside the joint limits, choosing
+/// the solution nearest (weighted |Δq|) to the previous point's (the first point: nearest
+/// to `seed_joints_deg`). Timing: the reference arc length at the print / link speed,
+/// with no regard to joint limits; velocities are finite differences.
+pub fn plan_move(
+    robot: &Robot,
+    tcp: FrameId,
+    reference: &ReferencePath,
+    params: &PlannerParams,
+) -> Result<Plan, PlanError> {
+    if reference.points.is_empty() {
+        return Err(PlanError::EmptyReference);
+    }
+    let ik = robot.ik()?;
+    let opts = IkOptions::default();
+    let targets = reference_in_base(reference);
+    let mut prev: Joints = params.seed_joints_deg.map(f64::to_radians);
+    let mut prev_config: Option<String> = None;
+    let mut have_any = false;
+    let mut first_problem: Option<(usize, String)> = None;
+    let mut q_path: Vec<Joints> = Vec::with_capacity(targets.len());
+    let mut diagnostics = Vec::new();
+    for (i, target) in targets.iter().enumerate() {
+        let mut issues = Vec::new();
+        match ik.solve_within_limits(robot, tcp, target, &opts) {
+            Ok(sols) => {
+                // solve_within_limits never returns an empty list (it errors instead)
+                let best = sols
+                    .iter()
+                    .min_by(|a, b| {
+                        weighted_distance(&a.q_rad, &prev, &params.joint_weights)
+                            .total_cmp(&weighted_distance(&b.q_rad, &prev, &params.joint_weights))
+                    })
+                    .copied();
+                if let Some(best) = best {
+                    let cfg = best.config.to_string();
+                    if let Some(pc) = &prev_config {
+                        if *pc != cfg {
+                            issues.push(PointIssue::BranchChange {
+                                from: pc.clone(),
+                                to: cfg.clone(),
+                            });
+                        }
+                    }
+                    let (kind, measure) = best.singularity.closest(1.0);
+                    if measure < NEAR_SINGULAR_WARNING {
+                        issues.push(PointIssue::NearSingular {
+                            kind: kind.to_string(),
+                            measure,
+                        });
+                    }
+                    prev_config = Some(cfg);
+                    prev = best.q_rad;
+                    have_any = true;
+                }
+            }
+            Err(e @ KinematicsError::NoSolutionWithinLimits { .. }) => {
+                first_problem.get_or_insert((i, e.to_string()));
+                issues.push(PointIssue::JointLimit {
+                    reason: e.to_string(),
+                });
+            }
+            Err(e) => {
+                first_problem.get_or_insert((i, e.to_string()));
+                issues.push(PointIssue::OutOfReach {
+                    reason: e.to_string(),
+                });
+            }
+        }
+        q_path.push(prev);
+        if !issues.is_empty() {
+            diagnostics.push(PointDiagnostic {
+                ref_index: i,
+                issues,
+            });
+        }
+    }
+    if !have_any {
+        let (index, reason) = first_problem.unwrap_or((0, String::new()));
+        return Err(PlanError::NothingReachable { index, reason });
+    }
+    let times = arc_length_times(reference, params);
+    Ok(Plan {
+        trajectory: timed_trajectory(robot, &q_path, &times),
+        diagnostics,
+        notes: Vec::new(),
+    })
+}
+
+/// Times of the reference points when the TCP moves at the print speed on print segments
+/// and the link speed elsewhere (a segment counts as print when both its ends are).
+pub fn arc_length_times(reference: &ReferencePath, params: &PlannerParams) -> Vec<f64> {
+    let mut t = Vec::with_capacity(reference.points.len());
+    let mut now = 0.0;
+    for (i, p) in reference.points.iter().enumerate() {
+        if i > 0 {
+            let prev = &reference.points[i - 1];
+            let ds_mm = ((p.s_m - prev.s_m) * 1000.0).max(0.0);
+            let speed = if p.print && prev.print {
+                params.print_speed_mm_s
+            } else {
+                params.link_speed_mm_s
+            };
+            // a zero-length step still takes one millisecond so that time increases
+            now += (ds_mm / speed).max(1e-3);
+        }
+        t.push(now);
+    }
+    t
+}
+
+/// Build `traj.json` from joint values at given times; velocities by central differences
+/// (one-sided at the ends). Point k carries `ref_index = k`.
+pub fn timed_trajectory(robot: &Robot, q_path: &[Joints], times: &[f64]) -> JointTrajectory {
+    let n = q_path.len().min(times.len());
+    let mut points = Vec::with_capacity(n);
+    for k in 0..n {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+        let dt = times[b] - times[a];
+        let v: Joints = std::array::from_fn(|j| {
+            if dt > 0.0 {
+                (q_path[b][j] - q_path[a][j]) / dt
+            } else {
+                0.0
+            }
+        });
+        points.push(TrajectoryPoint {
+            t_s: times[k],
+            positions_rad: q_path[k],
+            velocities_rad_s: Some(v),
+            ref_index: Some(k),
+        });
+    }
+    JointTrajectory {
+        joint_names: robot.joint_names(),
+        points,
+    }
+}
+
+/// The planning methods of `uv_print plan` that live in this crate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    Move,
+    Ga,
+    Pso,
+    Optimal,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Move => "move",
+            Method::Ga => "ga",
+            Method::Pso => "pso",
+            Method::Optimal => "optimal",
+        }
+    }
+}
+
+/// Contents of `params/planner.yaml`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    pub common: PlannerParams,
+    pub optimal: optimal::OptimalParams,
+    pub fitness: metaheuristic::FitnessParams,
+    pub ga: metaheuristic::GaParams,
+    pub pso: metaheuristic::PsoParams,
+}
+
+impl PlannerConfig {
+    /// Read `params/planner.yaml` (or another file of that shape); unknown keys are errors
+    /// naming the key, invalid values name the field and the limit.
+    pub fn from_yaml_file(path: &Path) -> Result<Self, PlanError> {
+        let err = |reason: String| PlanError::Params {
+            path: path.display().to_string(),
+            reason,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let c: PlannerConfig = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        c.common
+            .validate()
+            .map_err(|r| err(format!("common.{r}")))?;
+        if c.ga.population < 2 || c.pso.particles < 1 {
+            return Err(err(
+                "ga.population must be >= 2 and pso.particles >= 1".into()
+            ));
+        }
+        Ok(c)
+    }
+
+    /// The shipped `params/planner.yaml`.
+    pub fn default_path() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params/planner.yaml")
+    }
+}
+
+/// Plan `reference` with `method`.
+pub fn plan(
+    robot: &Robot,
+    tcp: FrameId,
+    reference: &ReferencePath,
+    method: Method,
+    cfg: &PlannerConfig,
+) -> Result<Plan, PlanError> {
+    match method {
+        Method::Move => plan_move(robot, tcp, reference, &cfg.common),
+        Method::Optimal => optimal::plan_optimal(robot, tcp, reference, &cfg.common, &cfg.optimal),
+        Method::Ga | Method::Pso => {
+            let seed = plan_move(robot, tcp, reference, &cfg.common)?;
+            let q_seed: Vec<Joints> = seed
+                .trajectory
+                .points
+                .iter()
+                .map(|p| p.positions_rad)
+                .collect();
+            let targets = reference_in_base(reference);
+            let f = metaheuristic::Fitness::new(robot, tcp, &targets, &q_seed, cfg.fitness.clone());
+            let (res, budget) = if method == Method::Ga {
+                (
+                    metaheuristic::run_ga(&f, &cfg.ga),
+                    format!(
+                        "population {} × {} generations, seed {}",
+                        cfg.ga.population, cfg.ga.generations, cfg.ga.seed
+                    ),
+                )
+            } else {
+                (
+                    metaheuristic::run_pso(&f, &cfg.pso),
+                    format!(
+                        "{} particles × {} iterations, seed {}",
+                        cfg.pso.particles, cfg.pso.iterations, cfg.pso.seed
+                    ),
+                )
+            };
+            let times = arc_length_times(reference, &cfg.common);
+            let mut notes = vec![format!(
+                "{}: {budget}; {} fitness evaluations; Eq. 28 fitness {:.4} (IK seed {:.4})",
+                method.name(),
+                res.evaluations,
+                res.fitness,
+                res.seed_fitness
+            )];
+            notes.extend(seed.notes);
+            Ok(Plan {
+                trajectory: timed_trajectory(robot, &res.path, &times),
+                diagnostics: seed.diagnostics,
+                notes,
+            })
+        }
+    }
+}

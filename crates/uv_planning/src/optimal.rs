@@ -1,0 +1,428 @@
+//! The print-grade planner (`optimal`).
+//!
+//! 1. **Global branch choice.** Every reference pose gets all closed-form IK solutions
+//!    inside the joint limits (with whole-turn variants of A1/A4/A6), for the pose itself
+//!    and for small rotations δ of the head about its own z axis (the nozzle row stays
+//!    across the feed: |δ| ≤ `rotation_tolerance_deg`). These candidates form a layered
+//!    graph; an edge between consecutive points costs Σ_j |Δq_j| / v_max,j (the time the
+//!    slowest joint needs) plus penalties for δ and for changing δ, and is pruned when a
+//!    joint would have to move faster than its limit over the time the segment takes at
+//!    the nominal speed. The cheapest path (dynamic programming over the layers) is the
+//!    joint path, as ROS-Industrial's Descartes does for process paths.
+//! 2. **Smoothing of the free rotation.** Where δ ≠ 0 was needed, the δ sequence of the
+//!    chosen branch is low-pass filtered inside each swath and every point is solved again
+//!    on the same branch; the TCP position stays exact at every reference point (the
+//!    evaluator measures it), the orientation deviates from the reference only by δ.
+//! 3. **Time parameterization** under the joint speed and acceleration limits with a
+//!    constant TCP speed on each print swath ([`crate::timing`]).
+//!
+//! Every point that cannot be served, or only badly, is reported in the diagnostics.
+
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use uv_kinematics::{FrameId, IkOptions, IkSolution, Joints, KinematicsError, Robot, N_JOINTS};
+use uv_metrics::trajectory::{JointTrajectory, TrajectoryPoint};
+use uv_toolpath::reference::ReferencePath;
+
+use crate::timing::{enforce_discrete_limits, parameterize, TimingLimits, TimingParams};
+use crate::{
+    reference_in_base, Plan, PlanError, PlannerParams, PointDiagnostic, PointIssue,
+    NEAR_SINGULAR_WARNING,
+};
+
+/// Parameters of the print-grade planner (`optimal:` in params/planner.yaml).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OptimalParams {
+    /// Allowed rotation of the head about its own axis, degrees.
+    pub rotation_tolerance_deg: f64,
+    /// Number of δ samples in [−tol, +tol] (odd, includes 0).
+    pub rotation_samples: usize,
+    /// Cost per radian of |δ| (prefers the nominal orientation).
+    pub rotation_weight: f64,
+    /// Cost per radian of δ change between consecutive points.
+    pub rotation_change_weight: f64,
+    /// Cost added per unit of (0.1 − wrist measure) near the wrist singularity.
+    pub singularity_weight: f64,
+    /// Fraction of the joint speed limits the time parameterization may use.
+    pub velocity_factor: f64,
+    /// Fraction of the joint acceleration limits the time parameterization may use.
+    pub acceleration_factor: f64,
+    /// Relative TCP-speed shortfall that still counts as holding the swath speed.
+    pub speed_hold_tolerance: f64,
+    /// Cartesian tolerance of the smoothing step, mm (half a 600 dpi dot).
+    pub position_tolerance_mm: f64,
+    /// Orientation tolerance of the smoothing step, degrees (beyond the free rotation δ).
+    pub orientation_tolerance_deg: f64,
+}
+
+impl Default for OptimalParams {
+    fn default() -> Self {
+        OptimalParams {
+            rotation_tolerance_deg: 2.0,
+            rotation_samples: 5,
+            rotation_weight: 0.5,
+            rotation_change_weight: 5.0,
+            singularity_weight: 2.0,
+            velocity_factor: 0.9,
+            acceleration_factor: 0.9,
+            speed_hold_tolerance: 0.005,
+            position_tolerance_mm: 0.02,
+            orientation_tolerance_deg: 0.05,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    q: Joints,
+    delta_rad: f64,
+    sol: IkSolution,
+}
+
+fn head_rotation(delta_rad: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Default::default(),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), delta_rad),
+    )
+}
+
+/// Plan with the print-grade planner.
+pub fn plan_optimal(
+    robot: &Robot,
+    tcp: FrameId,
+    reference: &ReferencePath,
+    params: &PlannerParams,
+    opt: &OptimalParams,
+) -> Result<Plan, PlanError> {
+    if reference.points.is_empty() {
+        return Err(PlanError::EmptyReference);
+    }
+    let ik = robot.ik()?;
+    let ik_opts = IkOptions::default();
+    let targets = reference_in_base(reference);
+    let n = targets.len();
+    let vmax: Joints = std::array::from_fn(|j| robot.joints()[j].max_velocity_rad_s);
+    let amax: Joints = std::array::from_fn(|j| {
+        robot.joints()[j]
+            .max_acceleration_rad_s2
+            .unwrap_or(robot.joints()[j].max_velocity_rad_s)
+    });
+
+    // --- 1. candidates per layer
+    let ns = opt.rotation_samples.max(1) | 1;
+    let deltas: Vec<f64> = (0..ns)
+        .map(|i| {
+            let half = (ns / 2) as f64;
+            if half == 0.0 {
+                0.0
+            } else {
+                opt.rotation_tolerance_deg.to_radians() * (i as f64 - half) / half
+            }
+        })
+        .collect();
+    let mut layers: Vec<Vec<Candidate>> = Vec::with_capacity(n);
+    let mut diag: Vec<Vec<PointIssue>> = vec![Vec::new(); n];
+    for (i, target) in targets.iter().enumerate() {
+        let mut cands = Vec::new();
+        let mut last_err: Option<KinematicsError> = None;
+        for &d in &deltas {
+            match ik.solve_within_limits(robot, tcp, &(target * head_rotation(d)), &ik_opts) {
+                Ok(sols) => cands.extend(sols.into_iter().map(|s| Candidate {
+                    q: s.q_rad,
+                    delta_rad: d,
+                    sol: s,
+                })),
+                Err(e) => last_err = Some(e),
+            }
+        }
+        if cands.is_empty() {
+            let reason = last_err.map(|e| e.to_string()).unwrap_or_default();
+            diag[i].push(if reason.contains("joint limits") {
+                PointIssue::JointLimit { reason }
+            } else {
+                PointIssue::OutOfReach { reason }
+            });
+        }
+        layers.push(cands);
+    }
+    if layers.iter().all(|l| l.is_empty()) {
+        return Err(PlanError::NothingReachable {
+            index: 0,
+            reason: "no reference pose has an IK solution inside the joint limits".into(),
+        });
+    }
+
+    // nominal segment times for pruning
+    let pts = &reference.points;
+    let seg_time = |i: usize| -> f64 {
+        let ds_mm = ((pts[i].s_m - pts[i - 1].s_m) * 1000.0).max(0.0);
+        let v = if pts[i].print && pts[i - 1].print {
+            params.print_speed_mm_s
+        } else {
+            params.link_speed_mm_s
+        };
+        (ds_mm / v).max(1e-3)
+    };
+    let node_cost = |c: &Candidate| -> f64 {
+        opt.rotation_weight * c.delta_rad.abs()
+            + opt.singularity_weight * (0.1 - c.sol.singularity.wrist).max(0.0)
+    };
+    let seed: Joints = params.seed_joints_deg.map(f64::to_radians);
+
+    // --- DP over layers (unreachable layers are skipped: the path bridges them)
+    let mut cost: Vec<Vec<f64>> = Vec::with_capacity(n);
+    let mut back: Vec<Vec<(usize, usize)>> = Vec::with_capacity(n); // (layer, index)
+    let mut prev_layer: Option<usize> = None;
+    let mut speed_issue = vec![false; n];
+    for i in 0..n {
+        let l = &layers[i];
+        let mut c = vec![f64::INFINITY; l.len()];
+        let mut b = vec![(usize::MAX, usize::MAX); l.len()];
+        match prev_layer {
+            None => {
+                for (k, cand) in l.iter().enumerate() {
+                    c[k] = node_cost(cand)
+                        + (0..N_JOINTS)
+                            .map(|j| (cand.q[j] - seed[j]).abs() / vmax[j])
+                            .sum::<f64>()
+                            * 1e-3;
+                }
+            }
+            Some(p) => {
+                let dt: f64 = (p + 1..=i).map(seg_time).sum();
+                let mut any_feasible = false;
+                for pass in 0..2 {
+                    for (k, cand) in l.iter().enumerate() {
+                        for (m, pc) in layers[p].iter().enumerate() {
+                            let base = cost[p][m];
+                            if !base.is_finite() {
+                                continue;
+                            }
+                            let mut edge = 0.0;
+                            let mut feasible = true;
+                            for j in 0..N_JOINTS {
+                                let dq = (cand.q[j] - pc.q[j]).abs();
+                                edge += dq / vmax[j];
+                                if dq > vmax[j] * dt * opt.velocity_factor {
+                                    feasible = false;
+                                }
+                            }
+                            if pass == 0 && !feasible {
+                                continue;
+                            }
+                            let total = base
+                                + edge
+                                + opt.rotation_change_weight
+                                    * (cand.delta_rad - pc.delta_rad).abs()
+                                + node_cost(cand)
+                                + if feasible { 0.0 } else { 1e3 };
+                            if total < c[k] {
+                                c[k] = total;
+                                b[k] = (p, m);
+                                any_feasible |= feasible;
+                            }
+                        }
+                    }
+                    if any_feasible {
+                        break;
+                    }
+                    // pass 1: no feasible edge into this layer — allow infeasible ones,
+                    // heavily penalised, and report the point
+                    speed_issue[i] = true;
+                }
+            }
+        }
+        cost.push(c);
+        back.push(b);
+        if !layers[i].is_empty() {
+            prev_layer = Some(i);
+        }
+    }
+    // backtrack from the best node of the last non-empty layer
+    let last = prev_layer.unwrap_or(0);
+    let mut chosen: Vec<Option<Candidate>> = vec![None; n];
+    let mut cur = cost[last]
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(k, _)| (last, k));
+    while let Some((li, k)) = cur {
+        chosen[li] = Some(layers[li][k]);
+        let (pl, pk) = back[li][k];
+        cur = if pl == usize::MAX {
+            None
+        } else {
+            Some((pl, pk))
+        };
+    }
+
+    // --- 2. smooth δ inside swaths, re-solve on the same branch
+    smooth_rotation(robot, tcp, &targets, reference, &mut chosen, &ik_opts);
+
+    // fill unreachable points by holding the previous (or next) joint values
+    let mut q_path: Vec<Joints> = Vec::with_capacity(n);
+    let first_ok = chosen.iter().flatten().next().map(|c| c.q).unwrap_or(seed);
+    let mut hold = first_ok;
+    for (i, c) in chosen.iter().enumerate() {
+        if let Some(c) = c {
+            hold = c.q;
+            let (kind, measure) = c.sol.singularity.closest(1.0);
+            if measure < NEAR_SINGULAR_WARNING {
+                diag[i].push(PointIssue::NearSingular {
+                    kind: kind.to_string(),
+                    measure,
+                });
+            }
+        }
+        q_path.push(hold);
+    }
+
+    // --- 3. time parameterization
+    let s_mm: Vec<f64> = pts.iter().map(|p| p.s_m * 1000.0).collect();
+    // enforce strictly increasing s for the derivatives (duplicate points)
+    let print: Vec<bool> = pts.iter().map(|p| p.print).collect();
+    let limits = TimingLimits {
+        max_velocity_rad_s: vmax,
+        max_acceleration_rad_s2: amax,
+    };
+    let tparams = TimingParams {
+        print_speed_mm_s: params.print_speed_mm_s,
+        link_speed_mm_s: params.link_speed_mm_s,
+        velocity_factor: opt.velocity_factor,
+        acceleration_factor: opt.acceleration_factor,
+        hold_tolerance: opt.speed_hold_tolerance,
+    };
+    let mut timing = parameterize(&q_path, &s_mm, &print, &limits, &tparams);
+    // The profile is exact for the continuous path; the samples are what the robot gets:
+    // check them as sampled and slow the link moves down where they are over a limit.
+    let (velocities, over) =
+        enforce_discrete_limits(&q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
+    timing.velocities_rad_s = velocities;
+    let mut extra_notes = Vec::new();
+    if over > 0 {
+        extra_notes.push(format!(
+            "{over} print segments exceed a joint limit as sampled (by the finite-difference estimate)"
+        ));
+    }
+    for sw in &timing.lowered_swaths {
+        diag[sw.first].push(PointIssue::SpeedLowered {
+            swath_first: sw.first,
+            swath_last: sw.last,
+            speed_mm_s: sw.speed_mm_s,
+            requested_mm_s: sw.requested_mm_s,
+        });
+    }
+    for &k in &timing.not_held {
+        diag[k].push(PointIssue::SpeedNotHeld {
+            speed_mm_s: timing.speed_mm_s[k],
+        });
+    }
+    for (i, bad) in speed_issue.iter().enumerate() {
+        if *bad {
+            diag[i].push(PointIssue::BranchJump {
+                reason:
+                    "no IK branch reachable from the previous point within the joint speed limits"
+                        .into(),
+            });
+        }
+    }
+    let points = (0..n)
+        .map(|k| TrajectoryPoint {
+            t_s: timing.t_s[k],
+            positions_rad: q_path[k],
+            velocities_rad_s: Some(timing.velocities_rad_s[k]),
+            ref_index: Some(k),
+        })
+        .collect();
+    let diagnostics = diag
+        .into_iter()
+        .enumerate()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(ref_index, issues)| PointDiagnostic { ref_index, issues })
+        .collect();
+    Ok(Plan {
+        trajectory: JointTrajectory {
+            joint_names: robot.joint_names(),
+            points,
+        },
+        diagnostics,
+        notes: timing
+            .lowered_swaths
+            .iter()
+            .map(|sw| {
+                format!(
+                    "swath at points {}..{}: print speed lowered to {:.1} mm/s (requested {:.1})",
+                    sw.first, sw.last, sw.speed_mm_s, sw.requested_mm_s
+                )
+            })
+            .chain(extra_notes)
+            .collect(),
+    })
+}
+
+/// Low-pass filter the free head rotation δ inside each swath (5-point moving average,
+/// three passes) and re-solve each point on the branch and turns it had.
+fn smooth_rotation(
+    robot: &Robot,
+    tcp: FrameId,
+    targets: &[Isometry3<f64>],
+    reference: &ReferencePath,
+    chosen: &mut [Option<Candidate>],
+    ik_opts: &IkOptions,
+) {
+    let n = chosen.len();
+    if chosen.iter().flatten().all(|c| c.delta_rad == 0.0) {
+        return;
+    }
+    let Ok(ik) = robot.ik() else { return };
+    let mut delta: Vec<f64> = chosen
+        .iter()
+        .map(|c| c.map(|c| c.delta_rad).unwrap_or(0.0))
+        .collect();
+    for _ in 0..3 {
+        let src = delta.clone();
+        for k in 0..n {
+            if !reference.points[k].print || chosen[k].is_none() {
+                continue;
+            }
+            let (mut sum, mut cnt) = (0.0, 0.0);
+            for m in k.saturating_sub(2)..=(k + 2).min(n - 1) {
+                if reference.points[m].print && chosen[m].is_some() {
+                    sum += src[m];
+                    cnt += 1.0;
+                }
+            }
+            delta[k] = sum / cnt;
+        }
+    }
+    for k in 0..n {
+        let Some(c) = chosen[k] else { continue };
+        if (delta[k] - c.delta_rad).abs() < 1e-12 {
+            continue;
+        }
+        let Ok(sols) =
+            ik.solve_within_limits(robot, tcp, &(targets[k] * head_rotation(delta[k])), ik_opts)
+        else {
+            continue;
+        };
+        // same configuration branch, nearest joint values
+        if let Some(s) = sols
+            .iter()
+            .filter(|s| s.config == c.sol.config)
+            .min_by(|a, b| l1(&a.q_rad, &c.q).total_cmp(&l1(&b.q_rad, &c.q)))
+        {
+            if l1(&s.q_rad, &c.q) < 0.2 {
+                chosen[k] = Some(Candidate {
+                    q: s.q_rad,
+                    delta_rad: delta[k],
+                    sol: *s,
+                });
+            }
+        }
+    }
+}
+
+fn l1(a: &Joints, b: &Joints) -> f64 {
+    (0..N_JOINTS).map(|j| (a[j] - b[j]).abs()).sum()
+}

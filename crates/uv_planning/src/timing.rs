@@ -1,0 +1,431 @@
+//! Time parameterization of a joint path sampled at reference points.
+//!
+//! The path is q(s), s the TCP arc length. With x = ṡ² and u = s̈, joint rates and
+//! accelerations are q̇ = q′ṡ and q̈ = q′u + q″x, with q′, q″ from finite differences
+//! along s. Constraints, per joint j:
+//! * |q′_j|·√x ≤ v_max,j · `velocity_factor`,
+//! * |q′_j·u + q″_j·x| ≤ a_max,j · `acceleration_factor`,
+//! * on print segments √x ≤ the swath's print speed, elsewhere √x ≤ the link speed.
+//!
+//! The profile comes from the classic forward/backward pass over the discretised path
+//! (x_{k+1} = x_k + 2·u_k·Δs_k), starting and ending at rest. A print swath should run at
+//! one constant speed; when the constraints keep any of its interior points below the
+//! swath speed, the swath speed is lowered (bisection) until the whole swath can be held,
+//! and the reduction is reported. Swath ends are reached at full speed only if the path
+//! has lead-in/lead-out moves; otherwise the speed is held from the first to the last
+//! point that the limits allow, and the points where it is not are reported.
+
+use uv_kinematics::{Joints, N_JOINTS};
+
+/// Limits for the time parameterization.
+#[derive(Debug, Clone)]
+pub struct TimingLimits {
+    pub max_velocity_rad_s: [f64; N_JOINTS],
+    pub max_acceleration_rad_s2: [f64; N_JOINTS],
+}
+
+/// Speeds and safety factors.
+#[derive(Debug, Clone, Copy)]
+pub struct TimingParams {
+    pub print_speed_mm_s: f64,
+    pub link_speed_mm_s: f64,
+    pub velocity_factor: f64,
+    pub acceleration_factor: f64,
+    /// Relative speed shortfall on a print point that still counts as "held".
+    pub hold_tolerance: f64,
+}
+
+/// A swath whose print speed had to be lowered.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwathSpeed {
+    /// First and last point index of the swath.
+    pub first: usize,
+    pub last: usize,
+    pub speed_mm_s: f64,
+    pub requested_mm_s: f64,
+}
+
+/// Result of the time parameterization.
+#[derive(Debug, Clone)]
+pub struct Timing {
+    pub t_s: Vec<f64>,
+    pub velocities_rad_s: Vec<Joints>,
+    /// TCP path speed at each point, mm/s.
+    pub speed_mm_s: Vec<f64>,
+    pub lowered_swaths: Vec<SwathSpeed>,
+    /// Print points whose speed is below the swath speed (beyond `hold_tolerance`).
+    pub not_held: Vec<usize>,
+}
+
+/// Time-parameterize `q` (one joint vector per point) at arc lengths `s_mm` with print flags.
+pub fn parameterize(
+    q: &[Joints],
+    s_mm: &[f64],
+    print: &[bool],
+    lim: &TimingLimits,
+    p: &TimingParams,
+) -> Timing {
+    let n = q.len();
+    if n == 0 {
+        return Timing {
+            t_s: vec![],
+            velocities_rad_s: vec![],
+            speed_mm_s: vec![],
+            lowered_swaths: vec![],
+            not_held: vec![],
+        };
+    }
+    // derivatives along s (per mm)
+    let mut d1 = vec![[0.0; N_JOINTS]; n];
+    let mut d2 = vec![[0.0; N_JOINTS]; n];
+    for k in 0..n {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+        let ds = s_mm[b] - s_mm[a];
+        if ds > 1e-9 {
+            for j in 0..N_JOINTS {
+                d1[k][j] = (q[b][j] - q[a][j]) / ds;
+            }
+        }
+        if k > 0 && k + 1 < n {
+            let h1 = s_mm[k] - s_mm[k - 1];
+            let h2 = s_mm[k + 1] - s_mm[k];
+            if h1 > 1e-9 && h2 > 1e-9 {
+                for j in 0..N_JOINTS {
+                    d2[k][j] = 2.0 * ((q[k + 1][j] - q[k][j]) / h2 - (q[k][j] - q[k - 1][j]) / h1)
+                        / (h1 + h2);
+                }
+            }
+        }
+    }
+    let vmax: Joints = std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor);
+    let amax: Joints =
+        std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor);
+
+    // swaths: maximal runs of print points
+    let mut swaths: Vec<(usize, usize)> = Vec::new();
+    let mut k = 0;
+    while k < n {
+        if print[k] {
+            let start = k;
+            while k + 1 < n && print[k + 1] {
+                k += 1;
+            }
+            swaths.push((start, k));
+        }
+        k += 1;
+    }
+    let mut swath_speed: Vec<f64> = vec![p.print_speed_mm_s; swaths.len()];
+
+    let x_cap = |k: usize, swath_speed: &[f64], swath_of: &[Option<usize>]| -> f64 {
+        let v = match swath_of[k] {
+            Some(w) => swath_speed[w],
+            None => p.link_speed_mm_s,
+        };
+        let mut cap = v * v;
+        for j in 0..N_JOINTS {
+            let d = d1[k][j].abs();
+            if d > 1e-12 {
+                cap = cap.min((vmax[j] / d).powi(2));
+            }
+            // centripetal term alone must fit: |q''| x <= amax
+            let c = d2[k][j].abs();
+            if c > 1e-12 {
+                cap = cap.min(amax[j] / c);
+            }
+        }
+        cap
+    };
+    let mut swath_of = vec![None; n];
+    for (w, &(a, b)) in swaths.iter().enumerate() {
+        for s in swath_of.iter_mut().take(b + 1).skip(a) {
+            *s = Some(w);
+        }
+    }
+
+    // range of admissible u at point k given x: |d1 u + d2 x| <= amax
+    let u_range = |k: usize, x: f64| -> (f64, f64) {
+        let mut lo = f64::NEG_INFINITY;
+        let mut hi = f64::INFINITY;
+        for j in 0..N_JOINTS {
+            let a = d1[k][j];
+            let c = d2[k][j] * x;
+            if a.abs() > 1e-12 {
+                let u1 = (-amax[j] - c) / a;
+                let u2 = (amax[j] - c) / a;
+                lo = lo.max(u1.min(u2));
+                hi = hi.min(u1.max(u2));
+            }
+        }
+        (lo, hi)
+    };
+    let profile = |swath_speed: &[f64]| -> Vec<f64> {
+        let cap: Vec<f64> = (0..n).map(|k| x_cap(k, swath_speed, &swath_of)).collect();
+        let mut x = cap.clone();
+        x[0] = 0.0;
+        x[n - 1] = 0.0;
+        // forward: accelerate as hard as allowed
+        for k in 0..n - 1 {
+            let ds = (s_mm[k + 1] - s_mm[k]).max(0.0);
+            let (_, hi) = u_range(k, x[k]);
+            let next = if hi.is_finite() {
+                x[k] + 2.0 * hi.max(0.0) * ds
+            } else {
+                f64::INFINITY
+            };
+            x[k + 1] = x[k + 1].min(next);
+        }
+        // backward: decelerate as hard as allowed
+        for k in (1..n).rev() {
+            let ds = (s_mm[k] - s_mm[k - 1]).max(0.0);
+            let (lo, _) = u_range(k, x[k]);
+            let prev = if lo.is_finite() {
+                x[k] - 2.0 * lo.min(0.0) * ds
+            } else {
+                f64::INFINITY
+            };
+            x[k - 1] = x[k - 1].min(prev);
+        }
+        x.iter().map(|v| v.max(0.0)).collect()
+    };
+
+    let mut x = profile(&swath_speed);
+    let mut lowered = Vec::new();
+    // lower each swath until its interior is held (ends may be limited by the lead moves)
+    for (w, &(a, b)) in swaths.iter().enumerate() {
+        let interior = |x: &[f64], v: f64| -> bool {
+            let (ia, ib) = if b > a + 2 { (a + 1, b - 1) } else { (a, b) };
+            (ia..=ib).all(|k| x[k].sqrt() >= v * (1.0 - 1e-6))
+        };
+        if interior(&x, swath_speed[w]) {
+            continue;
+        }
+        let requested = swath_speed[w];
+        let (mut lo, mut hi) = (0.0, requested);
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            swath_speed[w] = mid;
+            let xm = profile(&swath_speed);
+            if interior(&xm, mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        swath_speed[w] = lo.max(1e-3);
+        x = profile(&swath_speed);
+        lowered.push(SwathSpeed {
+            first: a,
+            last: b,
+            speed_mm_s: swath_speed[w],
+            requested_mm_s: requested,
+        });
+    }
+
+    // times: Δt = 2Δs / (√x_k + √x_{k+1})
+    let mut t = vec![0.0; n];
+    for k in 1..n {
+        let ds = (s_mm[k] - s_mm[k - 1]).max(0.0);
+        let vsum = x[k - 1].sqrt() + x[k].sqrt();
+        let dt = if vsum > 1e-9 { 2.0 * ds / vsum } else { 0.0 };
+        // zero-length steps (or both ends at rest) still take a little time, so that
+        // time strictly increases; a rest-to-rest step over ds takes 2√(ds/a)
+        let dt = if dt > 0.0 {
+            dt
+        } else {
+            1e-3_f64.max(2.0 * (ds / amax_speed(&amax, &d1[k])).sqrt())
+        };
+        t[k] = t[k - 1] + dt;
+    }
+    let speed: Vec<f64> = x.iter().map(|v| v.sqrt()).collect();
+    let velocities: Vec<Joints> = (0..n)
+        .map(|k| std::array::from_fn(|j| d1[k][j] * speed[k]))
+        .collect();
+    let not_held = (0..n)
+        .filter(|&k| match swath_of[k] {
+            Some(w) => speed[k] < swath_speed[w] * (1.0 - p.hold_tolerance),
+            None => false,
+        })
+        .collect();
+    Timing {
+        t_s: t,
+        velocities_rad_s: velocities,
+        speed_mm_s: speed,
+        lowered_swaths: lowered,
+        not_held,
+    }
+}
+
+/// Path acceleration (mm/s²) the joints allow along direction q′.
+fn amax_speed(amax: &Joints, d1: &Joints) -> f64 {
+    let mut a = f64::INFINITY;
+    for j in 0..N_JOINTS {
+        if d1[j].abs() > 1e-12 {
+            a = a.min(amax[j] / d1[j].abs());
+        }
+    }
+    if a.is_finite() && a > 0.0 {
+        a
+    } else {
+        1e3
+    }
+}
+
+/// Joint velocities at the samples as central differences of the positions over the
+/// times (one-sided at the ends): the velocities a controller interpolating the samples
+/// would command, and the ones the evaluator checks.
+pub fn central_velocities(q: &[Joints], t_s: &[f64]) -> Vec<Joints> {
+    let n = q.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n.saturating_sub(1)));
+            let dt = t_s[b] - t_s[a];
+            std::array::from_fn(|j| {
+                if dt > 0.0 {
+                    (q[b][j] - q[a][j]) / dt
+                } else {
+                    0.0
+                }
+            })
+        })
+        .collect()
+}
+
+/// Make the discrete trajectory (samples at `t_s`, velocities by central differences)
+/// respect the joint speed and acceleration limits, `a_k = (v_k − v_{k−1}) / Δt_k`, by
+/// stretching link segments where they are exceeded (print segments keep their
+/// timing: the swath speed was already chosen for them). Returns the velocities and the
+/// number of segments still over a limit (on print segments) after `max_iter` passes.
+pub fn enforce_discrete_limits(
+    q: &[Joints],
+    t_s: &mut [f64],
+    print: &[bool],
+    lim: &TimingLimits,
+    p: &TimingParams,
+    max_iter: usize,
+) -> (Vec<Joints>, usize) {
+    let n = q.len();
+    let vmax: Joints = std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor);
+    let amax: Joints =
+        std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor);
+    let mut dt: Vec<f64> = (1..n).map(|k| t_s[k] - t_s[k - 1]).collect();
+    let rebuild = |dt: &[f64], t_s: &mut [f64]| {
+        for k in 1..n {
+            t_s[k] = t_s[k - 1] + dt[k - 1];
+        }
+    };
+    let mut v = central_velocities(q, t_s);
+    let mut remaining = 0;
+    for _ in 0..max_iter {
+        let mut stretch = vec![1.0f64; dt.len()];
+        let mut any = false;
+        remaining = 0;
+        for k in 1..n {
+            let mut r: f64 = 0.0;
+            for j in 0..N_JOINTS {
+                r = r.max(((v[k][j] - v[k - 1][j]) / dt[k - 1]).abs() / amax[j]);
+                r = r.max(v[k][j].abs() / vmax[j]);
+            }
+            if r > 1.0 + 1e-9 {
+                // only pure link segments are stretched: one touching a print point
+                // would change that point's speed and break the swath's constant speed
+                let pure_link = |m: usize| m < dt.len() && !print[m] && !print[m + 1];
+                if !pure_link(k - 1) {
+                    remaining += 1;
+                    continue;
+                }
+                any = true;
+                let f = r.sqrt().clamp(1.01, 1.5);
+                stretch[k - 1] = stretch[k - 1].max(f);
+                // v_k and v_{k-1} also depend on the neighbouring segments
+                for m in [k.wrapping_sub(2), k] {
+                    if pure_link(m) {
+                        stretch[m] = stretch[m].max(f.sqrt());
+                    }
+                }
+            }
+        }
+        if !any {
+            break;
+        }
+        for (d, s) in dt.iter_mut().zip(&stretch) {
+            *d *= s;
+        }
+        rebuild(&dt, t_s);
+        v = central_velocities(q, t_s);
+    }
+    (v, remaining)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lim() -> TimingLimits {
+        TimingLimits {
+            max_velocity_rad_s: [1.0; 6],
+            max_acceleration_rad_s2: [2.0; 6],
+        }
+    }
+    fn params(v: f64) -> TimingParams {
+        TimingParams {
+            print_speed_mm_s: v,
+            link_speed_mm_s: 500.0,
+            velocity_factor: 1.0,
+            acceleration_factor: 1.0,
+            hold_tolerance: 0.005,
+        }
+    }
+
+    /// A straight joint-space line (q1 = 0.001 rad per mm) with lead-in and lead-out:
+    /// the print part runs exactly at the print speed, nothing exceeds the limits.
+    #[test]
+    fn constant_speed_on_a_straight_swath() {
+        let n = 401;
+        let s: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        let q: Vec<Joints> = s
+            .iter()
+            .map(|&x| [0.001 * x, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .collect();
+        let print: Vec<bool> = (0..n).map(|k| (100..=300).contains(&k)).collect();
+        let t = parameterize(&q, &s, &print, &lim(), &params(200.0));
+        assert!(t.lowered_swaths.is_empty(), "{:?}", t.lowered_swaths);
+        assert!(t.not_held.is_empty(), "{:?}", t.not_held);
+        for k in 100..=300 {
+            assert!(
+                (t.speed_mm_s[k] - 200.0).abs() < 1e-9,
+                "speed at {k}: {}",
+                t.speed_mm_s[k]
+            );
+        }
+        // joint velocity 0.2 rad/s on the swath; accelerations within 2 rad/s²
+        for k in 1..n {
+            let dt = t.t_s[k] - t.t_s[k - 1];
+            assert!(dt > 0.0);
+            let a = (t.velocities_rad_s[k][0] - t.velocities_rad_s[k - 1][0]) / dt;
+            assert!(a.abs() <= 2.0 * 1.05 + 1e-9, "accel {a} at {k}");
+            assert!(t.velocities_rad_s[k][0].abs() <= 1.0 + 1e-9);
+        }
+        assert_eq!(t.speed_mm_s[0], 0.0);
+        assert_eq!(t.speed_mm_s[n - 1], 0.0);
+    }
+
+    /// When the joints cannot follow at the requested speed, the swath speed is lowered
+    /// to what the velocity limit allows (here 1 rad/s over 0.01 rad/mm = 100 mm/s).
+    #[test]
+    fn swath_speed_is_lowered_to_the_joint_speed_limit() {
+        let n = 401;
+        let s: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        let q: Vec<Joints> = s
+            .iter()
+            .map(|&x| [0.01 * x, 0.0, 0.0, 0.0, 0.0, 0.0])
+            .collect();
+        let print: Vec<bool> = (0..n).map(|k| (150..=250).contains(&k)).collect();
+        let t = parameterize(&q, &s, &print, &lim(), &params(200.0));
+        assert_eq!(t.lowered_swaths.len(), 1);
+        let v = t.lowered_swaths[0].speed_mm_s;
+        assert!((v - 100.0).abs() < 0.1, "{v}");
+        for k in 151..250 {
+            assert!((t.speed_mm_s[k] - v).abs() < 0.5 * 0.01 * v + 1e-6);
+        }
+    }
+}

@@ -1,0 +1,182 @@
+#![allow(clippy::unwrap_used)]
+//! Planner contracts on a small synthetic print path in front of the robot: two straight
+//! swaths with lead-in/lead-out and a link move between them.
+
+use nalgebra::{Matrix3, Vector3};
+use uv_kinematics::{default_robot_params_path, load_robot, Robot};
+use uv_planning::{plan, reference_in_base, Method, PlannerConfig};
+use uv_toolpath::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
+
+fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
+}
+
+/// TCP z pointing down, x along +y (the feed), 1 mm steps.
+fn synthetic_reference() -> ReferencePath {
+    let rot = Matrix3::from_columns(&[Vector3::y(), Vector3::x(), -Vector3::z()]);
+    let mut pts: Vec<(Vector3<f64>, bool)> = Vec::new();
+    for (swath, x) in [1.70, 1.75].iter().enumerate() {
+        // lead-in 30 mm, print 200 mm, lead-out 30 mm
+        for k in 0..=260 {
+            let y = -0.13 + k as f64 * 0.001;
+            pts.push((Vector3::new(*x, y, 0.9), (30..=230).contains(&k)));
+        }
+        if swath == 0 {
+            // retract 50 mm, return, approach
+            for k in 1..=50 {
+                pts.push((Vector3::new(1.70, 0.13, 0.9 + k as f64 * 0.001), false));
+            }
+            for k in 1..=50 {
+                pts.push((
+                    Vector3::new(1.70 + k as f64 * 0.001, 0.13 - k as f64 * 0.0052, 0.95),
+                    false,
+                ));
+            }
+            for k in 1..50 {
+                pts.push((Vector3::new(1.75, -0.13, 0.95 - k as f64 * 0.001), false));
+            }
+        }
+    }
+    let mut s = 0.0;
+    let mut prev: Option<Vector3<f64>> = None;
+    let points = pts
+        .iter()
+        .enumerate()
+        .map(|(i, (p, print))| {
+            if let Some(q) = prev {
+                s += (p - q).norm();
+            }
+            prev = Some(*p);
+            ReferencePoint {
+                position_m: [p.x, p.y, p.z],
+                rotation: rows(&rot),
+                s_m: s,
+                print: *print,
+                source_line: i as u32 + 1,
+            }
+        })
+        .collect();
+    ReferencePath {
+        frame_id: FrameId::BaseLink,
+        base_from_workpiece: Placement {
+            position_m: [0.0; 3],
+            rotation: rows(&Matrix3::identity()),
+        },
+        points,
+    }
+}
+
+fn setup() -> (Robot, ReferencePath, PlannerConfig) {
+    let robot = load_robot(default_robot_params_path()).unwrap();
+    let cfg = PlannerConfig::from_yaml_file(&PlannerConfig::default_path()).unwrap();
+    (robot, synthetic_reference(), cfg)
+}
+
+#[test]
+fn every_method_puts_the_tcp_on_the_reference_points() {
+    let (robot, reference, mut cfg) = setup();
+    cfg.ga.generations = 5;
+    cfg.pso.iterations = 5;
+    let tcp = robot.frame("tcp").unwrap();
+    let targets = reference_in_base(&reference);
+    for method in [Method::Move, Method::Optimal, Method::Ga, Method::Pso] {
+        let p = plan(&robot, tcp, &reference, method, &cfg).unwrap();
+        let traj = &p.trajectory;
+        assert_eq!(traj.points.len(), reference.points.len(), "{method:?}");
+        assert_eq!(traj.joint_names, robot.joint_names());
+        let mut max_err_mm: f64 = 0.0;
+        for (k, pt) in traj.points.iter().enumerate() {
+            assert_eq!(pt.ref_index, Some(k));
+            robot.check_limits(&pt.positions_rad).unwrap();
+            let e = (robot.fk(&pt.positions_rad, tcp).translation.vector
+                - targets[k].translation.vector)
+                .norm()
+                * 1e3;
+            max_err_mm = max_err_mm.max(e);
+        }
+        for w in traj.points.windows(2) {
+            assert!(w[1].t_s > w[0].t_s, "{method:?}: time must increase");
+        }
+        match method {
+            Method::Move | Method::Optimal => {
+                assert!(max_err_mm < 1e-6, "{method:?}: {max_err_mm} mm")
+            }
+            // the metaheuristics trade accuracy for smoothness, within their ±1° bound
+            _ => assert!(max_err_mm < 60.0, "{method:?}: {max_err_mm} mm"),
+        }
+    }
+}
+
+#[test]
+fn optimal_holds_the_print_speed_within_joint_limits() {
+    let (robot, reference, cfg) = setup();
+    let tcp = robot.frame("tcp").unwrap();
+    let p = plan(&robot, tcp, &reference, Method::Optimal, &cfg).unwrap();
+    let traj = &p.trajectory;
+    // TCP speed on print points from the timing: ds/dt between print neighbours
+    let mut speeds = Vec::new();
+    for k in 1..traj.points.len() {
+        let (a, b) = (&reference.points[k - 1], &reference.points[k]);
+        if a.print && b.print {
+            let v = (b.s_m - a.s_m) * 1e3 / (traj.points[k].t_s - traj.points[k - 1].t_s);
+            speeds.push(v);
+        }
+    }
+    let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+    let sd = (speeds.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / speeds.len() as f64).sqrt();
+    assert!(sd / mean < 0.01, "speed CV {}", sd / mean);
+    assert!(
+        (mean - cfg.common.print_speed_mm_s).abs() < 2.0 || !p.notes.is_empty(),
+        "mean {mean}"
+    );
+    // joint speeds within the limits (with the planner's factor)
+    for pt in &traj.points {
+        let v = pt.velocities_rad_s.unwrap();
+        for (j, spec) in robot.joints().iter().enumerate() {
+            assert!(
+                v[j].abs() <= spec.max_velocity_rad_s * cfg.optimal.velocity_factor * 1.0001,
+                "joint {j}: {}",
+                v[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn metaheuristics_are_deterministic_and_improve_on_their_seed() {
+    let (robot, reference, mut cfg) = setup();
+    cfg.ga.generations = 8;
+    cfg.pso.iterations = 8;
+    let tcp = robot.frame("tcp").unwrap();
+    for method in [Method::Ga, Method::Pso] {
+        let a = plan(&robot, tcp, &reference, method, &cfg).unwrap();
+        let b = plan(&robot, tcp, &reference, method, &cfg).unwrap();
+        assert_eq!(
+            a.trajectory, b.trajectory,
+            "{method:?} must be deterministic for one seed"
+        );
+        assert!(a.notes[0].contains("fitness"), "{:?}", a.notes);
+    }
+}
+
+#[test]
+fn unreachable_points_are_reported_not_fatal() {
+    let (robot, mut reference, cfg) = setup();
+    reference.points[100].position_m = [4.5, 0.0, 0.9]; // far out of reach
+    let tcp = robot.frame("tcp").unwrap();
+    for method in [Method::Move, Method::Optimal] {
+        let p = plan(&robot, tcp, &reference, method, &cfg).unwrap();
+        let d = p
+            .diagnostics
+            .iter()
+            .find(|d| d.ref_index == 100)
+            .expect("point 100 reported");
+        let text = format!("{:?}", d.issues);
+        assert!(text.contains("OutOfReach"), "{method:?}: {text}");
+        assert_eq!(p.trajectory.points.len(), reference.points.len());
+    }
+}

@@ -1,0 +1,134 @@
+//! # uv_rsi — KUKA RSI streaming for the KR210 print cell
+//!
+//! A pure library (no ROS/DDS, no async runtime) with four parts:
+//!
+//! * [`protocol`]: parse the robot's `<Rob Type="KUKA">` packets into a [`RobotFrame`] with
+//!   a small zero-allocation XML scanner, and write `<Sen Type="ImFree">` replies into a
+//!   fixed buffer ([`Reply`]) from a [`ReplyTemplate`] that matches the controller's RSI
+//!   ethernet config (Sen type, correction element, optional stop element, fixed fields).
+//! * [`session`]: a ruckig-style cyclic API. Per robot packet call
+//!   `session.update(&frame, &mut reply)` (or `update_packet(&bytes, &mut reply)`) and send
+//!   the reply. The cycle allocates nothing, does no I/O and takes no locks (a stop request
+//!   from another thread is one atomic flag).
+//! * [`sim`]: a robot-side simulator on a real clock and a loopback driver
+//!   ([`sim::run_loopback`]) that returns the `uv_print stream` summary.
+//! * [`JointLimits`]: the robot's limits, always supplied by the caller (the crate ships a
+//!   KR210 R2700-2 sample in `config/kr210_r2700_2_limits.json`; nothing is hard-coded).
+//!
+//! ```
+//! use uv_rsi::{JointLimits, Reply, Session, SessionConfig};
+//! let limits: JointLimits =
+//!     serde_json::from_str(include_str!("../config/kr210_r2700_2_limits.json")).unwrap();
+//! let mut session = Session::new(SessionConfig::new(limits, 0.004)).unwrap();
+//! let mut reply = Reply::default();
+//! let packet = br#"<Rob Type="KUKA"><AIPos A1="0" A2="-90" A3="90" A4="0" A5="45" A6="0"/><IPOC>4711</IPOC></Rob>"#;
+//! session.update_packet(packet, &mut reply).unwrap();
+//! assert!(reply.as_bytes().ends_with(b"<IPOC>4711</IPOC></Sen>"));
+//! ```
+//!
+//! ## Safety model (what this crate does and does not guarantee)
+//!
+//! Corrections are **absolute offsets in degrees from the start pose**, the `AIPos` of the
+//! first frame the session sees. Every commanded pose passes one limiter, in this order:
+//!
+//! 1. **Position**: clamp each axis into `[max(min_deg, start − range), min(max_deg, start +
+//!    range)]` (joint limits ∩ RSI correction range, default ±90°), widened only to include
+//!    the start pose itself. The commanded pose therefore never leaves the joint limits or
+//!    the correction range (unless the robot *started* outside its limits, in which case it
+//!    is never driven further out).
+//! 2. **Speed**: if any axis would step more than `speed_deg_s × speed_factor × cycle_s`, the
+//!    whole step is scaled down uniformly (the direction is kept). Because the previous
+//!    command is inside the convex allowed box, the shortened step stays inside it too.
+//!
+//! Trajectories are validated **when loaded** (outside the cycle), and refused with a typed
+//! error naming the axis, value, limit and time: empty, non-finite, non-increasing times,
+//! outside the joint limits, outside the correction range, faster than the speed limit ×
+//! `speed_factor`, and (with `check_accel`, the default) accelerating harder than the accel
+//! limit × `accel_factor` — counting the start and the end at rest. They are resampled at the
+//! cycle period by cubic Hermite interpolation (exact at the input points, continuous
+//! velocity, zero velocity at both ends), the checks run on the resampled commands, and the
+//! last command is exactly the last point; the session then holds there.
+//!
+//! **Start pose**: if the first point is farther than `start_tolerance_deg` (per axis) from
+//! the robot's actual `AIPos`, the load is refused ([`RsiError::StartTooFar`]) unless
+//! `approach` is configured, in which case a synchronised raised-cosine move at
+//! `approach.speed_factor` / `approach.accel_factor` of the limits is prepended. Within
+//! the tolerance, the (small) gap is closed by the same gentle move, never by a jump.
+//!
+//! **Stop**: [`Session::request_stop`] / [`StopHandle`] ramps the current velocity down
+//! linearly, all axes synchronised, each within its acceleration limit × `accel_factor`,
+//! along the current direction of motion (a straight line in joint space, so the last
+//! centimetres may leave the planned path), then holds in `Stopped`.
+//!
+//! **Malformed frames** are counted and answered by *holding* (the previous correction; the
+//! trajectory pauses for that cycle) — the same thing the controller does on a late answer.
+//! Holding while moving is a one-cycle velocity dip that is *not* acceleration-limited.
+//! After `max_consecutive_malformed` (default 5) in a row, a moving session goes to
+//! `Stopped`. A packet whose IPOC cannot be found cannot be answered at all; it is counted
+//! and `update_packet` returns the parse error with an empty reply.
+//!
+//! What this crate does **not** do: it does not check the robot's actual pose against the
+//! command during streaming (no following-error monitor), does not know the robot's
+//! kinematics (no Cartesian or collision checks), does not limit jerk, and the acceleration
+//! limit is checked on the resampled trajectory and used in the stop ramp but not enforced
+//! cycle by cycle. The controller's own RSI limits (`AXISCORR` range) and the robot's
+//! safety controller remain the last line of defence and must be configured.
+//!
+//! ## The simulators
+//!
+//! [`sim::run_simulator`] (Rust) and `tests/rsi_sim.py` (Python, written separately, stdlib
+//! only) play the controller: a packet every cycle on a real clock, a cycle counted late when
+//! the reply with its IPOC has not arrived by the next send, replies with another IPOC
+//! ignored (counted as stale), stop after the late limit. Their axes are ideal (the next
+//! `AIPos` is start + last accepted correction): no dynamics, no following error, no
+//! controller-side filtering. Both refuse non-loopback addresses. On a busy host (2 shared
+//! cores) the simulators themselves can be starved; they report their own worst send lag so
+//! that a late count caused by the host can be told from one caused by the session (the
+//! tests retry such runs and only fail on late replies while the simulator kept time).
+//!
+//! ## Timing
+//!
+//! Measured on the shared 2-core development VM while other builds were running (load 3–10),
+//! so read them as upper bounds: parsing one 361-byte `<Rob>` packet ≈ 1.4–2 µs, `update` +
+//! writing the reply ≈ 0.2–0.3 µs, `update_packet` (parse + update + build) ≈ 1.9 µs
+//! (`cargo bench -p uv_rsi --bench cycle`). Over UDP on 127.0.0.1 (`cargo run --release -p
+//! uv_rsi --example rsi_latency -- --cycles 100000`, 400 s at 4 ms) the PC side took
+//! p50 14 µs, p99 25 µs, p99.9 134 µs, max 3.8 ms from `recv` returning to `send` returning;
+//! the simulator counted 505 late cycles (0.5 %), all while its own clock thread was being
+//! starved by the host (worst send lag 35 ms). A real controller would have stopped after
+//! ~100. A stock kernel on a shared VM is not a real-time host: run the bridge on an isolated
+//! core with a real-time scheduling policy.
+
+//! ## Testing
+//!
+//! Unit tests beside the code (one per safety rule in `session`), integration tests in
+//! `tests/` (loopback against the Rust simulator, against the Python simulator when
+//! `python3` exists, proptest properties of the parser and the session), an ignored
+//! long random-bytes stress test (`--ignored`), and the cargo-fuzz target
+//! `fuzz/fuzz_targets/rsi_xml.rs` (`cd fuzz && cargo +nightly fuzz run rsi_xml`).
+
+#![forbid(unsafe_code)]
+
+mod error;
+mod limits;
+pub mod protocol;
+pub mod session;
+pub mod sim;
+mod xml;
+
+pub use error::{RsiError, JOINT_NAMES};
+pub use limits::JointLimits;
+pub use protocol::{
+    CartesianPose, FixedElement, Reply, ReplyConfig, ReplyFrame, ReplyTemplate, RobotFrame,
+    StopElement,
+};
+pub use session::{
+    ApproachConfig, CycleStatus, LoadReport, Session, SessionConfig, SessionCounters, SessionState,
+    StopHandle, Trajectory, TrajectoryPoint,
+};
+pub use sim::{LoopbackConfig, LoopbackReport, LoopbackSummary, SimConfig, SimStats};
+
+/// Parse a robot packet (same as [`RobotFrame::parse`]); exposed for the fuzz target.
+pub fn parse_robot_frame(buf: &[u8]) -> Result<RobotFrame, RsiError> {
+    RobotFrame::parse(buf)
+}

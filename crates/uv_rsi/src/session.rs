@@ -1,0 +1,1288 @@
+//! The cyclic streaming session: one `update` per robot packet, no allocation, no I/O, no
+//! locks. See the crate docs for the safety model.
+
+use crate::limits::JointLimits;
+use crate::protocol::{salvage_ipoc, Reply, ReplyConfig, ReplyTemplate, RobotFrame};
+use crate::{RsiError, JOINT_NAMES};
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// One trajectory point: absolute joint positions in radians at a time in seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryPoint {
+    pub t_s: f64,
+    pub q_rad: [f64; 6],
+}
+
+/// A joint trajectory with strictly increasing times. Any sampling; it is resampled at the
+/// session's cycle period by cubic Hermite interpolation (C¹, zero velocity at both ends)
+/// when loaded.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Trajectory {
+    pub points: Vec<TrajectoryPoint>,
+}
+
+/// The slow explicit move to a trajectory's first point when the robot is elsewhere.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ApproachConfig {
+    /// Fraction of the joint speed limits the approach may use, in (0, 1].
+    pub speed_factor: f64,
+    /// Fraction of the joint acceleration limits the approach may use, in (0, 1].
+    pub accel_factor: f64,
+}
+
+impl Default for ApproachConfig {
+    fn default() -> Self {
+        ApproachConfig {
+            speed_factor: 0.1,
+            accel_factor: 0.25,
+        }
+    }
+}
+
+fn default_speed_factor() -> f64 {
+    1.0
+}
+fn default_range() -> [f64; 6] {
+    [90.0; 6]
+}
+fn default_tolerance() -> f64 {
+    0.5
+}
+fn default_true() -> bool {
+    true
+}
+fn default_max_malformed() -> u32 {
+    5
+}
+
+/// Session parameters. `limits` and `cycle_s` have no defaults: the caller must supply them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SessionConfig {
+    /// RSI cycle period in seconds (0.004 for IPO_FAST, 0.012 for IPO).
+    pub cycle_s: f64,
+    /// Joint limits of the robot.
+    pub limits: JointLimits,
+    /// Fraction of `limits.speed_deg_s` a commanded step may use, in (0, 1].
+    #[serde(default = "default_speed_factor")]
+    pub speed_factor: f64,
+    /// Fraction of `limits.accel_rad_s2` the stop ramp and trajectory check use, in (0, 1].
+    #[serde(default = "default_speed_factor")]
+    pub accel_factor: f64,
+    /// The RSI correction range per axis: |correction| ≤ this, in degrees (default ±90°).
+    #[serde(default = "default_range")]
+    pub correction_range_deg: [f64; 6],
+    /// Largest per-axis distance between the trajectory's first point and the robot's actual
+    /// pose that is accepted without the explicit approach move, in degrees.
+    #[serde(default = "default_tolerance")]
+    pub start_tolerance_deg: f64,
+    /// Allow a slow explicit move to a far first point; `None` refuses such trajectories.
+    #[serde(default)]
+    pub approach: Option<ApproachConfig>,
+    /// Refuse trajectories whose resampled acceleration exceeds the limits × `accel_factor`.
+    #[serde(default = "default_true")]
+    pub check_accel: bool,
+    /// After this many malformed frames in a row a moving session stops (holding).
+    #[serde(default = "default_max_malformed")]
+    pub max_consecutive_malformed: u32,
+    /// The reply layout.
+    #[serde(default)]
+    pub reply: ReplyConfig,
+}
+
+impl SessionConfig {
+    /// A config with the given limits and cycle, everything else at its default.
+    pub fn new(limits: JointLimits, cycle_s: f64) -> SessionConfig {
+        SessionConfig {
+            cycle_s,
+            limits,
+            speed_factor: default_speed_factor(),
+            accel_factor: default_speed_factor(),
+            correction_range_deg: default_range(),
+            start_tolerance_deg: default_tolerance(),
+            approach: None,
+            check_accel: true,
+            max_consecutive_malformed: default_max_malformed(),
+            reply: ReplyConfig::default(),
+        }
+    }
+
+    /// Check every value; the error names the field and the value.
+    pub fn validate(&self) -> Result<(), RsiError> {
+        self.limits.validate()?;
+        let fraction = |field: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 && v <= 1.0 {
+                Ok(())
+            } else {
+                Err(RsiError::InvalidConfig {
+                    field,
+                    value: v,
+                    reason: "must be in (0, 1]",
+                })
+            }
+        };
+        if !(self.cycle_s.is_finite() && (0.001..=0.1).contains(&self.cycle_s)) {
+            return Err(RsiError::InvalidConfig {
+                field: "cycle_s",
+                value: self.cycle_s,
+                reason: "must be between 0.001 and 0.1 s (RSI uses 0.004 or 0.012)",
+            });
+        }
+        fraction("speed_factor", self.speed_factor)?;
+        fraction("accel_factor", self.accel_factor)?;
+        if let Some(a) = &self.approach {
+            fraction("approach.speed_factor", a.speed_factor)?;
+            fraction("approach.accel_factor", a.accel_factor)?;
+        }
+        for r in self.correction_range_deg {
+            if !(r.is_finite() && r >= 0.0) {
+                return Err(RsiError::InvalidConfig {
+                    field: "correction_range_deg",
+                    value: r,
+                    reason: "must be finite and ≥ 0",
+                });
+            }
+        }
+        if !(self.start_tolerance_deg.is_finite() && self.start_tolerance_deg >= 0.0) {
+            return Err(RsiError::InvalidConfig {
+                field: "start_tolerance_deg",
+                value: self.start_tolerance_deg,
+                reason: "must be finite and ≥ 0",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Where the session is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum SessionState {
+    /// No robot frame yet: no start pose.
+    WaitingForRobot,
+    /// Holding the current command, no trajectory.
+    Holding,
+    /// Moving slowly to the trajectory's first point.
+    Approaching,
+    /// Streaming the trajectory.
+    Streaming,
+    /// The trajectory's samples are sent; converging on the last point (only when a step
+    /// was clamped).
+    Finishing,
+    /// Holding exactly at the trajectory's last point.
+    Finished,
+    /// Ramping down after a stop request.
+    Stopping,
+    /// At rest after a stop (or after too many malformed frames); holding.
+    Stopped,
+}
+
+impl SessionState {
+    /// A short lowercase name.
+    pub fn name(self) -> &'static str {
+        match self {
+            SessionState::WaitingForRobot => "waiting for the robot",
+            SessionState::Holding => "holding",
+            SessionState::Approaching => "approaching",
+            SessionState::Streaming => "streaming",
+            SessionState::Finishing => "finishing",
+            SessionState::Finished => "finished",
+            SessionState::Stopping => "stopping",
+            SessionState::Stopped => "stopped",
+        }
+    }
+
+    fn can_load(self) -> bool {
+        matches!(
+            self,
+            SessionState::Holding | SessionState::Finished | SessionState::Stopped
+        )
+    }
+
+    fn is_moving(self) -> bool {
+        matches!(
+            self,
+            SessionState::Approaching
+                | SessionState::Streaming
+                | SessionState::Finishing
+                | SessionState::Stopping
+        )
+    }
+}
+
+/// The result of one cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum CycleStatus {
+    /// Holding (no trajectory, finished, or stopped: see `state`).
+    Holding { state: SessionState },
+    /// Approach move, sample `sample` of `samples`.
+    Approaching { sample: usize, samples: usize },
+    /// Streaming, sample `sample` of `samples` (1-based, `samples` = trajectory samples).
+    Streaming { sample: usize, samples: usize },
+    /// Converging on the last point.
+    Finishing,
+    /// Just arrived exactly at the last point (this cycle) or holding there.
+    Finished,
+    /// Ramping down after a stop request.
+    Stopping,
+    /// The frame was malformed; it was answered by holding. Log `error`.
+    HeldMalformed { error: RsiError },
+}
+
+/// Counters the node reports.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SessionCounters {
+    /// Frames answered (including malformed ones answered by holding).
+    pub cycles: u64,
+    /// Malformed frames (answered by holding, or not answered when no IPOC was found).
+    pub malformed_frames: u64,
+    /// Malformed frames in a row, right now.
+    pub consecutive_malformed: u32,
+    /// Malformed frames that could not be answered (no IPOC found).
+    pub unanswered_frames: u64,
+    /// Cycles where the speed limiter shortened the commanded step.
+    pub speed_clamps: u64,
+    /// Cycles where a target was clamped to the joint limits or the correction range.
+    pub position_clamps: u64,
+    /// Largest commanded step per axis in degrees.
+    pub max_step_deg: [f64; 6],
+}
+
+/// Report of a successful load.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LoadReport {
+    /// Cycles of the approach move (0 when the trajectory starts at the commanded pose).
+    pub approach_cycles: usize,
+    /// Cycles of the trajectory itself.
+    pub trajectory_cycles: usize,
+    /// Total streaming time in seconds.
+    pub duration_s: f64,
+}
+
+/// Requests a stop from another thread (lock-free: one atomic flag).
+#[derive(Debug, Clone)]
+pub struct StopHandle(Arc<AtomicBool>);
+
+impl StopHandle {
+    /// Ask the session to ramp down and hold. Takes effect on the next cycle.
+    pub fn request_stop(&self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
+/// The streaming session. Create it with a validated config, feed it every robot frame with
+/// [`Session::update`] (or raw bytes with [`Session::update_packet`]) and send the reply.
+#[derive(Debug)]
+pub struct Session {
+    config: SessionConfig,
+    template: ReplyTemplate,
+    /// Largest step per cycle per axis (speed limit × factor × cycle).
+    step_max_deg: [f64; 6],
+    /// Largest change of step per cycle per axis (accel limit × factor × cycle²).
+    dstep_max_deg: [f64; 6],
+    start_deg: Option<[f64; 6]>,
+    lo_deg: [f64; 6],
+    hi_deg: [f64; 6],
+    cmd_deg: [f64; 6],
+    step_deg: [f64; 6],
+    actual_deg: [f64; 6],
+    state: SessionState,
+    /// Absolute commanded positions in degrees, one per cycle (approach, then trajectory).
+    samples_deg: Vec<[f64; 6]>,
+    approach_len: usize,
+    index: usize,
+    stop: Arc<AtomicBool>,
+    counters: SessionCounters,
+}
+
+fn per_axis(f: impl Fn(usize) -> f64) -> [f64; 6] {
+    [f(0), f(1), f(2), f(3), f(4), f(5)]
+}
+
+/// The tangent at point `i`: zero at both ends (the session starts and ends at rest), else
+/// the slope of the parabola through points `i − 1`, `i`, `i + 1` (second-order accurate for
+/// uneven spacing).
+fn tangent(points: &[TrajectoryPoint], i: usize) -> [f64; 6] {
+    let (Some(a), Some(b), Some(c)) = (
+        i.checked_sub(1).and_then(|j| points.get(j)),
+        points.get(i),
+        points.get(i + 1),
+    ) else {
+        return [0.0; 6];
+    };
+    let h0 = b.t_s - a.t_s;
+    let h1 = c.t_s - b.t_s;
+    per_axis(|j| {
+        let d0 = (b.q_rad[j] - a.q_rad[j]) / h0;
+        let d1 = (c.q_rad[j] - b.q_rad[j]) / h1;
+        (d0 * h1 + d1 * h0) / (h0 + h1)
+    })
+}
+
+/// Cubic Hermite interpolation on segment `seg` (points `seg`, `seg + 1`) at time `t_s`:
+/// C¹ (continuous velocity, no acceleration spikes at the input points) and exact at them.
+fn hermite(points: &[TrajectoryPoint], seg: usize, t_s: f64) -> Option<[f64; 6]> {
+    let a = points.get(seg)?;
+    let b = points.get(seg + 1)?;
+    let h = b.t_s - a.t_s;
+    let u = ((t_s - a.t_s) / h).clamp(0.0, 1.0);
+    let (u2, u3) = (u * u, u * u * u);
+    let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+    let h10 = u3 - 2.0 * u2 + u;
+    let h01 = -2.0 * u3 + 3.0 * u2;
+    let h11 = u3 - u2;
+    let m0 = tangent(points, seg);
+    let m1 = tangent(points, seg + 1);
+    Some(per_axis(|j| {
+        h00 * a.q_rad[j] + h10 * h * m0[j] + h01 * b.q_rad[j] + h11 * h * m1[j]
+    }))
+}
+
+impl Session {
+    /// Validate `config` and prepare the reply template. Allocates; call outside the cycle.
+    pub fn new(config: SessionConfig) -> Result<Session, RsiError> {
+        config.validate()?;
+        let template = ReplyTemplate::new(&config.reply)?;
+        let dt = config.cycle_s;
+        let step_max_deg = per_axis(|i| config.limits.speed_deg_s[i] * config.speed_factor * dt);
+        let accel = config.limits.accel_deg_s2();
+        let dstep_max_deg = per_axis(|i| accel[i] * config.accel_factor * dt * dt);
+        Ok(Session {
+            template,
+            step_max_deg,
+            dstep_max_deg,
+            start_deg: None,
+            lo_deg: config.limits.min_deg,
+            hi_deg: config.limits.max_deg,
+            cmd_deg: [0.0; 6],
+            step_deg: [0.0; 6],
+            actual_deg: [0.0; 6],
+            state: SessionState::WaitingForRobot,
+            samples_deg: Vec::new(),
+            approach_len: 0,
+            index: 0,
+            stop: Arc::new(AtomicBool::new(false)),
+            counters: SessionCounters::default(),
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SessionConfig {
+        &self.config
+    }
+
+    /// The current state.
+    pub fn state(&self) -> SessionState {
+        self.state
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> &SessionCounters {
+        &self.counters
+    }
+
+    /// The start pose (AIPos of the first frame), once known.
+    pub fn start_deg(&self) -> Option<[f64; 6]> {
+        self.start_deg
+    }
+
+    /// The commanded absolute pose in degrees.
+    pub fn commanded_deg(&self) -> [f64; 6] {
+        self.cmd_deg
+    }
+
+    /// The robot's last reported actual pose (AIPos) in degrees.
+    pub fn actual_deg(&self) -> [f64; 6] {
+        self.actual_deg
+    }
+
+    /// The correction last sent: commanded pose minus start pose, in degrees.
+    pub fn correction_deg(&self) -> [f64; 6] {
+        match self.start_deg {
+            Some(s) => per_axis(|i| self.cmd_deg[i] - s[i]),
+            None => [0.0; 6],
+        }
+    }
+
+    /// The largest step per cycle per axis the limiter allows, in degrees.
+    pub fn step_max_deg(&self) -> [f64; 6] {
+        self.step_max_deg
+    }
+
+    /// The largest change of step per cycle per axis the stop ramp uses, in degrees.
+    pub fn dstep_max_deg(&self) -> [f64; 6] {
+        self.dstep_max_deg
+    }
+
+    /// The allowed commanded range per axis: the joint limits intersected with the RSI
+    /// correction range around the start pose (always containing the start pose).
+    pub fn allowed_range_deg(&self) -> ([f64; 6], [f64; 6]) {
+        (self.lo_deg, self.hi_deg)
+    }
+
+    /// A handle to request a stop from another thread.
+    pub fn stop_handle(&self) -> StopHandle {
+        StopHandle(Arc::clone(&self.stop))
+    }
+
+    /// Request a stop (same as [`StopHandle::request_stop`]).
+    pub fn request_stop(&self) {
+        self.stop.store(true, Ordering::Release);
+    }
+
+    fn set_start(&mut self, q_deg: [f64; 6]) {
+        let l = &self.config.limits;
+        let r = &self.config.correction_range_deg;
+        // The start pose is where the robot already is, so it is always allowed.
+        self.lo_deg = per_axis(|i| l.min_deg[i].max(q_deg[i] - r[i]).min(q_deg[i]));
+        self.hi_deg = per_axis(|i| l.max_deg[i].min(q_deg[i] + r[i]).max(q_deg[i]));
+        self.start_deg = Some(q_deg);
+        self.cmd_deg = q_deg;
+        self.step_deg = [0.0; 6];
+        self.state = SessionState::Holding;
+    }
+
+    /// One cycle for a parsed frame: advance, limit, write the reply. No allocation.
+    pub fn update(
+        &mut self,
+        frame: &RobotFrame,
+        reply: &mut Reply,
+    ) -> Result<CycleStatus, RsiError> {
+        self.counters.consecutive_malformed = 0;
+        if self.start_deg.is_none() {
+            self.set_start(frame.ai_pos_deg);
+        }
+        self.actual_deg = frame.ai_pos_deg;
+        if self.stop.swap(false, Ordering::AcqRel) {
+            self.state = match self.state {
+                SessionState::Approaching | SessionState::Streaming | SessionState::Finishing => {
+                    SessionState::Stopping
+                }
+                SessionState::Holding | SessionState::Finished => SessionState::Stopped,
+                s => s,
+            };
+        }
+        let status = self.advance();
+        self.answer(frame.ipoc, reply)?;
+        Ok(status)
+    }
+
+    /// One cycle for raw packet bytes. A malformed packet is counted and answered by holding
+    /// (the previous correction, trajectory paused) with `CycleStatus::HeldMalformed`; when
+    /// not even its IPOC can be found, the reply is left empty and the parse error returned.
+    pub fn update_packet(
+        &mut self,
+        packet: &[u8],
+        reply: &mut Reply,
+    ) -> Result<CycleStatus, RsiError> {
+        match RobotFrame::parse(packet) {
+            Ok(frame) => self.update(&frame, reply),
+            Err(error) => {
+                self.counters.malformed_frames += 1;
+                self.counters.consecutive_malformed =
+                    self.counters.consecutive_malformed.saturating_add(1);
+                let Some(ipoc) = salvage_ipoc(packet) else {
+                    self.counters.unanswered_frames += 1;
+                    reply.clear();
+                    return Err(error);
+                };
+                self.step_deg = [0.0; 6];
+                if self.state.is_moving()
+                    && self.counters.consecutive_malformed >= self.config.max_consecutive_malformed
+                {
+                    self.state = SessionState::Stopped;
+                }
+                self.answer(ipoc, reply)?;
+                Ok(CycleStatus::HeldMalformed { error })
+            }
+        }
+    }
+
+    fn answer(&mut self, ipoc: u64, reply: &mut Reply) -> Result<(), RsiError> {
+        self.counters.cycles += 1;
+        let correction = self.correction_deg();
+        reply.write(
+            &self.template,
+            &correction,
+            ipoc,
+            self.state == SessionState::Stopped,
+        )
+    }
+
+    /// Compute this cycle's target from the state and apply it through the limiter.
+    fn advance(&mut self) -> CycleStatus {
+        match self.state {
+            SessionState::WaitingForRobot
+            | SessionState::Holding
+            | SessionState::Finished
+            | SessionState::Stopped => {
+                self.step_deg = [0.0; 6];
+                if self.state == SessionState::Finished {
+                    CycleStatus::Finished
+                } else {
+                    CycleStatus::Holding { state: self.state }
+                }
+            }
+            SessionState::Approaching | SessionState::Streaming => {
+                let Some(target) = self.samples_deg.get(self.index).copied() else {
+                    self.state = SessionState::Finishing;
+                    return self.advance();
+                };
+                self.index += 1;
+                self.apply(target);
+                let n = self.samples_deg.len();
+                if self.index >= n {
+                    self.state = if self.samples_deg.last() == Some(&self.cmd_deg) {
+                        SessionState::Finished
+                    } else {
+                        SessionState::Finishing
+                    };
+                } else if self.index >= self.approach_len {
+                    self.state = SessionState::Streaming;
+                }
+                if self.index <= self.approach_len {
+                    CycleStatus::Approaching {
+                        sample: self.index,
+                        samples: self.approach_len,
+                    }
+                } else if self.state == SessionState::Finished {
+                    CycleStatus::Finished
+                } else {
+                    CycleStatus::Streaming {
+                        sample: self.index - self.approach_len,
+                        samples: n - self.approach_len,
+                    }
+                }
+            }
+            SessionState::Finishing => {
+                let target = self.samples_deg.last().copied().unwrap_or(self.cmd_deg);
+                self.apply(target);
+                if self.cmd_deg == target {
+                    self.state = SessionState::Finished;
+                    CycleStatus::Finished
+                } else {
+                    CycleStatus::Finishing
+                }
+            }
+            SessionState::Stopping => {
+                // Synchronised linear deceleration: every axis reaches zero speed in the same
+                // number of cycles, none faster than its acceleration limit.
+                let cycles_to_rest = (0..6)
+                    .map(|i| self.step_deg[i].abs() / self.dstep_max_deg[i])
+                    .fold(0.0_f64, f64::max);
+                if cycles_to_rest <= 1.0 || !cycles_to_rest.is_finite() {
+                    self.step_deg = [0.0; 6];
+                    self.state = SessionState::Stopped;
+                    return CycleStatus::Holding {
+                        state: SessionState::Stopped,
+                    };
+                }
+                let keep = 1.0 - 1.0 / cycles_to_rest;
+                let target = per_axis(|i| self.cmd_deg[i] + self.step_deg[i] * keep);
+                self.apply(target);
+                CycleStatus::Stopping
+            }
+        }
+    }
+
+    /// The limiter every commanded pose goes through: clamp into the allowed range (joint
+    /// limits ∩ start ± correction range), then shorten the step uniformly to the per-cycle
+    /// speed limit. Since the previous command is inside the (convex) range, so is the result.
+    fn apply(&mut self, target_deg: [f64; 6]) {
+        let mut target = target_deg;
+        if target.iter().any(|v| !v.is_finite()) {
+            target = self.cmd_deg;
+        }
+        let mut clamped = false;
+        for (i, t) in target.iter_mut().enumerate() {
+            let c = t.max(self.lo_deg[i]).min(self.hi_deg[i]);
+            if c != *t {
+                clamped = true;
+                *t = c;
+            }
+        }
+        if clamped {
+            self.counters.position_clamps += 1;
+        }
+        let mut scale = 1.0_f64;
+        for (i, t) in target.iter().enumerate() {
+            let step = (t - self.cmd_deg[i]).abs();
+            if step > self.step_max_deg[i] {
+                scale = scale.min(self.step_max_deg[i] / step);
+            }
+        }
+        let new = if scale < 1.0 {
+            self.counters.speed_clamps += 1;
+            per_axis(|i| self.cmd_deg[i] + (target[i] - self.cmd_deg[i]) * scale)
+        } else {
+            target
+        };
+        for i in 0..6 {
+            self.step_deg[i] = new[i] - self.cmd_deg[i];
+            let s = self.step_deg[i].abs();
+            if s > self.counters.max_step_deg[i] {
+                self.counters.max_step_deg[i] = s;
+            }
+        }
+        self.cmd_deg = new;
+    }
+
+    /// Validate `trajectory`, resample it at the cycle period and start streaming it on the
+    /// next cycle. Allocates: call it between cycles, never inside one.
+    ///
+    /// Refuses (leaving the session as it was) when: no robot frame has been seen yet; the
+    /// session is moving; the trajectory is empty, non-finite or its times do not increase;
+    /// its first point is farther than `start_tolerance_deg` from the actual pose and no
+    /// approach is configured; any resampled sample leaves the joint limits or the correction
+    /// range, or steps faster than speed × `speed_factor`, or (with `check_accel`)
+    /// accelerates harder than accel × `accel_factor`, counting the start and the end at
+    /// rest.
+    pub fn load_trajectory(&mut self, trajectory: &Trajectory) -> Result<LoadReport, RsiError> {
+        let start = self.start_deg.ok_or(RsiError::NoStartPose)?;
+        if !self.state.can_load() {
+            return Err(RsiError::Busy {
+                state: self.state.name(),
+            });
+        }
+        let points = &trajectory.points;
+        let first = points.first().ok_or(RsiError::EmptyTrajectory)?;
+        let mut prev_t = f64::NEG_INFINITY;
+        for (index, p) in points.iter().enumerate() {
+            if !(p.t_s.is_finite() && p.t_s > prev_t) {
+                return Err(RsiError::NonIncreasingTime {
+                    index,
+                    t_s: p.t_s,
+                    prev_t_s: prev_t,
+                });
+            }
+            prev_t = p.t_s;
+            if let Some(j) = p.q_rad.iter().position(|v| !v.is_finite()) {
+                return Err(RsiError::NonFinite {
+                    index,
+                    joint: JOINT_NAMES[j],
+                });
+            }
+        }
+        let first_deg = first.q_rad.map(f64::to_degrees);
+        let cycle_s = self.config.cycle_s;
+
+        // Approach: needed whenever the first point is not exactly the commanded pose; only
+        // allowed beyond the tolerance when configured.
+        let far = (0..6)
+            .find(|&i| (first_deg[i] - self.actual_deg[i]).abs() > self.config.start_tolerance_deg);
+        let approach = match (far, self.config.approach) {
+            (Some(i), None) => {
+                return Err(RsiError::StartTooFar {
+                    joint: JOINT_NAMES[i],
+                    first_deg: first_deg[i],
+                    actual_deg: self.actual_deg[i],
+                    tolerance_deg: self.config.start_tolerance_deg,
+                })
+            }
+            (Some(_), Some(a)) => a,
+            // Within tolerance: settle with the gentle default profile.
+            (None, a) => a.unwrap_or_default(),
+        };
+        let mut samples = Vec::new();
+        if first_deg != self.cmd_deg {
+            self.approach_samples(&first_deg, &approach, &mut samples);
+        }
+        let approach_len = samples.len();
+
+        // Resample by cubic Hermite interpolation at t0 + k·cycle, ending exactly on the last
+        // point (see `hermite`).
+        let t0 = first.t_s;
+        let t_end = prev_t;
+        let mut seg = 0usize;
+        let mut k = 1u64;
+        loop {
+            let t = t0 + k as f64 * cycle_s;
+            if t >= t_end - 1e-9 * cycle_s.max(1.0) {
+                break;
+            }
+            while points.get(seg + 1).is_some_and(|p| p.t_s < t) {
+                seg += 1;
+            }
+            let Some(q) = hermite(points, seg, t) else {
+                break;
+            };
+            samples.push(q.map(f64::to_degrees));
+            k += 1;
+        }
+        if let Some(last) = points.last() {
+            if points.len() > 1 || samples.is_empty() {
+                samples.push(last.q_rad.map(f64::to_degrees));
+            }
+        }
+        self.validate_samples(&start, &samples, approach_len)?;
+
+        let trajectory_cycles = samples.len() - approach_len;
+        self.samples_deg = samples;
+        self.approach_len = approach_len;
+        self.index = 0;
+        self.step_deg = [0.0; 6];
+        self.state = if approach_len > 0 {
+            SessionState::Approaching
+        } else {
+            SessionState::Streaming
+        };
+        Ok(LoadReport {
+            approach_cycles: approach_len,
+            trajectory_cycles,
+            duration_s: self.samples_deg.len() as f64 * cycle_s,
+        })
+    }
+
+    /// A synchronised raised-cosine move from the commanded pose to `to_deg`:
+    /// q(t) = q0 + Δ·(1 − cos(πt/T))/2, peak speed πΔ/(2T), peak acceleration π²Δ/(2T²), with
+    /// T the smallest whole number of cycles that keeps every axis within its approach limits.
+    fn approach_samples(&self, to_deg: &[f64; 6], a: &ApproachConfig, out: &mut Vec<[f64; 6]>) {
+        let accel = self.config.limits.accel_deg_s2();
+        let pi = std::f64::consts::PI;
+        let mut t_s = 0.0_f64;
+        for i in 0..6 {
+            let d = (to_deg[i] - self.cmd_deg[i]).abs();
+            let v = self.config.limits.speed_deg_s[i] * a.speed_factor * self.config.speed_factor;
+            let acc = accel[i] * a.accel_factor * self.config.accel_factor;
+            t_s = t_s
+                .max(pi * d / (2.0 * v))
+                .max(pi * (d / (2.0 * acc)).sqrt());
+        }
+        let n = (t_s / self.config.cycle_s).ceil().max(1.0) as usize;
+        let from = self.cmd_deg;
+        for k in 1..=n {
+            let s = (1.0 - (pi * k as f64 / n as f64).cos()) / 2.0;
+            out.push(if k == n {
+                *to_deg
+            } else {
+                per_axis(|i| from[i] + (to_deg[i] - from[i]) * s)
+            });
+        }
+    }
+
+    fn validate_samples(
+        &self,
+        start: &[f64; 6],
+        samples: &[[f64; 6]],
+        approach_len: usize,
+    ) -> Result<(), RsiError> {
+        let cycle_s = self.config.cycle_s;
+        let l = &self.config.limits;
+        let accel = l.accel_deg_s2();
+        let eps = 1e-9;
+        let t_of = |k: usize| {
+            // Time from the trajectory's first point (negative during the approach).
+            (k as f64 + 1.0 - approach_len as f64) * cycle_s
+        };
+        let mut prev = self.cmd_deg;
+        let mut prev_step = [0.0; 6];
+        // One extra iteration for "then at rest".
+        for k in 0..=samples.len() {
+            let q = samples.get(k).copied().unwrap_or(prev);
+            for i in 0..6 {
+                let t_s = t_of(k);
+                if q[i] < l.min_deg[i] - eps || q[i] > l.max_deg[i] + eps {
+                    return Err(RsiError::JointLimit {
+                        joint: JOINT_NAMES[i],
+                        q_deg: q[i],
+                        min_deg: l.min_deg[i],
+                        max_deg: l.max_deg[i],
+                        t_s,
+                    });
+                }
+                let corr = q[i] - start[i];
+                if corr.abs() > self.config.correction_range_deg[i] + eps {
+                    return Err(RsiError::CorrectionRange {
+                        joint: JOINT_NAMES[i],
+                        correction_deg: corr,
+                        range_deg: self.config.correction_range_deg[i],
+                        t_s,
+                    });
+                }
+                let step = q[i] - prev[i];
+                if step.abs() > self.step_max_deg[i] * (1.0 + eps) + eps {
+                    return Err(RsiError::SpeedLimit {
+                        joint: JOINT_NAMES[i],
+                        speed_deg_s: step.abs() / cycle_s,
+                        limit_deg_s: l.speed_deg_s[i] * self.config.speed_factor,
+                        t_s,
+                    });
+                }
+                let dstep = step - prev_step[i];
+                if self.config.check_accel
+                    && dstep.abs() > self.dstep_max_deg[i] * (1.0 + 1e-6) + eps
+                {
+                    return Err(RsiError::AccelLimit {
+                        joint: JOINT_NAMES[i],
+                        accel_deg_s2: dstep.abs() / (cycle_s * cycle_s),
+                        limit_deg_s2: accel[i] * self.config.accel_factor,
+                        t_s,
+                    });
+                }
+                prev_step[i] = step;
+            }
+            prev = q;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ReplyFrame;
+
+    pub(crate) fn kr210() -> JointLimits {
+        serde_json::from_str(include_str!("../config/kr210_r2700_2_limits.json")).unwrap()
+    }
+
+    const HOME_DEG: [f64; 6] = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
+
+    fn frame(q_deg: [f64; 6], ipoc: u64) -> RobotFrame {
+        RobotFrame {
+            ai_pos_deg: q_deg,
+            ipoc,
+            ..RobotFrame::default()
+        }
+    }
+
+    /// Raised-cosine move from `from_deg` by `delta_deg` over `duration_s`, sampled every
+    /// `dt_s` (deliberately not the cycle period).
+    fn cosine(from_deg: [f64; 6], delta_deg: [f64; 6], duration_s: f64, dt_s: f64) -> Trajectory {
+        let n = (duration_s / dt_s).ceil() as usize;
+        let points = (0..=n)
+            .map(|k| {
+                let t = (k as f64 * dt_s).min(duration_s);
+                let s = (1.0 - (std::f64::consts::PI * t / duration_s).cos()) / 2.0;
+                TrajectoryPoint {
+                    t_s: t,
+                    q_rad: std::array::from_fn(|i| (from_deg[i] + delta_deg[i] * s).to_radians()),
+                }
+            })
+            .collect();
+        Trajectory { points }
+    }
+
+    /// Run `cycles` cycles with an ideal robot; returns the corrections sent.
+    fn run(s: &mut Session, cycles: usize) -> Vec<[f64; 6]> {
+        let mut reply = Reply::default();
+        let mut out = Vec::new();
+        for k in 0..cycles {
+            let q = s.commanded_deg();
+            s.update(&frame(q, 1000 + 4 * k as u64), &mut reply)
+                .unwrap();
+            out.push(s.correction_deg());
+        }
+        out
+    }
+
+    fn started(config: SessionConfig) -> Session {
+        let mut s = Session::new(config).unwrap();
+        let mut reply = Reply::default();
+        s.update(&frame(HOME_DEG, 1), &mut reply).unwrap();
+        s
+    }
+
+    #[test]
+    fn first_frame_is_the_start_pose_and_the_session_holds() {
+        let mut s = Session::new(SessionConfig::new(kr210(), 0.004)).unwrap();
+        assert_eq!(s.state(), SessionState::WaitingForRobot);
+        let mut reply = Reply::default();
+        let st = s.update(&frame(HOME_DEG, 77), &mut reply).unwrap();
+        assert_eq!(
+            st,
+            CycleStatus::Holding {
+                state: SessionState::Holding
+            }
+        );
+        assert_eq!(s.start_deg(), Some(HOME_DEG));
+        let text = std::str::from_utf8(reply.as_bytes()).unwrap();
+        assert!(text.contains("<AK A1=\"0.0000\" A2=\"0.0000\""), "{text}");
+        assert!(text.ends_with("<IPOC>77</IPOC></Sen>"), "{text}");
+        // A later frame at another pose does not move the start pose.
+        s.update(&frame([1.0; 6], 81), &mut reply).unwrap();
+        assert_eq!(s.start_deg(), Some(HOME_DEG));
+        assert_eq!(s.correction_deg(), [0.0; 6]);
+    }
+
+    #[test]
+    fn streams_a_trajectory_and_arrives_exactly_at_the_last_point() {
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        let delta = [10.0, -5.0, 8.0, 20.0, -10.0, 30.0];
+        let t = cosine(HOME_DEG, delta, 2.0, 0.01);
+        let report = s.load_trajectory(&t).unwrap();
+        assert_eq!(report.approach_cycles, 0);
+        assert_eq!(report.trajectory_cycles, 500);
+        let c = run(&mut s, 520);
+        assert_eq!(s.state(), SessionState::Finished);
+        let last = t.points.last().unwrap().q_rad.map(f64::to_degrees);
+        assert_eq!(s.commanded_deg(), last, "exactly the last point");
+        // Halfway the correction is half the move (raised cosine, symmetric).
+        for i in 0..6 {
+            assert!((c[249][i] - delta[i] / 2.0).abs() < 1e-9 + delta[i].abs() * 0.01);
+            assert_eq!(c[519][i], last[i] - HOME_DEG[i]);
+        }
+        assert_eq!(s.counters().speed_clamps, 0);
+        assert_eq!(s.counters().position_clamps, 0);
+    }
+
+    #[test]
+    fn works_at_the_12_ms_cycle() {
+        let mut s = started(SessionConfig::new(kr210(), 0.012));
+        let t = cosine(HOME_DEG, [5.0; 6], 1.2, 0.004);
+        let report = s.load_trajectory(&t).unwrap();
+        assert_eq!(report.trajectory_cycles, 100);
+        run(&mut s, 110);
+        assert_eq!(s.state(), SessionState::Finished);
+    }
+
+    #[test]
+    fn a_too_fast_trajectory_is_refused_with_the_evidence() {
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        // 60° in 0.5 s on A1: peak π·60/(2·0.5) ≈ 188°/s > 116.8°/s.
+        let t = cosine(HOME_DEG, [60.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.5, 0.004);
+        let mut cfg = s.config().clone();
+        cfg.check_accel = false;
+        let mut s2 = started(cfg);
+        for sess in [&mut s, &mut s2] {
+            match sess.load_trajectory(&t) {
+                Err(RsiError::SpeedLimit {
+                    joint: "A1",
+                    speed_deg_s,
+                    limit_deg_s,
+                    ..
+                }) => {
+                    assert!(speed_deg_s > 116.8 && (limit_deg_s - 116.8).abs() < 1e-9);
+                }
+                Err(RsiError::AccelLimit { joint: "A1", .. }) => {}
+                other => panic!("{other:?}"),
+            }
+            assert_eq!(
+                sess.state(),
+                SessionState::Holding,
+                "refused loads change nothing"
+            );
+        }
+    }
+
+    #[test]
+    fn the_limiter_never_steps_above_the_speed_limit_times_the_factor() {
+        let mut cfg = SessionConfig::new(kr210(), 0.004);
+        cfg.speed_factor = 0.5;
+        let mut s = started(cfg);
+        let step_max = s.step_max_deg();
+        assert!((step_max[0] - 116.8 * 0.5 * 0.004).abs() < 1e-12);
+        // Drive the limiter directly with a far target: every step is bounded, direction kept.
+        let target = [30.0, -60.0, 100.0, -50.0, 60.0, 90.0];
+        for _ in 0..2000 {
+            let before = s.cmd_deg;
+            s.apply(target);
+            for i in 0..6 {
+                assert!((s.cmd_deg[i] - before[i]).abs() <= step_max[i] * (1.0 + 1e-12));
+            }
+        }
+        assert_eq!(s.commanded_deg(), target);
+        assert!(s.counters().speed_clamps > 0);
+        // A trajectory needing 0.8 of the speed limit is refused at 0.5.
+        let mut s = started({
+            let mut c = SessionConfig::new(kr210(), 0.004);
+            c.speed_factor = 0.5;
+            c.check_accel = false;
+            c
+        });
+        // Peak speed πΔ/(2T) = 0.8 · 220°/s with T = 0.5 s.
+        let delta_a6 = 0.8 * 220.0 * 2.0 * 0.5 / std::f64::consts::PI;
+        let t = cosine(HOME_DEG, [0.0, 0.0, 0.0, 0.0, 0.0, delta_a6], 0.5, 0.004);
+        assert!(matches!(
+            s.load_trajectory(&t),
+            Err(RsiError::SpeedLimit { joint: "A6", .. })
+        ));
+    }
+
+    #[test]
+    fn never_outside_the_joint_limits_or_the_correction_range() {
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        // A2's upper limit is −5°: from −90° a +100° target is beyond it and beyond ±90°.
+        let (lo, hi) = s.allowed_range_deg();
+        assert_eq!(hi[1], -5.0);
+        assert_eq!(lo[1], -140.0);
+        assert_eq!(hi[0], 90.0);
+        assert_eq!(lo[2], -0.0_f64.max(-120.0).max(90.0 - 90.0));
+        for _ in 0..5000 {
+            s.apply([500.0, 100.0, -500.0, 400.0, 200.0, -400.0]);
+            let q = s.commanded_deg();
+            let c = s.correction_deg();
+            for i in 0..6 {
+                assert!(q[i] >= kr210().min_deg[i] && q[i] <= kr210().max_deg[i]);
+                assert!(c[i].abs() <= 90.0 + 1e-9);
+            }
+        }
+        assert_eq!(s.commanded_deg(), [90.0, -5.0, 0.0, 90.0, 125.0, -90.0]);
+
+        // At load time the same limits refuse with the evidence.
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        let t = cosine(HOME_DEG, [0.0, 0.0, -91.2, 0.0, 0.0, 0.0], 6.0, 0.004);
+        let err = s.load_trajectory(&t).unwrap_err();
+        assert!(
+            matches!(err, RsiError::CorrectionRange { joint: "A3", .. }),
+            "{err:?}"
+        );
+        let msg = err.to_string();
+        assert!(
+            msg.starts_with("A3 correction -90.0") && msg.ends_with("exceeds the RSI range ±90.0°"),
+            "{msg}"
+        );
+        let t = cosine(HOME_DEG, [0.0, 88.0, 0.0, 0.0, 0.0, 0.0], 6.0, 0.004);
+        let err = s.load_trajectory(&t).unwrap_err();
+        assert!(
+            matches!(err, RsiError::JointLimit { joint: "A2", max_deg, .. } if max_deg == -5.0),
+            "{err:?}"
+        );
+        assert!(err.to_string().starts_with("joint A2 = -4."), "{err}");
+    }
+
+    #[test]
+    fn a_far_first_point_is_refused_without_approach() {
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        let mut from = HOME_DEG;
+        from[3] += 5.0;
+        let t = cosine(from, [1.0; 6], 1.0, 0.004);
+        let err = s.load_trajectory(&t).unwrap_err();
+        assert_eq!(
+            err,
+            RsiError::StartTooFar {
+                joint: "A4",
+                first_deg: 5.0,
+                actual_deg: 0.0,
+                tolerance_deg: 0.5
+            }
+        );
+        assert_eq!(s.state(), SessionState::Holding);
+    }
+
+    #[test]
+    fn a_far_first_point_is_approached_slowly_when_allowed() {
+        let mut cfg = SessionConfig::new(kr210(), 0.004);
+        cfg.approach = Some(ApproachConfig {
+            speed_factor: 0.1,
+            accel_factor: 0.25,
+        });
+        let mut s = started(cfg);
+        let mut from = HOME_DEG;
+        from[0] += 20.0;
+        let t = cosine(from, [1.0; 6], 1.0, 0.004);
+        let report = s.load_trajectory(&t).unwrap();
+        // 20° at 11.68°/s peak: T ≥ π·20/(2·11.68) ≈ 2.69 s.
+        assert!(report.approach_cycles as f64 * 0.004 >= 2.68, "{report:?}");
+        let c = run(
+            &mut s,
+            report.approach_cycles + report.trajectory_cycles + 5,
+        );
+        let accel = kr210().accel_deg_s2();
+        let mut prev_step = [0.0; 6];
+        for k in 1..report.approach_cycles {
+            for i in 0..6 {
+                let step = c[k][i] - c[k - 1][i];
+                assert!(step.abs() <= 116.8 * 0.1 * 0.004 * (1.0 + 1e-9) || i != 0);
+                assert!(
+                    (step - prev_step[i]).abs()
+                        <= accel[i] * 0.25 * 0.004 * 0.004 * (1.0 + 1e-6) + 1e-12
+                );
+                prev_step[i] = step;
+            }
+        }
+        assert_eq!(
+            c[report.approach_cycles - 1][0],
+            20.0,
+            "approach ends exactly on the first point"
+        );
+        assert_eq!(s.state(), SessionState::Finished);
+    }
+
+    #[test]
+    fn a_small_start_gap_within_tolerance_is_closed_gently() {
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        let mut from = HOME_DEG;
+        from[5] += 0.3;
+        let report = s
+            .load_trajectory(&cosine(from, [2.0; 6], 1.0, 0.004))
+            .unwrap();
+        assert!(report.approach_cycles > 1);
+    }
+
+    #[test]
+    fn a_malformed_frame_is_counted_and_answered_by_holding() {
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        s.load_trajectory(&cosine(HOME_DEG, [10.0; 6], 1.0, 0.004))
+            .unwrap();
+        run(&mut s, 100);
+        let held = s.correction_deg();
+        let mut reply = Reply::default();
+        let bad = b"<Rob Type=\"KUKA\"><AIPos A1=\"#\" A2=\"0\" A3=\"0\" A4=\"0\" A5=\"0\" A6=\"0\"/><IPOC>5555</IPOC></Rob>";
+        let st = s.update_packet(bad, &mut reply).unwrap();
+        assert!(
+            matches!(
+                st,
+                CycleStatus::HeldMalformed {
+                    error: RsiError::InvalidNumber {
+                        element: "AIPos",
+                        attribute: "A1",
+                        ..
+                    }
+                }
+            ),
+            "{st:?}"
+        );
+        assert_eq!(s.counters().malformed_frames, 1);
+        assert_eq!(s.correction_deg(), held, "held");
+        let back = ReplyFrame::parse(reply.as_bytes(), "AK", None).unwrap();
+        assert_eq!(back.ipoc, 5555);
+        for i in 0..6 {
+            assert!((back.correction_deg[i] - held[i]).abs() < 1e-4);
+        }
+        // No IPOC at all: counted, not answered, error returned.
+        assert!(s.update_packet(b"garbage", &mut reply).is_err());
+        assert!(reply.is_empty());
+        assert_eq!(s.counters().malformed_frames, 2);
+        assert_eq!(s.counters().unanswered_frames, 1);
+        // Streaming resumes with the next good frame.
+        let c = run(&mut s, 1);
+        assert_ne!(c[0], held);
+        // Too many in a row while moving: stopped.
+        for _ in 0..5 {
+            s.update_packet(bad, &mut reply).unwrap();
+        }
+        assert_eq!(s.state(), SessionState::Stopped);
+    }
+
+    #[test]
+    fn a_stop_request_ramps_down_within_the_acceleration_limits() {
+        let mut cfg = SessionConfig::new(kr210(), 0.004);
+        cfg.accel_factor = 0.8;
+        let mut s = started(cfg);
+        s.load_trajectory(&cosine(
+            HOME_DEG,
+            [40.0, -30.0, 35.0, 60.0, 40.0, 80.0],
+            4.0,
+            0.004,
+        ))
+        .unwrap();
+        let handle = s.stop_handle();
+        let mut c = run(&mut s, 400);
+        let moving = (0..6).any(|i| (c[399][i] - c[398][i]).abs() > 0.05);
+        assert!(moving, "stop requested at speed");
+        handle.request_stop();
+        c.extend(run(&mut s, 600));
+        assert_eq!(s.state(), SessionState::Stopped);
+        let dstep = s.dstep_max_deg();
+        let mut rest_at = None;
+        for k in 400..c.len() {
+            for i in 0..6 {
+                let step = c[k][i] - c[k - 1][i];
+                let prev = c[k - 1][i] - c[k - 2][i];
+                assert!(
+                    (step - prev).abs() <= dstep[i] * (1.0 + 1e-9) + 1e-12,
+                    "cycle {k} axis {i}"
+                );
+            }
+            if rest_at.is_none() && c[k] == c[k - 1] {
+                rest_at = Some(k);
+            }
+        }
+        let rest_at = rest_at.unwrap();
+        // Must stop in about v/a: A1 ≈ 30°/s at 0.8·113.6°/s² ≈ 0.33 s ≈ 80 cycles.
+        assert!(rest_at - 400 < 200, "{rest_at}");
+        let reply_stop = {
+            let mut r = Reply::default();
+            s.update(&frame(s.commanded_deg(), 1), &mut r).unwrap();
+            r
+        };
+        assert!(ReplyFrame::parse(reply_stop.as_bytes(), "AK", None).is_ok());
+    }
+
+    #[test]
+    fn loading_needs_a_start_pose_and_a_resting_session() {
+        let mut s = Session::new(SessionConfig::new(kr210(), 0.004)).unwrap();
+        let t = cosine(HOME_DEG, [1.0; 6], 1.0, 0.004);
+        assert_eq!(s.load_trajectory(&t), Err(RsiError::NoStartPose));
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        s.load_trajectory(&t).unwrap();
+        run(&mut s, 3);
+        assert_eq!(
+            s.load_trajectory(&t),
+            Err(RsiError::Busy { state: "streaming" })
+        );
+        assert_eq!(
+            s.load_trajectory(&Trajectory::default()).map(|_| ()),
+            Err(RsiError::Busy { state: "streaming" })
+        );
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        assert_eq!(
+            s.load_trajectory(&Trajectory::default()),
+            Err(RsiError::EmptyTrajectory)
+        );
+        let mut bad = t.clone();
+        bad.points[3].t_s = bad.points[2].t_s;
+        assert!(matches!(
+            s.load_trajectory(&bad),
+            Err(RsiError::NonIncreasingTime { index: 3, .. })
+        ));
+        let mut bad = t.clone();
+        bad.points[3].q_rad[4] = f64::NAN;
+        assert_eq!(
+            s.load_trajectory(&bad),
+            Err(RsiError::NonFinite {
+                index: 3,
+                joint: "A5"
+            })
+        );
+    }
+
+    #[test]
+    fn invalid_configs_name_the_field() {
+        let mut c = SessionConfig::new(kr210(), 0.0);
+        assert!(matches!(
+            Session::new(c.clone()),
+            Err(RsiError::InvalidConfig {
+                field: "cycle_s",
+                ..
+            })
+        ));
+        c.cycle_s = 0.004;
+        c.speed_factor = 1.5;
+        assert!(matches!(
+            Session::new(c),
+            Err(RsiError::InvalidConfig {
+                field: "speed_factor",
+                ..
+            })
+        ));
+        let json = r#"{"cycle_s":0.004,"limits":{"min_deg":[-185,-140,-120,-350,-125,-350],"max_deg":[185,-5,168,350,125,350],"speed_deg_s":[116.8,111.4,112,179,172,220],"accel_rad_s2":[1.98271,1.26288,2.56508,7.03857,1.76397,1.87268]},"approach":{}}"#;
+        let c: SessionConfig = serde_json::from_str(json).unwrap();
+        assert_eq!(c.correction_range_deg, [90.0; 6]);
+        assert_eq!(c.approach, Some(ApproachConfig::default()));
+        assert!(
+            serde_json::from_str::<SessionConfig>(&json.replace("\"approach\"", "\"bogus\""))
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn the_cycle_does_not_allocate_its_reply() {
+        // The reply buffer lives on the caller's side and is reused; the session holds its
+        // samples in one Vec allocated at load time.
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        s.load_trajectory(&cosine(HOME_DEG, [3.0; 6], 0.5, 0.004))
+            .unwrap();
+        let cap = s.samples_deg.capacity();
+        run(&mut s, 200);
+        assert_eq!(s.samples_deg.capacity(), cap);
+    }
+}

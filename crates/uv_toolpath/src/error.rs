@@ -1,0 +1,207 @@
+//! The crate's one error type and its warnings.
+//!
+//! Every variant that comes from reading a file carries `file`, `line` and `col` (both
+//! 1-based; `col` counts bytes) and the offending `text`, and its message is one line that
+//! starts with `file:line:col:` so editors and CI logs can jump to it.
+
+use std::fmt;
+
+/// Everything that can go wrong while importing a tool path, loading parameters or
+/// reading/writing a reference path.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ToolpathError {
+    /// Text that cannot be read: a letter without a number, a stray character, an
+    /// unterminated comment, a record with the wrong number of values.
+    #[error("{file}:{line}:{col}: syntax error at `{text}`: {expected}")]
+    Syntax {
+        /// File name as given by the caller.
+        file: String,
+        /// 1-based line.
+        line: u32,
+        /// 1-based byte column.
+        col: u32,
+        /// The offending text (shortened, control characters escaped).
+        text: String,
+        /// What was expected instead.
+        expected: &'static str,
+    },
+    /// A word or record that would change what the motion means and that the importer
+    /// does not execute (arcs, canned cycles, subprograms, parameters, expressions, ...).
+    #[error("{file}:{line}:{col}: `{text}` is not supported: {why}")]
+    Unsupported {
+        /// File name as given by the caller.
+        file: String,
+        /// 1-based line.
+        line: u32,
+        /// 1-based byte column.
+        col: u32,
+        /// The offending word or record.
+        text: String,
+        /// Why, and what to do about it.
+        why: &'static str,
+    },
+    /// Two words on one block that contradict each other (`G0 G1`, `X1 X2`, `G90 G91`).
+    #[error("{file}:{line}:{col}: `{text}` conflicts with `{other}` in the same block")]
+    Conflict {
+        /// File name as given by the caller.
+        file: String,
+        /// 1-based line.
+        line: u32,
+        /// 1-based byte column of the second word.
+        col: u32,
+        /// The second word.
+        text: String,
+        /// The first word it conflicts with.
+        other: String,
+    },
+    /// A syntactically fine value that cannot be used (zero tool vector, non-orthogonal
+    /// MSYS axes, an axis that is not known yet, a non-finite number, ...).
+    #[error("{file}:{line}:{col}: invalid `{text}`: {why}")]
+    InvalidValue {
+        /// File name as given by the caller.
+        file: String,
+        /// 1-based line.
+        line: u32,
+        /// 1-based byte column.
+        col: u32,
+        /// The offending text.
+        text: String,
+        /// Why it is invalid.
+        why: String,
+    },
+    /// `--format auto` could not tell G-code, CLSF and CSV apart.
+    #[error(
+        "{file}:{line}:{col}: cannot tell the format from `{text}`; give --format gcode|clsf|csv"
+    )]
+    UnknownFormat {
+        /// File name as given by the caller.
+        file: String,
+        /// 1-based line of the first significant line.
+        line: u32,
+        /// 1-based byte column.
+        col: u32,
+        /// The first significant text.
+        text: String,
+    },
+    /// The file parsed but contains no tool position.
+    #[error("{file}:{line}:{col}: no tool position found (`{text}`)")]
+    EmptyPath {
+        /// File name as given by the caller.
+        file: String,
+        /// Last line of the file.
+        line: u32,
+        /// Always 1.
+        col: u32,
+        /// What was looked for.
+        text: String,
+    },
+    /// A JSON or YAML document (reference path, parameters) that does not decode, or a
+    /// field in it that is out of range.
+    #[error("{file}:{line}:{col}: `{text}`: {why}")]
+    Document {
+        /// File name.
+        file: String,
+        /// 1-based line (0 when the decoder could not tell).
+        line: u32,
+        /// 1-based column (0 when the decoder could not tell).
+        col: u32,
+        /// The field or token concerned.
+        text: String,
+        /// The decoder's or validator's message.
+        why: String,
+    },
+    /// A file that cannot be read or written.
+    #[error("{file}:0:0: cannot {action}: {source}")]
+    Io {
+        /// File name.
+        file: String,
+        /// "read", "write", ...
+        action: &'static str,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = ToolpathError> = std::result::Result<T, E>;
+
+/// Something accepted but worth telling the user (an ignored record, a skipped move).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Warning {
+    /// File name as given by the caller.
+    pub file: String,
+    /// 1-based line.
+    pub line: u32,
+    /// 1-based byte column.
+    pub col: u32,
+    /// The text concerned.
+    pub text: String,
+    /// What was done about it.
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: warning: `{}`: {}",
+            self.file, self.line, self.col, self.text, self.message
+        )
+    }
+}
+
+/// At most this many characters of offending text are quoted in a message.
+const SNIPPET_MAX_CHARS: usize = 40;
+
+/// The offending text for a message: lossy UTF-8, cut at the end of the line and after
+/// [`SNIPPET_MAX_CHARS`] characters, control characters escaped so the message stays on
+/// one line.
+pub(crate) fn snippet(bytes: &[u8]) -> String {
+    let end = bytes
+        .iter()
+        .position(|&b| b == b'\n' || b == b'\r')
+        .unwrap_or(bytes.len());
+    let text = String::from_utf8_lossy(&bytes[..end]);
+    let mut out = String::new();
+    for (n, ch) in text.chars().enumerate() {
+        if n == SNIPPET_MAX_CHARS {
+            out.push('…');
+            break;
+        }
+        if ch.is_control() || ch == '`' {
+            out.extend(ch.escape_default());
+        } else {
+            out.push(ch);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn snippet_stops_at_newline_and_escapes() {
+        assert_eq!(snippet(b"G2 X1\nG1"), "G2 X1");
+        assert_eq!(snippet(b"a\tb"), "a\\tb");
+        assert_eq!(snippet(&[0xff, b'x']), "\u{fffd}x");
+        assert_eq!(snippet(&[b'y'; 100]).chars().count(), SNIPPET_MAX_CHARS + 1);
+    }
+
+    #[test]
+    fn messages_are_one_line_with_location() {
+        let e = ToolpathError::Unsupported {
+            file: "a.nc".into(),
+            line: 3,
+            col: 7,
+            text: "G2".into(),
+            why: "arcs are not implemented",
+        };
+        let msg = e.to_string();
+        assert!(msg.starts_with("a.nc:3:7: `G2`"), "{msg}");
+        assert!(!msg.contains('\n'));
+    }
+}

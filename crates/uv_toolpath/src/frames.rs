@@ -1,0 +1,378 @@
+//! Tool poses to print-head TCP frames (paper Eq. 5–6), standoff and resampling.
+//!
+//! # Eq. 5 and Eq. 6
+//!
+//! Eq. 5 turns `T_BC` by `Ry(π)` about its own Y axis: the columns become
+//! `(−x_BC, y_BC, −z_BC)`, so the TCP Z axis is the *negated* tool axis — it points into
+//! the surface, opposite the outward normal, as the paper's Fig. 2 requires. Eq. 6 then
+//! keeps only that Z column (`N_i`) from `T_C'` and builds X and Y anew:
+//!
+//! * **X** (`I_i`) is the feed direction `p_{i+1} − p_i`, orthogonalised against Z
+//!   (Gram–Schmidt) so the frame is orthonormal even where the path climbs the surface;
+//! * **Y** (`J_i`) is `Z × X`, which makes `[X Y Z]` right-handed.
+//!
+//! So `Ry(π)` is applied exactly as in the paper, but only its Z column survives; the
+//! `−x_BC` column it produces is replaced by the feed direction.
+//!
+//! # Choices made where the paper is silent
+//!
+//! * The last point of a print swath (and of the path) reuses the previous feed, as the
+//!   issue asks, rather than pointing at the retract move that follows.
+//! * A feed that vanishes after orthogonalisation (a duplicate point, a plunge along the
+//!   tool axis) reuses the previous feed, or the next one at the start of a run.
+//! * **Link (non-print) points do not face their own travel.** A return move runs against
+//!   the print direction; facing it would spin the head 180° about its axis twice per link.
+//!   They take X from the next print move (the last one after the final swath),
+//!   orthogonalised against their own Z. Paths without any print move use the plain
+//!   travel rule everywhere.
+//! * Where no feed exists at all (a single point), X is the workpiece X (or Y) axis
+//!   orthogonalised against Z.
+//!
+//! # Standoff
+//!
+//! The CL point is taken as the surface point (a zero-radius "tool"); the TCP sits
+//! `standoff_mm` out along the outward normal: `p_tcp = p_tip + standoff · n`.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::error::{Result, ToolpathError};
+use crate::ToolPose;
+
+/// One TCP frame in the workpiece frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TcpPoint {
+    /// TCP origin, mm.
+    pub position_in_workpiece_mm: Vector3<f64>,
+    /// `workpiece_from_tcp` rotation: columns are the TCP X, Y, Z axes.
+    pub workpiece_from_tcp: Matrix3<f64>,
+    /// The move arriving at this point is a print move.
+    pub print: bool,
+    /// 1-based line of the source record (inserted points: the move they subdivide).
+    pub source_line: u32,
+    /// `false` for points inserted by resampling.
+    pub original: bool,
+}
+
+impl TcpPoint {
+    /// TCP Z axis (into the surface).
+    pub fn z_axis(&self) -> Vector3<f64> {
+        self.workpiece_from_tcp.column(2).into_owned()
+    }
+    /// TCP X axis (feed).
+    pub fn x_axis(&self) -> Vector3<f64> {
+        self.workpiece_from_tcp.column(0).into_owned()
+    }
+}
+
+/// Feeds shorter than this (mm) after orthogonalisation count as degenerate.
+const MIN_FEED_MM: f64 = 1e-9;
+/// ... as do feeds within ~0.06° of the tool axis.
+const MIN_FEED_RATIO: f64 = 1e-3;
+
+/// `v` orthogonalised against unit `z` and normalised, or `None` if (nearly) parallel.
+fn orth(v: &Vector3<f64>, z: &Vector3<f64>, min_norm: f64) -> Option<Vector3<f64>> {
+    let perp = v - z * z.dot(v);
+    let n = perp.norm();
+    (n > min_norm && n.is_finite()).then(|| perp / n)
+}
+
+/// Any unit vector orthogonal to `z`: workpiece X or Y orthogonalised.
+fn default_x(z: &Vector3<f64>) -> Vector3<f64> {
+    orth(&Vector3::x(), z, 1e-3)
+        .or_else(|| orth(&Vector3::y(), z, 1e-3))
+        .unwrap_or_else(Vector3::x)
+}
+
+/// Orthonormal frame with the given Z and X close to `x_ref`.
+fn frame(z: &Vector3<f64>, x_ref: Option<&Vector3<f64>>) -> Matrix3<f64> {
+    let x = x_ref
+        .and_then(|v| orth(v, z, 1e-6))
+        .unwrap_or_else(|| default_x(z));
+    let y = z.cross(&x);
+    Matrix3::from_columns(&[x, y, *z])
+}
+
+/// Eq. 5–6: TCP frames for `poses`, the TCP `standoff_mm` off the surface.
+pub fn tcp_frames(poses: &[ToolPose], standoff_mm: f64) -> Vec<TcpPoint> {
+    let n = poses.len();
+    let positions: Vec<Vector3<f64>> = poses
+        .iter()
+        .map(|p| p.tip_in_workpiece_mm + p.axis_in_workpiece * standoff_mm)
+        .collect();
+    // Eq. 5: the Z column of T_BC·Ry(π) is the negated tool axis.
+    let zs: Vec<Vector3<f64>> = poses.iter().map(|p| -p.axis_in_workpiece).collect();
+    let any_print_move = poses.iter().skip(1).any(|p| p.print);
+    // A "key" point takes X from its own travel.
+    let key: Vec<bool> = (0..n)
+        .map(|i| i + 1 < n && (!any_print_move || poses[i + 1].print))
+        .collect();
+    let mut xs: Vec<Option<Vector3<f64>>> = (0..n)
+        .map(|i| {
+            if !key[i] {
+                return None;
+            }
+            let d = positions[i + 1] - positions[i];
+            orth(&d, &zs[i], MIN_FEED_MM.max(MIN_FEED_RATIO * d.norm()))
+        })
+        .collect();
+    // Degenerate key feeds: previous key feed, else the next one.
+    let mut last: Option<Vector3<f64>> = None;
+    for i in 0..n {
+        if !key[i] {
+            continue;
+        }
+        if xs[i].is_none() {
+            xs[i] = last.and_then(|v| orth(&v, &zs[i], 1e-6));
+        }
+        if xs[i].is_some() {
+            last = xs[i];
+        }
+    }
+    let mut next: Option<Vector3<f64>> = None;
+    for i in (0..n).rev() {
+        if !key[i] {
+            continue;
+        }
+        if xs[i].is_none() {
+            xs[i] = next.and_then(|v| orth(&v, &zs[i], 1e-6));
+        }
+        if xs[i].is_some() {
+            next = xs[i];
+        }
+    }
+    // Non-key points: print points reuse the previous feed, link points the next one.
+    // (feed, arc length at that point) of the nearest key before / after each point
+    let mut arc = vec![0.0; n];
+    for i in 1..n {
+        arc[i] = arc[i - 1] + (positions[i] - positions[i - 1]).norm();
+    }
+    let mut previous_key: Vec<Option<(Vector3<f64>, f64)>> = vec![None; n];
+    let mut following_key: Vec<Option<(Vector3<f64>, f64)>> = vec![None; n];
+    let mut run: Option<(Vector3<f64>, f64)> = None;
+    for i in 0..n {
+        previous_key[i] = run;
+        if let (true, Some(x)) = (key[i], xs[i]) {
+            run = Some((x, arc[i]));
+        }
+    }
+    run = None;
+    for i in (0..n).rev() {
+        following_key[i] = run;
+        if let (true, Some(x)) = (key[i], xs[i]) {
+            run = Some((x, arc[i]));
+        }
+    }
+    // the last print point of each run: where a link starts
+    let mut run_end: Vec<Option<f64>> = vec![None; n];
+    let mut last_print_arc: Option<f64> = None;
+    for i in 0..n {
+        run_end[i] = last_print_arc;
+        if poses[i].print {
+            last_print_arc = Some(arc[i]);
+        }
+    }
+    (0..n)
+        .map(|i| {
+            let x_ref = if key[i] {
+                xs[i]
+            } else if poses[i].print || !any_print_move {
+                previous_key[i].or(following_key[i]).map(|k| k.0)
+            } else {
+                // A link point between two print runs turns the nozzle row smoothly from
+                // the previous run's feed to the next run's, in proportion to the arc
+                // length travelled along the link, so the head neither spins round to
+                // face its travel nor turns abruptly at a swath's end.
+                match (run_end[i].and(previous_key[i]), following_key[i]) {
+                    (Some((xp, _)), Some((xn, sn))) => {
+                        let s0 = run_end[i].unwrap_or(arc[i]);
+                        let t = if sn > s0 {
+                            ((arc[i] - s0) / (sn - s0)).clamp(0.0, 1.0)
+                        } else {
+                            1.0
+                        };
+                        let blend = xp * (1.0 - t) + xn * t;
+                        if blend.norm() > 1e-6 {
+                            Some(blend)
+                        } else {
+                            Some(xn)
+                        }
+                    }
+                    (None, Some((xn, _))) => Some(xn),
+                    (Some((xp, _)), None) => Some(xp),
+                    (None, None) => None,
+                }
+            };
+            TcpPoint {
+                position_in_workpiece_mm: positions[i],
+                workpiece_from_tcp: frame(&zs[i], x_ref.as_ref()),
+                print: poses[i].print,
+                source_line: poses[i].source_line,
+                original: true,
+            }
+        })
+        .collect()
+}
+
+/// Upper bound on resampled points, so a wild file cannot exhaust memory.
+pub const MAX_POINTS: usize = 2_000_000;
+
+/// Resampling to uniform arc length: every move between two original points that is a
+/// print move (or any move with `include_rapid`) is cut into `m = ⌈L / step_mm⌉` equal
+/// pieces, so spacing is uniform within a move and never above `step_mm`; the original
+/// points stay, each with its source line. Inserted points interpolate the position
+/// linearly and Z by normalised linear interpolation; their X is the move's feed
+/// orthogonalised against the interpolated Z.
+pub fn resample(
+    points: &[TcpPoint],
+    step_mm: f64,
+    include_rapid: bool,
+    file: &str,
+) -> Result<Vec<TcpPoint>> {
+    let mut out = Vec::with_capacity(points.len());
+    for (i, a) in points.iter().enumerate() {
+        out.push(*a);
+        let Some(b) = points.get(i + 1) else { break };
+        if !(b.print || include_rapid) {
+            continue;
+        }
+        let d = b.position_in_workpiece_mm - a.position_in_workpiece_mm;
+        let pieces = (d.norm() / step_mm - 1e-9).ceil();
+        if pieces.is_nan() || pieces <= 1.0 {
+            continue;
+        }
+        if pieces > (MAX_POINTS - out.len().min(MAX_POINTS)) as f64 {
+            return Err(ToolpathError::InvalidValue {
+                file: file.to_owned(),
+                line: b.source_line,
+                col: 1,
+                text: format!("{:.3} mm move", d.norm()),
+                why: format!(
+                    "resampling would create more than {MAX_POINTS} points; raise resample.step_mm"
+                ),
+            });
+        }
+        // Cannot truncate: pieces is a positive integer below MAX_POINTS.
+        let m = pieces as usize;
+        let (za, zb) = (a.z_axis(), b.z_axis());
+        let (xa, xb) = (a.x_axis(), b.x_axis());
+        for k in 1..m {
+            let t = k as f64 / m as f64;
+            let z = (za * (1.0 - t) + zb * t).try_normalize(1e-12).unwrap_or(za);
+            let feed = orth(&d, &z, MIN_FEED_MM.max(MIN_FEED_RATIO * d.norm()));
+            let x_ref = if b.print { feed } else { None }.or_else(|| Some(xa * (1.0 - t) + xb * t));
+            out.push(TcpPoint {
+                position_in_workpiece_mm: a.position_in_workpiece_mm + d * t,
+                workpiece_from_tcp: frame(&z, x_ref.as_ref()),
+                print: b.print,
+                source_line: b.source_line,
+                original: false,
+            });
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose(x: f64, y: f64, z: f64, n: Vector3<f64>, print: bool) -> ToolPose {
+        ToolPose {
+            tip_in_workpiece_mm: Vector3::new(x, y, z),
+            axis_in_workpiece: n.normalize(),
+            print,
+            source_line: 1,
+        }
+    }
+
+    fn assert_orthonormal(r: &Matrix3<f64>) {
+        assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);
+        assert!((r.determinant() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn z_into_surface_x_along_feed_with_standoff() {
+        let up = Vector3::z();
+        let poses = [
+            pose(0.0, 0.0, 0.0, up, false),
+            pose(1.0, 0.0, 0.5, up, true),
+            pose(2.0, 0.0, 0.5, up, true),
+        ];
+        let f = tcp_frames(&poses, 2.0);
+        assert_eq!(f[0].position_in_workpiece_mm, Vector3::new(0.0, 0.0, 2.0));
+        for p in &f {
+            assert_orthonormal(&p.workpiece_from_tcp);
+            assert_eq!(p.z_axis(), -up);
+            assert!(
+                (p.x_axis() - Vector3::x()).norm() < 1e-12,
+                "{:?}",
+                p.x_axis()
+            );
+        }
+    }
+
+    #[test]
+    fn link_points_keep_print_direction() {
+        let up = Vector3::z();
+        // swath +x, retract, return −x, approach, swath +x
+        let poses = [
+            pose(0.0, 0.0, 0.0, up, true),
+            pose(10.0, 0.0, 0.0, up, true),
+            pose(10.0, 0.0, 30.0, up, false),
+            pose(0.0, 50.0, 30.0, up, false),
+            pose(0.0, 50.0, 0.0, up, false),
+            pose(10.0, 50.0, 0.0, up, true),
+        ];
+        let f = tcp_frames(&poses, 0.0);
+        for p in &f {
+            assert!((p.x_axis() - Vector3::x()).norm() < 1e-12, "{:?}", p);
+        }
+    }
+
+    #[test]
+    fn tilted_normal_is_orthogonalised() {
+        let n = Vector3::new(0.3, 0.0, 1.0);
+        let poses = [pose(0.0, 0.0, 0.0, n, true), pose(1.0, 0.0, 0.0, n, true)];
+        let f = tcp_frames(&poses, 2.0);
+        for p in &f {
+            assert_orthonormal(&p.workpiece_from_tcp);
+            assert!(p.x_axis().dot(&p.z_axis()).abs() < 1e-12);
+            assert!(p.x_axis().x > 0.9);
+        }
+    }
+
+    #[test]
+    fn single_and_duplicate_points_have_valid_frames() {
+        let f = tcp_frames(&[pose(0.0, 0.0, 0.0, Vector3::x(), true)], 2.0);
+        assert_orthonormal(&f[0].workpiece_from_tcp);
+        let poses = [pose(0.0, 0.0, 0.0, Vector3::z(), true); 3];
+        for p in tcp_frames(&poses, 2.0) {
+            assert_orthonormal(&p.workpiece_from_tcp);
+        }
+    }
+
+    #[test]
+    fn resampling_keeps_originals_and_bounds_spacing() {
+        let up = Vector3::z();
+        let poses = [
+            pose(0.0, 0.0, 0.0, up, false),
+            pose(10.0, 0.0, 0.0, up, true),
+            pose(10.0, 0.0, 40.0, up, false),
+        ];
+        let f = tcp_frames(&poses, 2.0);
+        let r = resample(&f, 1.0, false, "t").unwrap();
+        assert_eq!(r.len(), 1 + 10 + 1);
+        assert_eq!(r.iter().filter(|p| p.original).count(), 3);
+        for w in r.windows(2).take(10) {
+            let d = (w[1].position_in_workpiece_mm - w[0].position_in_workpiece_mm).norm();
+            assert!((d - 1.0).abs() < 1e-12);
+        }
+        let r = resample(&f, 1.0, true, "t").unwrap();
+        assert_eq!(r.len(), 1 + 10 + 40);
+        let huge = [
+            pose(0.0, 0.0, 0.0, up, false),
+            pose(1e12, 0.0, 0.0, up, true),
+        ];
+        assert!(resample(&tcp_frames(&huge, 0.0), 1.0, false, "t").is_err());
+    }
+}

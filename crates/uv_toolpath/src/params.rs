@@ -1,0 +1,313 @@
+//! Import parameters (`params/toolpath.yaml`): standoff, resampling, workpiece placement,
+//! machine kinematics for G-code, swath layout for the sample-part generator.
+//!
+//! Every field has a default, so an empty file is valid; unknown fields are rejected
+//! (`deny_unknown_fields`) with the file, line and column of the offending key.
+
+use std::path::Path;
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, ToolpathError};
+use crate::machine::{Machine, MachineConfig};
+
+/// Everything the importer can be told.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImportParams {
+    /// Distance of the TCP (nozzle plate) from the surface along the outward normal, mm.
+    pub standoff_mm: f64,
+    /// Uniform arc-length resampling.
+    pub resample: ResampleParams,
+    /// Where the workpiece frame sits in the robot's `base_link`.
+    pub base_from_workpiece: PlacementParams,
+    /// Rotary-axis kinematics of the machine the G-code was posted for.
+    pub machine: MachineConfig,
+    /// Swath layout (used by the sample-part generator).
+    pub swath: SwathParams,
+}
+
+impl Default for ImportParams {
+    fn default() -> Self {
+        Self {
+            standoff_mm: 2.0,
+            resample: ResampleParams::default(),
+            base_from_workpiece: PlacementParams::default(),
+            machine: MachineConfig::default(),
+            swath: SwathParams::default(),
+        }
+    }
+}
+
+/// Resampling options.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ResampleParams {
+    /// Resample at all.
+    pub enabled: bool,
+    /// Largest spacing between consecutive points on resampled moves, mm.
+    pub step_mm: f64,
+    /// Resample link (rapid) moves too.
+    pub include_rapid: bool,
+}
+
+impl Default for ResampleParams {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            step_mm: 1.0,
+            include_rapid: false,
+        }
+    }
+}
+
+/// A rigid placement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlacementParams {
+    /// Translation, m.
+    pub position_m: [f64; 3],
+    /// Fixed-axis roll, pitch, yaw in degrees: `R = Rz(yaw)·Ry(pitch)·Rx(roll)` (URDF/ROS).
+    pub rpy_deg: [f64; 3],
+}
+
+impl Default for PlacementParams {
+    /// Workpiece origin (centre of the part's bottom, paper §3.1) at (1.7, 0, 0.2) m,
+    /// part long side along the robot's Y axis (yaw 90°). See `params/toolpath.yaml`.
+    fn default() -> Self {
+        Self {
+            position_m: [1.7, 0.0, 0.8],
+            rpy_deg: [0.0, 0.0, 90.0],
+        }
+    }
+}
+
+impl PlacementParams {
+    /// The placement as (rotation, translation in m).
+    /// Multiples of 90° give exact 0/±1 entries (no `6e-17` in ref.json).
+    pub fn rotation_and_translation_m(&self) -> (Matrix3<f64>, Vector3<f64>) {
+        let [(sr, cr), (sp, cp), (sy, cy)] = self.rpy_deg.map(sin_cos_deg);
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr);
+        let ry = Matrix3::new(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
+        let rz = Matrix3::new(cy, -sy, 0.0, sy, cy, 0.0, 0.0, 0.0, 1.0);
+        (rz * ry * rx, Vector3::from(self.position_m))
+    }
+}
+
+/// (sin, cos) of an angle in degrees, exact at multiples of 90°.
+fn sin_cos_deg(angle_deg: f64) -> (f64, f64) {
+    let quarter = angle_deg / 90.0;
+    if quarter == quarter.round() && quarter.abs() < 1e15 {
+        // Cannot truncate: |quarter| < 1e15 and integral.
+        return match (quarter as i64).rem_euclid(4) {
+            0 => (0.0, 1.0),
+            1 => (1.0, 0.0),
+            2 => (0.0, -1.0),
+            _ => (-1.0, 0.0),
+        };
+    }
+    angle_deg.to_radians().sin_cos()
+}
+
+/// Swath layout of a print job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SwathParams {
+    /// Print width of the head, mm.
+    pub print_width_mm: f64,
+    /// Overlap between neighbouring swaths, mm.
+    pub overlap_mm: f64,
+}
+
+impl Default for SwathParams {
+    fn default() -> Self {
+        Self {
+            print_width_mm: 53.95,
+            overlap_mm: 3.95,
+        }
+    }
+}
+
+impl SwathParams {
+    /// Distance between neighbouring swath centre lines, mm.
+    pub fn spacing_mm(&self) -> f64 {
+        self.print_width_mm - self.overlap_mm
+    }
+}
+
+impl ImportParams {
+    /// Reads and validates a YAML parameter file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ToolpathError::Io {
+            file: file.clone(),
+            action: "read the parameter file",
+            source,
+        })?;
+        Self::from_yaml_str(&file, &text)
+    }
+
+    /// Parses and validates YAML text; `file` names it in errors.
+    pub fn from_yaml_str(file: &str, text: &str) -> Result<Self> {
+        let params: Self = if text.trim().is_empty() {
+            Self::default()
+        } else {
+            serde_yaml::from_str(text).map_err(|e| {
+                let (line, col) = e
+                    .location()
+                    .map_or((0, 0), |l| (l.line() as u32, l.column() as u32));
+                ToolpathError::Document {
+                    file: file.to_owned(),
+                    line,
+                    col,
+                    text: "parameters".into(),
+                    why: e.to_string().replace('\n', " "),
+                }
+            })?
+        };
+        if let Err((field, why)) = params.validate() {
+            let (line, col) = locate_field(text, &field);
+            return Err(ToolpathError::Document {
+                file: file.to_owned(),
+                line,
+                col,
+                text: field,
+                why,
+            });
+        }
+        Ok(params)
+    }
+
+    /// Checks ranges; on failure returns the dotted field path and the reason.
+    pub fn validate(&self) -> std::result::Result<(), (String, String)> {
+        let bad = |field: &str, why: String| Err((field.to_owned(), why));
+        if !(self.standoff_mm.is_finite() && (0.0..=500.0).contains(&self.standoff_mm)) {
+            return bad(
+                "standoff_mm",
+                format!("must be within 0..=500 mm, got {}", self.standoff_mm),
+            );
+        }
+        if !(self.resample.step_mm.is_finite() && self.resample.step_mm >= 0.01) {
+            return bad(
+                "resample.step_mm",
+                format!("must be at least 0.01 mm, got {}", self.resample.step_mm),
+            );
+        }
+        let p = &self.base_from_workpiece;
+        if !p.position_m.iter().chain(&p.rpy_deg).all(|v| v.is_finite()) {
+            return bad("base_from_workpiece", "must be finite".into());
+        }
+        if !(self.swath.print_width_mm.is_finite() && self.swath.print_width_mm > 0.0) {
+            return bad(
+                "swath.print_width_mm",
+                format!("must be positive, got {}", self.swath.print_width_mm),
+            );
+        }
+        let o = self.swath.overlap_mm;
+        if !(o.is_finite() && o >= 0.0 && o < self.swath.print_width_mm) {
+            return bad(
+                "swath.overlap_mm",
+                format!("must be within 0..print_width_mm, got {o}"),
+            );
+        }
+        Machine::new(&self.machine).map_err(|problem| (problem.field, problem.why))?;
+        Ok(())
+    }
+}
+
+/// Best-effort line and column of a dotted field path (`machine.rotary_axes[1].sign`) in
+/// YAML text: each name is searched after the previous one, `[k]` skips k list items.
+/// Returns (0, 0) when not found.
+fn locate_field(text: &str, field: &str) -> (u32, u32) {
+    let mut pos = 0usize;
+    for segment in field.split('.') {
+        let (name, index) = match segment.split_once('[') {
+            Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
+            None => (segment, None),
+        };
+        let key = format!("{name}:");
+        let Some(found) = text[pos..].find(&key) else {
+            return (0, 0);
+        };
+        pos += found + key.len();
+        if let Some(k) = index {
+            for _ in 0..=k {
+                let Some(dash) = text[pos..].find("- ") else {
+                    return (0, 0);
+                };
+                pos += dash + 2;
+            }
+        }
+    }
+    let before = &text[..pos];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |p| p + 1);
+    let key_start = before[line_start..].rfind([' ', '-']).map_or(0, |p| p + 1);
+    (
+        u32::try_from(line).unwrap_or(0),
+        u32::try_from(key_start + 1).unwrap_or(0),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_gives_defaults() {
+        assert_eq!(
+            ImportParams::from_yaml_str("p.yaml", "").unwrap(),
+            ImportParams::default()
+        );
+        assert_eq!(
+            ImportParams::from_yaml_str("p.yaml", "standoff_mm: 3\n")
+                .unwrap()
+                .standoff_mm,
+            3.0
+        );
+    }
+
+    #[test]
+    fn unknown_field_names_file_line_col() {
+        let e = ImportParams::from_yaml_str("p.yaml", "standoff_mm: 2\nresample:\n  step: 1\n")
+            .unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("p.yaml:3:"), "{msg}");
+        assert!(msg.contains("step"), "{msg}");
+    }
+
+    #[test]
+    fn range_errors_name_the_field_and_its_line() {
+        let yaml = "standoff_mm: 2\nmachine:\n  rotary_axes:\n    - letter: B\n      carrier: table\n      direction: [0, 1, 0]\n      sign: -1\n    - letter: C\n      carrier: table\n      direction: [0, 0, 1]\n      sign: 2\n";
+        let msg = ImportParams::from_yaml_str("p.yaml", yaml)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with("p.yaml:11:7: `machine.rotary_axes[1].sign`"),
+            "{msg}"
+        );
+        let msg = ImportParams::from_yaml_str("p.yaml", "standoff_mm: -1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(msg.starts_with("p.yaml:1:1: `standoff_mm`"), "{msg}");
+    }
+
+    #[test]
+    fn placement_rpy_is_fixed_axis_xyz() {
+        let p = PlacementParams {
+            position_m: [0.0; 3],
+            rpy_deg: [0.0, 0.0, 90.0],
+        };
+        let (r, _) = p.rotation_and_translation_m();
+        assert_eq!(r * Vector3::x(), Vector3::y());
+        let p = PlacementParams {
+            position_m: [0.0; 3],
+            rpy_deg: [10.0, -20.0, 33.0],
+        };
+        let (r, _) = p.rotation_and_translation_m();
+        let [a, b, c] = p.rpy_deg.map(f64::to_radians);
+        let want = nalgebra::Rotation3::from_euler_angles(a, b, c);
+        assert!((r - want.matrix()).norm() < 1e-12);
+    }
+}

@@ -1,0 +1,241 @@
+//! The reference path handed to the planners: `ref.json`.
+//!
+//! ```json
+//! {"frame_id": "workpiece" | "base_link",
+//!  "base_from_workpiece": {"position_m": [x, y, z], "rotation": [[..],[..],[..]]},
+//!  "points": [{"position_m": [x, y, z], "rotation": [[..],[..],[..]],
+//!              "s_m": 0.0, "print": true, "source_line": 12}]}
+//! ```
+//!
+//! `rotation` is row-major (`rotation[row][col]`) and its **columns** are the TCP frame's
+//! X, Y, Z axes expressed in `frame_id`, i.e. it is `frame_from_tcp`. `s_m` is the arc
+//! length of the TCP path from the first point, m. `print` is true when the move arriving
+//! at the point prints (so a print segment runs from the point before the first `true`).
+
+use std::io::Write;
+use std::path::Path;
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, ToolpathError};
+
+/// Which frame the points are expressed in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FrameId {
+    /// The workpiece (CAM) frame.
+    #[serde(rename = "workpiece")]
+    Workpiece,
+    /// The robot base.
+    #[serde(rename = "base_link")]
+    BaseLink,
+}
+
+/// A rigid transform in the JSON layout.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Placement {
+    /// Translation, m.
+    pub position_m: [f64; 3],
+    /// Rotation, row-major.
+    pub rotation: [[f64; 3]; 3],
+}
+
+/// One TCP frame of the reference path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferencePoint {
+    /// TCP origin in `frame_id`, m.
+    pub position_m: [f64; 3],
+    /// `frame_from_tcp`, row-major; columns are the TCP axes.
+    pub rotation: [[f64; 3]; 3],
+    /// Arc length from the first point, m.
+    pub s_m: f64,
+    /// The move arriving here prints.
+    pub print: bool,
+    /// Line of the source file this point comes from.
+    pub source_line: u32,
+}
+
+/// The whole `ref.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferencePath {
+    /// Frame of `points`.
+    pub frame_id: FrameId,
+    /// Workpiece placement in the robot base.
+    pub base_from_workpiece: Placement,
+    /// The TCP frames in path order.
+    pub points: Vec<ReferencePoint>,
+}
+
+/// Row-major array of a matrix.
+pub fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
+}
+
+/// Matrix of a row-major array.
+pub fn matrix(r: &[[f64; 3]; 3]) -> Matrix3<f64> {
+    Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    )
+}
+
+impl ReferencePoint {
+    /// Position as a vector, m.
+    pub fn position(&self) -> Vector3<f64> {
+        Vector3::from(self.position_m)
+    }
+    /// `frame_from_tcp` as a matrix.
+    pub fn frame_from_tcp(&self) -> Matrix3<f64> {
+        matrix(&self.rotation)
+    }
+}
+
+impl ReferencePath {
+    /// Writes `ref.json` (compact), naming the file in errors.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let file = path.display().to_string();
+        let io = |source| ToolpathError::Io {
+            file: file.clone(),
+            action: "write the reference path",
+            source,
+        };
+        let f = std::fs::File::create(path).map_err(io)?;
+        let mut w = std::io::BufWriter::new(f);
+        serde_json::to_writer(&mut w, self).map_err(|e| io(std::io::Error::other(e)))?;
+        w.write_all(b"\n").map_err(io)?;
+        w.flush().map_err(io)
+    }
+
+    /// Reads and checks `ref.json`, naming the file, line and column in errors.
+    pub fn load(path: &Path) -> Result<Self> {
+        let file = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|source| ToolpathError::Io {
+            file: file.clone(),
+            action: "read the reference path",
+            source,
+        })?;
+        Self::from_json_slice(&file, &bytes)
+    }
+
+    /// Parses and checks JSON text; `file` names it in errors.
+    pub fn from_json_slice(file: &str, bytes: &[u8]) -> Result<Self> {
+        let path: Self = serde_json::from_slice(bytes).map_err(|e| ToolpathError::Document {
+            file: file.to_owned(),
+            line: e.line() as u32,
+            col: e.column() as u32,
+            text: "ref.json".into(),
+            why: e.to_string(),
+        })?;
+        path.check(file)?;
+        Ok(path)
+    }
+
+    /// Every rotation orthonormal and right-handed (1e-6), values finite, `s_m`
+    /// non-decreasing.
+    pub fn check(&self, file: &str) -> Result<()> {
+        let bad = |field: String, why: String| ToolpathError::Document {
+            file: file.to_owned(),
+            line: 0,
+            col: 0,
+            text: field,
+            why,
+        };
+        let rot_ok = |r: &[[f64; 3]; 3]| {
+            let m = matrix(r);
+            m.iter().all(|v| v.is_finite())
+                && (m.transpose() * m - Matrix3::identity()).norm() < 1e-6
+                && (m.determinant() - 1.0).abs() < 1e-6
+        };
+        if !rot_ok(&self.base_from_workpiece.rotation)
+            || !self
+                .base_from_workpiece
+                .position_m
+                .iter()
+                .all(|v| v.is_finite())
+        {
+            return Err(bad(
+                "base_from_workpiece".into(),
+                "must be a finite rigid transform".into(),
+            ));
+        }
+        let mut last_s = f64::NEG_INFINITY;
+        for (k, p) in self.points.iter().enumerate() {
+            if !rot_ok(&p.rotation) {
+                return Err(bad(
+                    format!("points[{k}].rotation"),
+                    "must be orthonormal and right-handed".into(),
+                ));
+            }
+            if !p.position_m.iter().all(|v| v.is_finite()) {
+                return Err(bad(
+                    format!("points[{k}].position_m"),
+                    "must be finite".into(),
+                ));
+            }
+            if !(p.s_m.is_finite() && p.s_m >= last_s) {
+                return Err(bad(
+                    format!("points[{k}].s_m"),
+                    "must be finite and non-decreasing".into(),
+                ));
+            }
+            last_s = p.s_m;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> ReferencePath {
+        ReferencePath {
+            frame_id: FrameId::BaseLink,
+            base_from_workpiece: Placement {
+                position_m: [1.7, 0.0, 0.2],
+                rotation: rows(&Matrix3::identity()),
+            },
+            points: vec![ReferencePoint {
+                position_m: [0.1, 0.2, 0.3],
+                rotation: [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]],
+                s_m: 0.0,
+                print: false,
+                source_line: 7,
+            }],
+        }
+    }
+
+    #[test]
+    fn json_layout_is_exactly_the_documented_one() {
+        let v: serde_json::Value = serde_json::to_value(sample()).unwrap();
+        let want = serde_json::json!({
+            "frame_id": "base_link",
+            "base_from_workpiece": {"position_m": [1.7, 0.0, 0.2], "rotation": [[1.0,0.0,0.0],[0.0,1.0,0.0],[0.0,0.0,1.0]]},
+            "points": [{"position_m": [0.1,0.2,0.3], "rotation": [[1.0,0.0,0.0],[0.0,-1.0,0.0],[0.0,0.0,-1.0]],
+                        "s_m": 0.0, "print": false, "source_line": 7}]
+        });
+        assert_eq!(v, want);
+    }
+
+    #[test]
+    fn save_load_round_trip_and_errors_name_file() {
+        let dir = std::env::temp_dir().join(format!("uv_toolpath_ref_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("ref.json");
+        sample().save(&path).unwrap();
+        assert_eq!(ReferencePath::load(&path).unwrap(), sample());
+        std::fs::write(&path, "{\"frame_id\": \"workpiece\",\n \"bogus\": 1}").unwrap();
+        let msg = ReferencePath::load(&path).unwrap_err().to_string();
+        assert!(msg.starts_with(&format!("{}:2:", path.display())), "{msg}");
+        let missing = dir.join("missing.json");
+        let msg = ReferencePath::load(&missing).unwrap_err().to_string();
+        assert!(msg.starts_with(&missing.display().to_string()), "{msg}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,40 @@
+# Planner parameters for `uv_print plan` (and the planner node). Units in the key names.
+common:
+  print_speed_mm_s: 200.0      # TCP speed held on print swaths
+  link_speed_mm_s: 500.0       # TCP speed cap on retract / return / approach moves
+  seed_joints_deg: [0.0, -90.0, 90.0, 0.0, 45.0, 0.0]   # first IK solution is chosen near this
+  joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]         # |Δq| weights for nearest-solution choice
+optimal:
+  rotation_tolerance_deg: 2.0  # free rotation of the head about its own axis
+  rotation_samples: 5
+  rotation_weight: 0.5
+  rotation_change_weight: 5.0
+  singularity_weight: 2.0
+  velocity_factor: 0.9         # share of the joint speed limits used
+  acceleration_factor: 0.9     # share of the joint acceleration limits used
+  speed_hold_tolerance: 0.005
+  position_tolerance_mm: 0.02  # half a 600 dpi dot
+  orientation_tolerance_deg: 0.05
+fitness:                       # Eq. 28 weights (see crates/uv_planning/src/metaheuristic.rs)
+  w_cartesian: 1.0
+  w_joint_smooth: 100000.0
+  w_cartesian_smooth: 1.0
+  lambda: 100.0
+  control_points: 12
+  max_correction_deg: 1.0
+ga:                            # budget: 32 × 60 = 1,952 fitness evaluations
+  seed: 1
+  population: 32
+  generations: 60
+  tournament: 3
+  crossover_rate: 0.9
+  mutation_rate: 0.05
+  mutation_sigma: 0.1
+  elites: 2
+pso:                           # budget: 32 × 61 = 1,952 fitness evaluations
+  seed: 1
+  particles: 32
+  iterations: 60
+  inertia: 0.72
+  cognitive: 1.49
+  social: 1.49
