@@ -222,12 +222,23 @@ fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 
 }
 
 /// Wrap an angle to (−π, π].
+#[inline]
 pub fn wrap_pi(a: f64) -> f64 {
-    let mut x = a % TAU;
-    if x <= -PI {
-        x += TAU;
-    } else if x > PI {
+    // the solver's angles are sums of a few atan2/acos values: one or two steps suffice,
+    // cheaper than fmod; far-out inputs fall back to it
+    if !a.is_finite() {
+        return a;
+    }
+    if !(-4.0 * PI..=4.0 * PI).contains(&a) {
+        let x = a % TAU;
+        return wrap_pi(x);
+    }
+    let mut x = a;
+    while x > PI {
         x -= TAU;
+    }
+    while x <= -PI {
+        x += TAU;
     }
     x
 }
@@ -417,7 +428,9 @@ impl OpwSolver {
         let w = base_from_link6
             .transform_point(&self.wrist_in_link6.into())
             .coords;
-        let rot_target = base_from_link6.rotation.to_rotation_matrix();
+        // R4 R5 R6 = (R1 R2 R3)^T · R_target · R_M^T: the right-hand product is branch-free
+        let target_times_m_inv =
+            base_from_link6.rotation.to_rotation_matrix() * self.rot_link6_zero.inverse();
 
         // --- joint 1: (w − p1)·R1(q1)ω2 = lateral offset
         let d = w - self.p1;
@@ -484,7 +497,7 @@ impl OpwSolver {
                 let q2 = signed_angle(&(x - self.p2), &(w1 - self.p2), &om[1]);
                 let r123 = r1 * rot(&om[1], q2) * r3;
                 // --- wrist: R4 R5 R6 = G
-                let g = r123.inverse() * rot_target * self.rot_link6_zero.inverse();
+                let g = r123.inverse() * target_times_m_inv;
                 let v = om[5];
                 let u = g * v;
                 let k45 = om[3].dot(&om[4]);
