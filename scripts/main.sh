@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The main job of the README. Until `uv_print demo` lands (issue 9), it is a kinematics
-# round trip on the shipped KR210 model: random joint vectors inside the limits → FK →
-# all closed-form IK solutions → FK again.
+# The main job of the README: `uv_print demo` on the shipped windshield part — import the
+# CNC file, plan it with every method, evaluate each with the same evaluator, print one
+# table beside the paper's figures and write a report folder (default out/demo).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cargo run --release --locked --bin uv_print -- roundtrip "$@"
+cargo run --release --locked --bin uv_print -- demo "$@"

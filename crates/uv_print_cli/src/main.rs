@@ -7,10 +7,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod cmd_demo;
 mod cmd_evaluate;
 mod cmd_import;
 mod cmd_kin;
 mod cmd_plan;
+mod cmd_stream;
 mod robot_args;
 
 #[derive(Parser, Debug)]
@@ -36,6 +38,10 @@ enum Command {
     Plan(cmd_plan::PlanArgs),
     /// Evaluate trajectories against a reference path: the paper's accuracy and smoothness metrics.
     Evaluate(cmd_evaluate::EvaluateArgs),
+    /// Stream a trajectory to a KUKA controller (or simulator) over RSI, without DDS.
+    Stream(cmd_stream::StreamArgs),
+    /// The paper's experiment end to end on the shipped part: every method, one table, a report.
+    Demo(cmd_demo::DemoArgs),
     /// Kinematics round trip on the robot: random joint vectors → FK → all IK solutions → FK.
     Roundtrip(cmd_kin::RoundtripArgs),
 }
@@ -48,6 +54,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Import(a) => cmd_import::run(&a),
         Command::Plan(a) => cmd_plan::run(&a),
         Command::Evaluate(a) => cmd_evaluate::run(&a),
+        Command::Stream(a) => cmd_stream::run(&a),
+        Command::Demo(a) => cmd_demo::run(&a),
     }
 }
 

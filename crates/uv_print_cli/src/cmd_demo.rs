@@ -1,0 +1,363 @@
+//! `uv_print demo`: the paper's experiment end to end on the shipped windshield part —
+//! import, plan with every method, evaluate each with the same evaluator, print one table
+//! like the paper's Table 4 / Figs. 11, 13, 17 beside the paper's own figures, and write
+//! a report folder (report.md, report.html, table.csv, table.json, PNG figures).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use serde::Serialize;
+use uv_metrics::metrics::{Evaluation, Evaluator};
+use uv_metrics::plot::{write_figures, Run};
+use uv_planning::{plan, Method, PlannerConfig};
+use uv_toolpath::{import_file, FrameId, ImportParams};
+
+use crate::robot_args::RobotArgs;
+
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    /// Report folder.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// CNC file to print (default: the shipped windshield G-code).
+    #[arg(long, value_name = "FILE")]
+    pub cnc: Option<PathBuf>,
+    /// Planner parameters (default: params/planner.yaml).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Small GA/PSO budgets (a smoke run, e.g. for tests).
+    #[arg(long)]
+    pub quick: bool,
+    #[command(flatten)]
+    pub robot: RobotArgs,
+}
+
+/// The paper's reported figures (Table 4, Fig. 11), by method.
+struct PaperRow {
+    method: &'static str,
+    max_error_mm: Option<f64>,
+    mse: Option<[f64; 3]>,
+}
+
+const PAPER: &[PaperRow] = &[
+    PaperRow {
+        method: "move",
+        max_error_mm: Some(9.01),
+        mse: Some([1231.129, 1672.257, 1560.586]),
+    },
+    // The paper's text: "The maximum errors for the PSO and GA algorithms are 2.29 mm and
+    // 1.89 mm, respectively".
+    PaperRow {
+        method: "pso",
+        max_error_mm: Some(2.29),
+        mse: Some([55.436, 7.987, 3.138]),
+    },
+    PaperRow {
+        method: "ga",
+        max_error_mm: Some(1.89),
+        mse: Some([51.443, 5.533, 8.249]),
+    },
+    PaperRow {
+        method: "gail-sac",
+        max_error_mm: Some(0.63),
+        mse: Some([40.025, 4.877, 4.771]),
+    },
+    PaperRow {
+        method: "optimal",
+        max_error_mm: None,
+        mse: None,
+    },
+];
+
+#[derive(Serialize)]
+struct Row {
+    method: String,
+    plan_ms: f64,
+    max_position_error_mm: f64,
+    mse_mm2: [f64; 3],
+    max_error_mm: [f64; 3],
+    max_orientation_error_deg: f64,
+    joint_velocity_std: [f64; 6],
+    joint_velocity_change_std: [f64; 6],
+    cartesian_velocity_variation_std: [f64; 3],
+    tcp_speed_cv: Option<f64>,
+    max_joint_speed_ratio: f64,
+    max_joint_accel_ratio: Option<f64>,
+    duration_s: f64,
+    points_with_issues: usize,
+    paper_max_error_mm: Option<f64>,
+    paper_mse_mm2: Option<[f64; 3]>,
+}
+
+fn default_cnc() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../uv_toolpath/tests/fixtures/windshield/windshield.nc")
+}
+
+pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
+    let t_all = Instant::now();
+    let robot = a.robot.load()?;
+    let tcp = robot.frame("tcp")?;
+    let cnc = a.cnc.clone().unwrap_or_else(default_cnc);
+    let mut cfg = PlannerConfig::from_yaml_file(
+        &a.params.clone().unwrap_or_else(PlannerConfig::default_path),
+    )?;
+    if a.quick {
+        cfg.ga.generations = 3;
+        cfg.pso.iterations = 3;
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+
+    eprintln!("[demo] importing {}", cnc.display());
+    let imported = import_file(&cnc, None, &ImportParams::default(), FrameId::BaseLink)
+        .with_context(|| format!("importing {}", cnc.display()))?;
+    let reference = imported.reference;
+    reference.save(&a.out.join("ref.json"))?;
+    let evaluator = Evaluator::new(&robot, tcp, &reference)?;
+
+    let methods = [Method::Move, Method::Ga, Method::Pso, Method::Optimal];
+    let mut evaluations: Vec<(String, Evaluation)> = Vec::new();
+    let mut rows = Vec::new();
+    let mut notes = Vec::new();
+    for (i, m) in methods.iter().enumerate() {
+        eprintln!(
+            "[demo] ({}/{}) planning with {} …",
+            i + 1,
+            methods.len(),
+            m.name()
+        );
+        let t0 = Instant::now();
+        let p = plan(&robot, tcp, &reference, *m, &cfg)
+            .with_context(|| format!("planning with {}", m.name()))?;
+        let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let traj_path = a.out.join(format!("traj_{}.json", m.name()));
+        p.trajectory.save(&traj_path)?;
+        let ev = evaluator.evaluate(&p.trajectory, &traj_path.display().to_string())?;
+        eprintln!(
+            "[demo]     {} in {:.0} ms: max error {:.3} mm, TCP speed CV {}",
+            m.name(),
+            plan_ms,
+            ev.metrics.max_position_error_mm,
+            ev.metrics
+                .tcp_speed_cv
+                .map_or("-".into(), |v| format!("{v:.4}"))
+        );
+        for n in &p.notes {
+            notes.push(format!("{}: {n}", m.name()));
+        }
+        let mt = &ev.metrics;
+        let paper = PAPER.iter().find(|r| r.method == m.name());
+        rows.push(Row {
+            method: m.name().into(),
+            plan_ms,
+            max_position_error_mm: mt.max_position_error_mm,
+            mse_mm2: [mt.mse_mm2.xz, mt.mse_mm2.xy, mt.mse_mm2.yz],
+            max_error_mm: [mt.max_error_mm.xz, mt.max_error_mm.xy, mt.max_error_mm.yz],
+            max_orientation_error_deg: mt.max_orientation_error_deg,
+            joint_velocity_std: mt.joint_velocity_std,
+            joint_velocity_change_std: mt.joint_velocity_change_std,
+            cartesian_velocity_variation_std: [
+                mt.cartesian_velocity_variation_std.x,
+                mt.cartesian_velocity_variation_std.y,
+                mt.cartesian_velocity_variation_std.z,
+            ],
+            tcp_speed_cv: mt.tcp_speed_cv,
+            max_joint_speed_ratio: mt.max_joint_speed_ratio,
+            max_joint_accel_ratio: mt.max_joint_accel_ratio,
+            duration_s: mt.duration_s,
+            points_with_issues: p.diagnostics.len(),
+            paper_max_error_mm: paper.and_then(|r| r.max_error_mm),
+            paper_mse_mm2: paper.and_then(|r| r.mse),
+        });
+        evaluations.push((m.name().to_string(), ev));
+    }
+    let missing_rl =
+        "sac, bc, gail-sac: not run — no trained policy ships with the repository yet (issue 6)";
+    notes.push(missing_rl.into());
+
+    eprintln!("[demo] writing figures");
+    let runs: Vec<Run<'_>> = evaluations
+        .iter()
+        .map(|(n, e)| Run {
+            name: n,
+            evaluation: e,
+        })
+        .collect();
+    let figures = write_figures(
+        &a.out.join("figures"),
+        evaluator.reference_in_base_m(),
+        &runs,
+    )?;
+
+    let table = text_table(&rows);
+    println!("{table}");
+    for n in &notes {
+        println!("note: {n}");
+    }
+    std::fs::write(
+        a.out.join("table.json"),
+        serde_json::to_string_pretty(&rows)?,
+    )?;
+    std::fs::write(a.out.join("table.csv"), csv_table(&rows))?;
+    let rel: Vec<String> = figures
+        .iter()
+        .filter_map(|f| f.strip_prefix(&a.out).ok().map(|p| p.display().to_string()))
+        .collect();
+    std::fs::write(a.out.join("report.md"), markdown(&cnc, &rows, &notes, &rel))?;
+    std::fs::write(a.out.join("report.html"), html(&cnc, &rows, &notes, &rel))?;
+    eprintln!(
+        "[demo] done in {:.1} s: {}",
+        t_all.elapsed().as_secs_f64(),
+        a.out.join("report.html").display()
+    );
+    Ok(())
+}
+
+fn opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("-".into(), |x| format!("{x:.prec$}"))
+}
+
+const HEADERS: [&str; 14] = [
+    "method",
+    "max err mm",
+    "paper max err",
+    "MSE XZ",
+    "MSE XY",
+    "MSE YZ",
+    "paper MSE XZ/XY/YZ",
+    "max orient deg",
+    "A2 vel-change std",
+    "TCP var std x/y/z mm/s²",
+    "speed CV",
+    "joint speed/lim",
+    "joint accel/lim",
+    "plan ms",
+];
+
+fn cells(r: &Row) -> [String; 14] {
+    [
+        r.method.clone(),
+        format!("{:.4}", r.max_position_error_mm),
+        opt(r.paper_max_error_mm, 2),
+        format!("{:.4}", r.mse_mm2[0]),
+        format!("{:.4}", r.mse_mm2[1]),
+        format!("{:.4}", r.mse_mm2[2]),
+        r.paper_mse_mm2.map_or("-".into(), |m| {
+            format!("{:.1}/{:.1}/{:.1}", m[0], m[1], m[2])
+        }),
+        format!("{:.3}", r.max_orientation_error_deg),
+        format!("{:.5}", r.joint_velocity_change_std[1]),
+        format!(
+            "{:.0}/{:.0}/{:.0}",
+            r.cartesian_velocity_variation_std[0],
+            r.cartesian_velocity_variation_std[1],
+            r.cartesian_velocity_variation_std[2]
+        ),
+        opt(r.tcp_speed_cv, 4),
+        format!("{:.3}", r.max_joint_speed_ratio),
+        opt(r.max_joint_accel_ratio, 3),
+        format!("{:.0}", r.plan_ms),
+    ]
+}
+
+fn text_table(rows: &[Row]) -> String {
+    let all: Vec<[String; 14]> = rows.iter().map(cells).collect();
+    let widths: Vec<usize> = (0..14)
+        .map(|c| {
+            all.iter()
+                .map(|r| r[c].chars().count())
+                .chain([HEADERS[c].chars().count()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let mut s = String::new();
+    let line = |cols: Vec<&str>| -> String {
+        cols.iter()
+            .enumerate()
+            .map(|(i, c)| format!("{c:>w$}", w = widths[i]))
+            .collect::<Vec<_>>()
+            .join("  ")
+    };
+    let _ = writeln!(s, "{}", line(HEADERS.to_vec()));
+    for r in &all {
+        let _ = writeln!(s, "{}", line(r.iter().map(String::as_str).collect()));
+    }
+    s
+}
+
+fn csv_table(rows: &[Row]) -> String {
+    let mut s = HEADERS.join(",");
+    s.push('\n');
+    for r in rows {
+        s.push_str(
+            &cells(r)
+                .iter()
+                .map(|c| c.replace(',', ";"))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        s.push('\n');
+    }
+    s
+}
+
+fn markdown(cnc: &Path, rows: &[Row], notes: &[String], figures: &[String]) -> String {
+    let mut s = format!("# uv_print demo\n\nPart: `{}`. Every method evaluated by the same evaluator (`uv_metrics`).\n\n", cnc.display());
+    let _ = writeln!(s, "| {} |", HEADERS.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(HEADERS.len()));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", cells(r).join(" | "));
+    }
+    s.push_str("\n## Notes\n\n");
+    for n in notes {
+        let _ = writeln!(s, "- {n}");
+    }
+    s.push_str("\n## Figures\n\n");
+    for f in figures {
+        let _ = writeln!(s, "![{f}]({f})\n");
+    }
+    s
+}
+
+fn html_escape(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn html(cnc: &Path, rows: &[Row], notes: &[String], figures: &[String]) -> String {
+    let mut s = String::from(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>uv_print demo</title>\
+         <style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}\
+         td,th{border:1px solid #999;padding:3px 6px;text-align:right}img{max-width:100%}</style></head><body>",
+    );
+    let _ = write!(
+        s,
+        "<h1>uv_print demo</h1><p>Part: <code>{}</code></p><table><tr>",
+        html_escape(&cnc.display().to_string())
+    );
+    for h in HEADERS {
+        let _ = write!(s, "<th>{}</th>", html_escape(h));
+    }
+    s.push_str("</tr>");
+    for r in rows {
+        s.push_str("<tr>");
+        for c in cells(r) {
+            let _ = write!(s, "<td>{}</td>", html_escape(&c));
+        }
+        s.push_str("</tr>");
+    }
+    s.push_str("</table><h2>Notes</h2><ul>");
+    for n in notes {
+        let _ = write!(s, "<li>{}</li>", html_escape(n));
+    }
+    s.push_str("</ul><h2>Figures</h2>");
+    for f in figures {
+        let _ = write!(s, "<p><img src=\"{0}\" alt=\"{0}\"></p>", html_escape(f));
+    }
+    s.push_str("</body></html>\n");
+    s
+}

@@ -1,0 +1,70 @@
+#![allow(clippy::unwrap_used)]
+//! A reduced `uv_print demo` (small GA/PSO budgets): the report files exist and the table
+//! has every method that ran, with finite figures.
+
+use std::process::Command;
+
+#[test]
+fn reduced_demo_writes_a_complete_report() {
+    let out = std::env::temp_dir().join(format!("uv_print_demo_{}", std::process::id()));
+    let res = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+        .args(["demo", "--quick", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        res.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    for f in [
+        "report.md",
+        "report.html",
+        "table.csv",
+        "table.json",
+        "ref.json",
+        "figures/fig10_path_projections.png",
+        "figures/fig11_error_along_path.png",
+        "figures/fig12_joint_velocities.png",
+        "figures/fig16_tcp_velocity.png",
+    ] {
+        let p = out.join(f);
+        assert!(
+            p.metadata().map(|m| m.len() > 0).unwrap_or(false),
+            "{} missing or empty",
+            p.display()
+        );
+    }
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("table.json")).unwrap()).unwrap();
+    let methods: Vec<&str> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(methods, ["move", "ga", "pso", "optimal"]);
+    for r in rows.as_array().unwrap() {
+        for key in [
+            "max_position_error_mm",
+            "max_orientation_error_deg",
+            "max_joint_speed_ratio",
+            "plan_ms",
+        ] {
+            let v = r[key].as_f64().unwrap_or(f64::NAN);
+            assert!(v.is_finite(), "{key} of {} is {v}", r["method"]);
+        }
+        for v in r["mse_mm2"].as_array().unwrap() {
+            assert!(v.as_f64().unwrap().is_finite());
+        }
+    }
+    // the printed table names every method
+    let stdout = String::from_utf8_lossy(&res.stdout);
+    for m in methods {
+        assert!(stdout.contains(m), "{stdout}");
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("<img src=\"figures/fig10_path_projections.png\""),
+        "figures inline"
+    );
+}
