@@ -15,6 +15,7 @@ optimal:
   speed_hold_tolerance: 0.005
   position_tolerance_mm: 0.02  # half a 600 dpi dot
   orientation_tolerance_deg: 0.05
+  uniform_print_speed: true    # one print speed for the whole job (uniform ink density); false: lower only the swaths that need it
 fitness:                       # Eq. 28 weights (see crates/uv_planning/src/metaheuristic.rs)
   w_cartesian: 1.0
   w_joint_smooth: 100000.0

@@ -23,3 +23,10 @@ if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] && [ -z "${UV_PRINT_
     echo "setup: installing fonts-dejavu-core (font for the figures)" >&2
     apt-get update -qq && apt-get install -y -qq fonts-dejavu-core >/dev/null
 fi
+
+# Eclipse Cyclone DDS for Python: the real DDS peer of the ROS 2 node tests.
+PY_TARGET=.deps/pydeps
+if [ ! -d "$PY_TARGET/cyclonedds" ]; then
+    echo "setup: installing Eclipse Cyclone DDS for Python (real-peer tests) into $PY_TARGET" >&2
+    python3 -m pip install --quiet --disable-pip-version-check --target "$PY_TARGET" cyclonedds==11.0.1
+fi

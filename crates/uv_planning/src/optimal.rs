@@ -54,6 +54,10 @@ pub struct OptimalParams {
     pub position_tolerance_mm: f64,
     /// Orientation tolerance of the smoothing step, degrees (beyond the free rotation δ).
     pub orientation_tolerance_deg: f64,
+    /// Print every swath at one speed: the lowest any swath can hold. Ink density follows
+    /// speed, so this keeps the density uniform across swaths at the cost of job time;
+    /// `false` lowers only the swaths that cannot hold the requested speed.
+    pub uniform_print_speed: bool,
 }
 
 impl Default for OptimalParams {
@@ -69,6 +73,7 @@ impl Default for OptimalParams {
             speed_hold_tolerance: 0.005,
             position_tolerance_mm: 0.02,
             orientation_tolerance_deg: 0.05,
+            uniform_print_speed: true,
         }
     }
 }
@@ -294,12 +299,29 @@ pub fn plan_optimal(
         hold_tolerance: opt.speed_hold_tolerance,
     };
     let mut timing = parameterize(&q_path, &s_mm, &print, &limits, &tparams);
+    let mut uniform_note = None;
+    if opt.uniform_print_speed && !timing.lowered_swaths.is_empty() {
+        let slowest = timing
+            .lowered_swaths
+            .iter()
+            .map(|sw| sw.speed_mm_s)
+            .fold(params.print_speed_mm_s, f64::min);
+        let uniform = TimingParams {
+            print_speed_mm_s: slowest,
+            ..tparams
+        };
+        timing = parameterize(&q_path, &s_mm, &print, &limits, &uniform);
+        uniform_note = Some(format!(
+            "uniform_print_speed: every swath printed at {slowest:.1} mm/s (requested {:.1})",
+            params.print_speed_mm_s
+        ));
+    }
     // The profile is exact for the continuous path; the samples are what the robot gets:
     // check them as sampled and slow the link moves down where they are over a limit.
     let (velocities, over) =
         enforce_discrete_limits(&q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
     timing.velocities_rad_s = velocities;
-    let mut extra_notes = Vec::new();
+    let mut extra_notes: Vec<String> = uniform_note.into_iter().collect();
     if over > 0 {
         extra_notes.push(format!(
             "{over} print segments exceed a joint limit as sampled (by the finite-difference estimate)"

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod cmd_cell;
 mod cmd_demo;
 mod cmd_evaluate;
 mod cmd_import;
@@ -42,6 +43,8 @@ enum Command {
     Stream(cmd_stream::StreamArgs),
     /// The paper's experiment end to end on the shipped part: every method, one table, a report.
     Demo(cmd_demo::DemoArgs),
+    /// The whole print cell: four nodes + RSI simulator, until Ctrl-C.
+    Cell(cmd_cell::CellArgs),
     /// Kinematics round trip on the robot: random joint vectors → FK → all IK solutions → FK.
     Roundtrip(cmd_kin::RoundtripArgs),
 }
@@ -56,6 +59,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Evaluate(a) => cmd_evaluate::run(&a),
         Command::Stream(a) => cmd_stream::run(&a),
         Command::Demo(a) => cmd_demo::run(&a),
+        Command::Cell(a) => cmd_cell::run(&a),
     }
 }
 

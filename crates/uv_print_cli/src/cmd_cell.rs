@@ -1,0 +1,182 @@
+//! `uv_print cell`: the whole print cell in one command — `cnc_importer` (with the shipped
+//! windshield part), `planner`, `evaluator` and `kuka_bridge` (with the built-in RSI robot
+//! simulator), the node binaries found next to this executable. Runs until Ctrl-C / SIGTERM,
+//! then stops every node (SIGTERM, then SIGKILL after a grace period).
+//!
+//! Unless `ROS_AUTOMATIC_DISCOVERY_RANGE` is already set, the nodes get LOCALHOST: the
+//! cell is one host, and no DDS packet leaves loopback.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Arguments of `uv_print cell`.
+#[derive(clap::Args, Debug)]
+pub struct CellArgs {
+    /// ROS 2 parameter file for all nodes (default: params/cell.yaml of the repository).
+    #[arg(long, value_name = "FILE")]
+    pub params_file: Option<PathBuf>,
+    /// CNC tool path to import (overrides the parameter file's cnc_file).
+    #[arg(long, value_name = "FILE")]
+    pub cnc_file: Option<PathBuf>,
+    /// Namespace of every node (`-r __ns:=NS`).
+    #[arg(long, value_name = "NS")]
+    pub namespace: Option<String>,
+    /// Log level of the nodes.
+    #[arg(long, default_value = "info")]
+    pub log_level: String,
+    /// Directory of the node binaries (default: the directory of this executable).
+    #[arg(long, value_name = "DIR")]
+    pub bin_dir: Option<PathBuf>,
+}
+
+const NODES: [&str; 4] = ["cnc_importer", "planner", "evaluator", "kuka_bridge"];
+
+fn repo_root() -> PathBuf {
+    std::env::var_os("UV_PRINT_ROOT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."))
+}
+
+fn stop(children: &mut [(String, Child)]) {
+    for (name, child) in children.iter() {
+        if let Ok(pid) = i32::try_from(child.id()) {
+            // SIGTERM through kill(1): the nodes shut down cleanly on it
+            let _ = Command::new("kill")
+                .arg("-TERM")
+                .arg(pid.to_string())
+                .status();
+            log::debug!("SIGTERM → {name}");
+        }
+    }
+    let deadline = Instant::now() + Duration::from_secs(10);
+    for (name, child) in children.iter_mut() {
+        loop {
+            match child.try_wait() {
+                Ok(Some(status)) => {
+                    eprintln!("uv_print cell: {name} stopped ({status})");
+                    break;
+                }
+                Ok(None) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(50))
+                }
+                _ => {
+                    eprintln!("uv_print cell: {name} did not stop in 10 s; killing it");
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// Runs `uv_print cell`.
+pub fn run(args: &CellArgs) -> anyhow::Result<()> {
+    let bin_dir = match &args.bin_dir {
+        Some(d) => d.clone(),
+        None => std::env::current_exe()?
+            .parent()
+            .map(Path::to_path_buf)
+            .ok_or_else(|| anyhow::anyhow!("cannot find the directory of uv_print"))?,
+    };
+    let root = repo_root();
+    let params_file = args
+        .params_file
+        .clone()
+        .unwrap_or_else(|| root.join("params/cell.yaml"));
+    if !params_file.is_file() {
+        anyhow::bail!("cell: parameter file {} not found", params_file.display());
+    }
+    for n in NODES {
+        if !bin_dir.join(n).is_file() {
+            anyhow::bail!(
+                "cell: node binary {} not found; build it with `cargo build -p {n}` (or give --bin-dir)",
+                bin_dir.join(n).display()
+            );
+        }
+    }
+    let shutdown = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&shutdown))?;
+    }
+    let mut children: Vec<(String, Child)> = Vec::new();
+    for n in NODES {
+        let mut cmd = Command::new(bin_dir.join(n));
+        cmd.current_dir(&root).env("UV_PRINT_ROOT", &root);
+        if std::env::var_os("ROS_AUTOMATIC_DISCOVERY_RANGE").is_none() {
+            cmd.env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST");
+        }
+        cmd.args(["--ros-args", "--params-file"])
+            .arg(&params_file)
+            .args(["--log-level", &args.log_level]);
+        if let Some(ns) = &args.namespace {
+            cmd.args(["-r", &format!("__ns:={ns}")]);
+        }
+        if n == "cnc_importer" {
+            if let Some(f) = &args.cnc_file {
+                cmd.args(["-p", &format!("cnc_file:={}", f.display())]);
+            }
+        }
+        match cmd.spawn() {
+            Ok(child) => children.push((n.to_owned(), child)),
+            Err(e) => {
+                stop(&mut children);
+                anyhow::bail!("cell: start {n}: {e}");
+            }
+        }
+    }
+    eprintln!(
+        "uv_print cell: {} running (params {}); try `ros2 service call /plan_path uv_print_msgs/srv/PlanPath \"{{method: move}}\"`; Ctrl-C stops",
+        NODES.join(", "),
+        params_file.display()
+    );
+    let mut failed = None;
+    while !shutdown.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(100));
+        if let Some((name, status)) = children
+            .iter_mut()
+            .find_map(|(n, c)| c.try_wait().ok().flatten().map(|s| (n.clone(), s)))
+        {
+            failed = Some(format!("{name} exited ({status}); stopping the cell"));
+            break;
+        }
+    }
+    stop(&mut children);
+    match failed {
+        Some(why) => anyhow::bail!("cell: {why}"),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser, Debug)]
+    struct T {
+        #[command(flatten)]
+        a: CellArgs,
+    }
+
+    #[test]
+    fn parses_cell_arguments() {
+        let t = T::try_parse_from([
+            "cell",
+            "--cnc-file",
+            "x.nc",
+            "--namespace",
+            "/cell1",
+            "--log-level",
+            "debug",
+        ])
+        .unwrap();
+        assert_eq!(t.a.cnc_file.as_deref(), Some(Path::new("x.nc")));
+        assert_eq!(t.a.namespace.as_deref(), Some("/cell1"));
+        assert!(T::try_parse_from(["cell", "--bogus"]).is_err());
+    }
+}

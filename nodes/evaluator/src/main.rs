@@ -1,0 +1,139 @@
+//! `evaluator`: scores joint trajectories against the reference path with `uv_metrics`.
+//!
+//! * subscribes `reference_path` (+ `reference_path_print`, latched) and
+//!   `planned_trajectory`; publishes `path_metrics` (uv_print_msgs/PathMetrics) for every
+//!   planned trajectory;
+//! * service `evaluate_path` (uv_print_msgs/srv/EvaluatePath).
+//!
+//! Parameters: `robot_params` (robot YAML, default params/robot.yaml), `tcp_frame` (tcp),
+//! plus `service_mapping`.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::Context as _;
+use uv_kinematics::{FrameId, Robot};
+use uv_print_msgs::builtin_interfaces::Time;
+use uv_print_msgs::nav_msgs::Path as PathMsg;
+use uv_print_msgs::std_msgs::Header;
+use uv_print_msgs::trajectory_msgs::JointTrajectory as JointTrajectoryMsg;
+use uv_print_msgs::{EvaluatePath, EvaluatePathResponse, PathMetrics, PrintFlags};
+use uv_ros_common::latest::LatestReference;
+use uv_ros_common::node::{qos_default, qos_latched};
+use uv_ros_common::{convert, CommonParams, NodeSpec, RosNode, Waiter};
+use uv_toolpath::reference::ReferencePath;
+
+struct Scorer {
+    robot: Robot,
+    tcp: FrameId,
+}
+
+impl Scorer {
+    fn score(
+        &self,
+        reference: &ReferencePath,
+        traj: &JointTrajectoryMsg,
+        method: &str,
+    ) -> Result<PathMetrics, String> {
+        let t = convert::trajectory_from_msg(traj)?;
+        t.check_joint_names("trajectory", &self.robot)
+            .map_err(|e| e.to_string())?;
+        let evaluation = uv_metrics::evaluate(&self.robot, self.tcp, reference, &t)
+            .map_err(|e| e.to_string())?;
+        let header = Header {
+            stamp: Time::now(),
+            frame_id: convert::BASE_FRAME.to_owned(),
+        };
+        Ok(convert::metrics_to_msg(&evaluation.metrics, header, method))
+    }
+}
+
+fn run(mut node: RosNode, scorer: Scorer) -> anyhow::Result<()> {
+    let mut paths = node.subscription::<PathMsg>("reference_path", &qos_latched())?;
+    let mut flags = node.subscription::<PrintFlags>("reference_path_print", &qos_latched())?;
+    let mut trajs =
+        node.subscription::<JointTrajectoryMsg>("planned_trajectory", &qos_default())?;
+    let metrics_pub = node.publisher::<PathMetrics>("path_metrics", &qos_default())?;
+    let mut server = node.server::<EvaluatePath>("evaluate_path")?;
+    let mut waiter = Waiter::new(Duration::from_millis(100))?;
+    waiter.register(&mut paths)?;
+    waiter.register(&mut flags)?;
+    waiter.register(&mut trajs)?;
+    waiter.register(&mut server)?;
+    let mut latest = LatestReference::default();
+    while !node.shutting_down() {
+        waiter.wait();
+        latest.poll(&paths, &flags);
+        while let Ok(Some((traj, _))) = trajs.take() {
+            let result = latest.get().and_then(|r| scorer.score(r, &traj, ""));
+            match result {
+                Ok(m) => {
+                    log::info!(
+                        "planned_trajectory: {} points, max position error {:.3} mm, smoothness {:.4}",
+                        traj.points.len(),
+                        m.max_position_error_mm,
+                        m.joint_smoothness
+                    );
+                    if let Err(e) = metrics_pub.publish(m) {
+                        log::warn!("publish path_metrics: {e:?}");
+                    }
+                }
+                Err(e) => log::warn!("planned_trajectory not scored: {e}"),
+            }
+        }
+        while let Some((to, req)) = server.receive() {
+            let result = latest
+                .for_request(&req.reference, &req.print)
+                .and_then(|r| scorer.score(&r, &req.trajectory, ""));
+            let resp = match result {
+                Ok(metrics) => EvaluatePathResponse {
+                    success: true,
+                    message: format!(
+                        "{} samples, {} compared",
+                        metrics.trajectory_samples, metrics.compared_points
+                    ),
+                    metrics,
+                },
+                Err(message) => {
+                    log::warn!("evaluate_path: {message}");
+                    EvaluatePathResponse {
+                        success: false,
+                        message,
+                        ..Default::default()
+                    }
+                }
+            };
+            if let Err(e) = server.reply(to, resp) {
+                log::warn!("evaluate_path: reply failed: {e}");
+            }
+        }
+    }
+    log::info!("shutting down");
+    Ok(())
+}
+
+fn main_inner() -> anyhow::Result<()> {
+    let (spec, mut params) = NodeSpec::from_args("evaluator", std::env::args().skip(1))?;
+    let common = CommonParams::take(&mut params)?;
+    let robot_params: PathBuf =
+        params.get("robot_params", uv_kinematics::default_robot_params_path())?;
+    let tcp_frame: String = params.get("tcp_frame", "tcp".to_owned())?;
+    let robot = uv_kinematics::load_robot(&robot_params)
+        .map_err(|e| params.invalid("robot_params", e.to_string()))?;
+    let tcp = robot
+        .frame(&tcp_frame)
+        .map_err(|e| params.invalid("tcp_frame", e.to_string()))?;
+    params.finish()?;
+    let node = RosNode::start(spec, common).context("start the node")?;
+    run(node, Scorer { robot, tcp })
+}
+
+fn main() -> std::process::ExitCode {
+    match main_inner() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("evaluator: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

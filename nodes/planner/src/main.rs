@@ -1,0 +1,214 @@
+//! `planner`: plans KR210 joint trajectories for the print-head reference path.
+//!
+//! * service `plan_path` (uv_print_msgs/srv/PlanPath): `method` "" = `default_method`;
+//!   no poses in the request = the latest `reference_path` (+ `reference_path_print`);
+//! * publishes every successful plan on `planned_trajectory` (trajectory_msgs/JointTrajectory).
+//!
+//! Methods: `move` (the paper's baseline) and `optimal` (the print-grade planner), both
+//! from `uv_planning`; `gail-sac` is answered with `success = false` and the reason until
+//! the trained policy ships (`policy_file`; nothing is faked).
+//!
+//! Parameters: `default_method` (gail-sac), `policy_file`, `planner_params_file`
+//! (uv_planning YAML; empty = the shipped params/planner.yaml), `robot_params`, `tcp_frame`, plus
+//! `service_mapping`.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use uv_kinematics::{FrameId, Robot};
+use uv_planning::{Method, PlannerConfig};
+use uv_print_msgs::builtin_interfaces::Time;
+use uv_print_msgs::nav_msgs::Path as PathMsg;
+use uv_print_msgs::trajectory_msgs::JointTrajectory as JointTrajectoryMsg;
+use uv_print_msgs::{PlanPath, PlanPathRequest, PlanPathResponse, PrintFlags};
+use uv_ros_common::latest::LatestReference;
+use uv_ros_common::node::{qos_default, qos_latched};
+use uv_ros_common::{convert, CommonParams, NodeSpec, RosNode, Waiter};
+use uv_toolpath::reference::ReferencePath;
+
+const METHODS: [&str; 3] = [
+    PlanPathRequest::METHOD_MOVE,
+    PlanPathRequest::METHOD_OPTIMAL,
+    PlanPathRequest::METHOD_GAIL_SAC,
+];
+
+struct Planner {
+    robot: Robot,
+    tcp: FrameId,
+    params: PlannerConfig,
+    default_method: String,
+    policy_file: PathBuf,
+}
+
+impl Planner {
+    fn plan(
+        &self,
+        method: &str,
+        reference: &ReferencePath,
+    ) -> Result<(JointTrajectoryMsg, String), String> {
+        let method = if method.is_empty() {
+            self.default_method.as_str()
+        } else {
+            method
+        };
+        match method {
+            PlanPathRequest::METHOD_MOVE | PlanPathRequest::METHOD_OPTIMAL => {
+                let m = if method == PlanPathRequest::METHOD_MOVE {
+                    Method::Move
+                } else {
+                    Method::Optimal
+                };
+                let t0 = Instant::now();
+                let plan = uv_planning::plan(&self.robot, self.tcp, reference, m, &self.params)
+                    .map_err(|e| format!("{method}: {e}"))?;
+                let traj = &plan.trajectory;
+                let duration_s = traj.points.last().map_or(0.0, |p| p.t_s);
+                let mut summary = format!(
+                    "{method}: {} points, {duration_s:.2} s, {} points with diagnostics, planned in {:.1} ms",
+                    traj.points.len(),
+                    plan.diagnostics.len(),
+                    t0.elapsed().as_secs_f64() * 1e3
+                );
+                for n in &plan.notes {
+                    summary.push_str("; ");
+                    summary.push_str(n);
+                }
+                Ok((convert::trajectory_to_msg(traj, Time::now()), summary))
+            }
+            PlanPathRequest::METHOD_GAIL_SAC => {
+                if self.policy_file.is_file() {
+                    Err(format!(
+                        "method gail-sac: the policy {} exists but this planner build cannot run it yet (uv_rl inference is not wired in); use move",
+                        self.policy_file.display()
+                    ))
+                } else {
+                    Err(format!(
+                        "method gail-sac: the GAIL-SAC policy file {} is missing (not trained/shipped yet); use method move or set policy_file",
+                        self.policy_file.display()
+                    ))
+                }
+            }
+            other => Err(format!(
+                "unknown method `{other}`; expected one of {}",
+                METHODS.join(", ")
+            )),
+        }
+    }
+}
+
+fn run(mut node: RosNode, planner: Planner) -> anyhow::Result<()> {
+    let mut paths = node.subscription::<PathMsg>("reference_path", &qos_latched())?;
+    let mut flags = node.subscription::<PrintFlags>("reference_path_print", &qos_latched())?;
+    let traj_pub = node.publisher::<JointTrajectoryMsg>("planned_trajectory", &qos_default())?;
+    let mut server = node.server::<PlanPath>("plan_path")?;
+    let mut waiter = Waiter::new(Duration::from_millis(100))?;
+    waiter.register(&mut paths)?;
+    waiter.register(&mut flags)?;
+    waiter.register(&mut server)?;
+    let mut latest = LatestReference::default();
+    while !node.shutting_down() {
+        waiter.wait();
+        latest.poll(&paths, &flags);
+        while let Some((to, req)) = server.receive() {
+            let result = latest
+                .for_request(&req.reference, &req.print)
+                .and_then(|r| planner.plan(&req.method, &r));
+            let resp = match result {
+                Ok((trajectory, message)) => {
+                    log::info!("plan_path: {message}");
+                    if let Err(e) = traj_pub.publish(trajectory.clone()) {
+                        log::warn!("publish planned_trajectory: {e:?}");
+                    }
+                    PlanPathResponse {
+                        success: true,
+                        message,
+                        trajectory,
+                    }
+                }
+                Err(message) => {
+                    log::warn!("plan_path: {message}");
+                    PlanPathResponse {
+                        success: false,
+                        message,
+                        ..Default::default()
+                    }
+                }
+            };
+            if let Err(e) = server.reply(to, resp) {
+                log::warn!("plan_path: reply failed: {e}");
+            }
+        }
+    }
+    log::info!("shutting down");
+    Ok(())
+}
+
+fn main_inner() -> anyhow::Result<()> {
+    let (spec, mut params) = NodeSpec::from_args("planner", std::env::args().skip(1))?;
+    let common = CommonParams::take(&mut params)?;
+    let default_method: String = params.get_checked(
+        "default_method",
+        PlanPathRequest::METHOD_GAIL_SAC.to_owned(),
+        |m: &String| {
+            if METHODS.contains(&m.as_str()) {
+                Ok(())
+            } else {
+                Err(format!("expected one of {}", METHODS.join(", ")))
+            }
+        },
+    )?;
+    let policy_file: PathBuf = params.get(
+        "policy_file",
+        uv_ros_common::repo_path("models/gail_sac/policy.pt"),
+    )?;
+    let planner_file: PathBuf = params.get("planner_params_file", PathBuf::new())?;
+    let planner_params = if planner_file.as_os_str().is_empty() {
+        let shipped = PlannerConfig::default_path();
+        if shipped.is_file() {
+            PlannerConfig::from_yaml_file(&shipped)
+                .map_err(|e| params.invalid("planner_params_file", e.to_string()))?
+        } else {
+            PlannerConfig::default()
+        }
+    } else {
+        PlannerConfig::from_yaml_file(&planner_file)
+            .map_err(|e| params.invalid("planner_params_file", e.to_string()))?
+    };
+    let robot_params: PathBuf =
+        params.get("robot_params", uv_kinematics::default_robot_params_path())?;
+    let tcp_frame: String = params.get("tcp_frame", "tcp".to_owned())?;
+    let robot = uv_kinematics::load_robot(&robot_params)
+        .map_err(|e| params.invalid("robot_params", e.to_string()))?;
+    let tcp = robot
+        .frame(&tcp_frame)
+        .map_err(|e| params.invalid("tcp_frame", e.to_string()))?;
+    params.finish()?;
+    if default_method == PlanPathRequest::METHOD_GAIL_SAC && !policy_file.is_file() {
+        log::warn!(
+            "default_method gail-sac: policy file {} is missing; gail-sac requests will fail until it exists (method move works)",
+            policy_file.display()
+        );
+    }
+    let node = RosNode::start(spec, common).context("start the node")?;
+    run(
+        node,
+        Planner {
+            robot,
+            tcp,
+            params: planner_params,
+            default_method,
+            policy_file,
+        },
+    )
+}
+
+fn main() -> std::process::ExitCode {
+    match main_inner() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("planner: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

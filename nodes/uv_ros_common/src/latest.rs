@@ -1,0 +1,76 @@
+//! The latest `/reference_path` with its `/reference_path_print` flags, paired by stamp,
+//! converted once per new path.
+
+use ros2_client::Subscription;
+use uv_print_msgs::nav_msgs::Path;
+use uv_print_msgs::PrintFlags;
+use uv_toolpath::reference::ReferencePath;
+
+use crate::convert;
+
+/// What the node knows of the reference path.
+#[derive(Debug, Default)]
+pub struct LatestReference {
+    path: Option<Path>,
+    flags: Option<PrintFlags>,
+    converted: Option<Result<ReferencePath, String>>,
+}
+
+impl LatestReference {
+    /// Takes whatever arrived on the two subscriptions; true when the reference changed.
+    pub fn poll(&mut self, paths: &Subscription<Path>, flags: &Subscription<PrintFlags>) -> bool {
+        let mut changed = false;
+        while let Ok(Some((f, _))) = flags.take() {
+            self.flags = Some(f);
+            changed = true;
+        }
+        while let Ok(Some((p, _))) = paths.take() {
+            log::info!("reference_path: {} poses", p.poses.len());
+            self.path = Some(p);
+            changed = true;
+        }
+        if changed {
+            self.converted = None;
+        }
+        changed
+    }
+
+    /// The reference path (print flags applied when they belong to this path).
+    pub fn get(&mut self) -> Result<&ReferencePath, String> {
+        if self.converted.is_none() {
+            let Some(path) = &self.path else {
+                return Err("no reference path received yet on reference_path; start cnc_importer or send the path in the request".into());
+            };
+            let (print, lines): (&[bool], &[u32]) = match &self.flags {
+                Some(f)
+                    if f.header.stamp == path.header.stamp && f.print.len() == path.poses.len() =>
+                {
+                    (
+                        &f.print,
+                        if f.source_line.len() == path.poses.len() {
+                            &f.source_line
+                        } else {
+                            &[]
+                        },
+                    )
+                }
+                _ => (&[], &[]),
+            };
+            self.converted = Some(convert::reference_from_msg(path, print, lines));
+        }
+        match &self.converted {
+            Some(Ok(r)) => Ok(r),
+            Some(Err(e)) => Err(format!("latest reference_path: {e}")),
+            None => Err("no reference path".into()),
+        }
+    }
+
+    /// The reference of a request: its own path when it has poses, else the latest one.
+    pub fn for_request(&mut self, path: &Path, print: &[bool]) -> Result<ReferencePath, String> {
+        if path.poses.is_empty() {
+            self.get().cloned()
+        } else {
+            convert::reference_from_msg(path, print, &[])
+        }
+    }
+}

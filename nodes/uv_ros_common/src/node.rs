@@ -1,0 +1,511 @@
+//! Node set-up shared by the four nodes: logging, signals, the DDS participant (domain id
+//! and discovery range from the environment), name resolution with remapping, QoS
+//! profiles, service mapping, and a poll loop that ends on SIGINT/SIGTERM.
+
+use std::net::{IpAddr, Ipv4Addr};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
+use ros2_client::dds::rustdds::{DomainParticipantBuilder, QosPolicies};
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{
+    Client, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    ServiceMapping, ServiceTypeName, Subscription,
+};
+use uv_print_msgs::{RosMessage, RosService};
+
+use crate::args::RosArgs;
+use crate::error::RosError;
+use crate::params::Params;
+use crate::service::ServiceServer;
+
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiscoveryRange {
+    /// Only this host: every DDS packet stays on loopback.
+    Localhost,
+    /// The local subnet (the ROS 2 default).
+    Subnet,
+}
+
+impl DiscoveryRange {
+    /// From the environment variable's value (unset or empty = SUBNET, as in ROS 2).
+    pub fn from_env_value(value: Option<&str>) -> Result<DiscoveryRange, RosError> {
+        match value.map(str::trim) {
+            None | Some("") | Some("SUBNET") | Some("SYSTEM_DEFAULT") => Ok(DiscoveryRange::Subnet),
+            Some("LOCALHOST") => Ok(DiscoveryRange::Localhost),
+            Some(other) => Err(RosError::Env {
+                var: "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                value: other.to_owned(),
+                why: "expected LOCALHOST or SUBNET (OFF is not supported)".into(),
+            }),
+        }
+    }
+}
+
+/// `ROS_DOMAIN_ID` (unset or empty = 0; 0..=232 as in ROS 2).
+pub fn domain_id_from_env(value: Option<&str>) -> Result<u16, RosError> {
+    match value.map(str::trim) {
+        None | Some("") => Ok(0),
+        Some(v) => v
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or_else(|| RosError::Env {
+                var: "ROS_DOMAIN_ID",
+                value: v.to_owned(),
+                why: "expected an integer 0..=232".into(),
+            }),
+    }
+}
+
+/// `service_mapping` parameter: `cyclone` (rmw_cyclonedds_cpp, default), `enhanced`
+/// (rmw_fastrtps_cpp / Connext extended), `basic`.
+pub fn parse_service_mapping(text: &str) -> Result<ServiceMapping, String> {
+    match text.to_ascii_lowercase().as_str() {
+        "cyclone" => Ok(ServiceMapping::Cyclone),
+        "enhanced" | "fastdds" | "fastrtps" => Ok(ServiceMapping::Enhanced),
+        "basic" => Ok(ServiceMapping::Basic),
+        _ => Err(
+            "expected cyclone (rmw_cyclonedds_cpp), enhanced (rmw_fastrtps_cpp) or basic".into(),
+        ),
+    }
+}
+
+/// Reliable, transient local, keep last 1: late joiners get the last sample (latched).
+pub fn qos_latched() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// Reliable, volatile, keep last 10 (rclcpp's default).
+pub fn qos_default() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+/// rmw's services default: reliable, volatile, keep last 10.
+pub fn qos_services() -> QosProfile {
+    qos_default()
+}
+
+/// Installs the logger: `--log-level` wins, then `RUST_LOG`, then info (DDS internals warn).
+pub fn init_logging(level: Option<log::LevelFilter>) {
+    let mut b = env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("info,rustdds=error,ros2_client=warn"),
+    );
+    if let Some(level) = level {
+        b.filter_level(level)
+            .filter_module("rustdds", level.min(log::LevelFilter::Error));
+    }
+    b.format_timestamp_millis();
+    // a second init (tests) keeps the first logger
+    let _ = b.try_init();
+}
+
+/// Set on SIGINT / SIGTERM.
+pub fn shutdown_flag() -> Result<Arc<AtomicBool>, RosError> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&flag))
+            .map_err(|e| RosError::dds("install the signal handler", e))?;
+    }
+    Ok(flag)
+}
+
+/// Common parameters every node takes.
+#[derive(Debug, Clone, Copy)]
+pub struct CommonParams {
+    /// Wire mapping of services.
+    pub service_mapping: ServiceMapping,
+}
+
+impl CommonParams {
+    /// Takes `service_mapping` and `use_sim_time` (only false is supported).
+    pub fn take(params: &mut Params) -> Result<CommonParams, RosError> {
+        let text = params.get_checked("service_mapping", "cyclone".to_owned(), |s: &String| {
+            parse_service_mapping(s).map(|_| ())
+        })?;
+        let service_mapping =
+            parse_service_mapping(&text).map_err(|why| params.invalid("service_mapping", why))?;
+        params.get_checked("use_sim_time", false, |v: &bool| {
+            if *v {
+                Err("simulated time is not supported; the nodes use the wall clock".into())
+            } else {
+                Ok(())
+            }
+        })?;
+        Ok(CommonParams { service_mapping })
+    }
+}
+
+/// A node's identity and name resolution, before any DDS entity exists.
+#[derive(Debug, Clone)]
+pub struct NodeSpec {
+    /// Base name.
+    pub name: String,
+    /// Absolute namespace.
+    pub namespace: String,
+    /// The parsed arguments.
+    pub args: RosArgs,
+}
+
+fn join(ns: &str, rest: &str) -> String {
+    if ns == "/" {
+        format!("/{rest}")
+    } else {
+        format!("{ns}/{rest}")
+    }
+}
+
+impl NodeSpec {
+    /// From the process arguments (after the program name); installs logging.
+    pub fn from_args<I: IntoIterator<Item = String>>(
+        default_name: &str,
+        args: I,
+    ) -> Result<(NodeSpec, Params), RosError> {
+        let args = RosArgs::parse(args)?;
+        init_logging(args.log_level);
+        if let Some(extra) = args.other.first() {
+            return Err(RosError::Args {
+                arg: extra.clone(),
+                why: "unexpected argument; give settings as --ros-args -p name:=value".into(),
+            });
+        }
+        let name = args.node_name(default_name);
+        let namespace = args.namespace();
+        let spec = NodeSpec {
+            name,
+            namespace,
+            args,
+        };
+        NodeName::new(&spec.namespace, &spec.name).map_err(|e| RosError::Name {
+            name: spec.fully_qualified_name(),
+            why: format!("{e:?}"),
+        })?;
+        let given = spec.args.parameters(&spec.name, &spec.namespace)?;
+        let params = Params::new(spec.fully_qualified_name(), given);
+        Ok((spec, params))
+    }
+
+    /// `/ns/name`.
+    pub fn fully_qualified_name(&self) -> String {
+        join(&self.namespace, &self.name)
+    }
+
+    fn expand(&self, name: &str) -> String {
+        if name.starts_with('/') {
+            name.to_owned()
+        } else if let Some(rest) = name.strip_prefix("~/") {
+            join(&self.fully_qualified_name(), rest)
+        } else {
+            join(&self.namespace, name)
+        }
+    }
+
+    /// A topic or service name as the node uses it → its absolute name after remapping
+    /// (the first matching `-r from:=to` rule wins, as in rcl).
+    pub fn resolve(&self, name: &str) -> String {
+        let expanded = self.expand(name);
+        for r in &self.args.remaps {
+            if self.expand(&r.from) == expanded {
+                return self.expand(&r.to);
+            }
+        }
+        expanded
+    }
+}
+
+/// A running node: DDS context, ros2-client node, shutdown flag.
+pub struct RosNode {
+    /// Identity and names.
+    pub spec: NodeSpec,
+    /// ros2-client node.
+    pub node: Node,
+    /// Services' wire mapping.
+    pub service_mapping: ServiceMapping,
+    shutdown: Arc<AtomicBool>,
+    _context: Context,
+}
+
+impl std::fmt::Debug for RosNode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RosNode")
+            .field("name", &self.spec.fully_qualified_name())
+            .finish_non_exhaustive()
+    }
+}
+
+fn ros_name(full: &str) -> Result<Name, RosError> {
+    Name::parse(full).map_err(|e| RosError::Name {
+        name: full.to_owned(),
+        why: format!("{e:?}"),
+    })
+}
+
+fn type_name<M: RosMessage>() -> MessageTypeName {
+    let (pkg, ty) = M::TYPE_NAME.split_once('/').unwrap_or(("", M::TYPE_NAME));
+    MessageTypeName::new(pkg, ty)
+}
+
+impl RosNode {
+    /// Joins the DDS domain (`ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`).
+    pub fn start(spec: NodeSpec, common: CommonParams) -> Result<RosNode, RosError> {
+        let shutdown = shutdown_flag()?;
+        let domain = domain_id_from_env(std::env::var("ROS_DOMAIN_ID").ok().as_deref())?;
+        let range = DiscoveryRange::from_env_value(
+            std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+                .ok()
+                .as_deref(),
+        )?;
+        let mut builder = DomainParticipantBuilder::new(domain);
+        if range == DiscoveryRange::Localhost {
+            builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+        }
+        let participant = builder
+            .build()
+            .map_err(|e| RosError::dds("create the DDS participant", e))?;
+        let context = Context::from_domain_participant(participant)
+            .map_err(|e| RosError::dds("create the context", e))?;
+        let node_name = NodeName::new(&spec.namespace, &spec.name).map_err(|e| RosError::Name {
+            name: spec.fully_qualified_name(),
+            why: format!("{e:?}"),
+        })?;
+        let node = context
+            .new_node(node_name, NodeOptions::new().enable_rosout(true))
+            .map_err(|e| RosError::dds("create the node", e))?;
+        log::info!(
+            "{} up: domain {domain}, discovery {range:?}, services {:?}",
+            spec.fully_qualified_name(),
+            common.service_mapping
+        );
+        Ok(RosNode {
+            spec,
+            node,
+            service_mapping: common.service_mapping,
+            shutdown,
+            _context: context,
+        })
+    }
+
+    /// True once SIGINT/SIGTERM arrived.
+    pub fn shutting_down(&self) -> bool {
+        self.shutdown.load(Ordering::Relaxed)
+    }
+
+    /// The shutdown flag (for threads of the node).
+    pub fn shutdown_handle(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.shutdown)
+    }
+
+    /// Publisher on `name` (resolved) with `qos`.
+    pub fn publisher<M: RosMessage + ros2_client::Message>(
+        &mut self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> Result<Publisher<M>, RosError> {
+        let full = self.spec.resolve(name);
+        let topic = self
+            .node
+            .create_topic(&ros_name(&full)?, type_name::<M>(), qos)
+            .map_err(|e| RosError::dds(format!("topic {full}"), e))?;
+        self.node
+            .create_publisher(&topic, None)
+            .map_err(|e| RosError::dds(format!("publisher {full}"), e))
+    }
+
+    /// Subscription on `name` (resolved) with `qos`.
+    pub fn subscription<M: RosMessage + ros2_client::Message + 'static>(
+        &mut self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> Result<Subscription<M>, RosError> {
+        let full = self.spec.resolve(name);
+        let topic = self
+            .node
+            .create_topic(&ros_name(&full)?, type_name::<M>(), qos)
+            .map_err(|e| RosError::dds(format!("topic {full}"), e))?;
+        self.node
+            .create_subscription(&topic, None)
+            .map_err(|e| RosError::dds(format!("subscription {full}"), e))
+    }
+
+    /// Service server for `S` on `name` (resolved), in the configured mapping (see
+    /// [`crate::service`]).
+    #[allow(clippy::type_complexity)]
+    pub fn server<S: RosService>(
+        &mut self,
+        name: &str,
+    ) -> Result<ServiceServer<S::Request, S::Response>, RosError>
+    where
+        S::Request: ros2_client::Message + Clone + 'static,
+        S::Response: ros2_client::Message + 'static,
+    {
+        let full = self.spec.resolve(name);
+        let qos: QosPolicies = (&qos_services()).into();
+        if crate::service::is_cyclone(self.service_mapping) {
+            let participant = self._context.domain_participant();
+            let s = crate::service::cyclone_server(&participant, &full, S::PACKAGE, S::NAME, &qos)?;
+            return Ok(ServiceServer::Cyclone(s));
+        }
+        self.node
+            .create_server::<S::Request, S::Response>(
+                self.service_mapping,
+                &ros_name(&full)?,
+                &ServiceTypeName::new(S::PACKAGE, S::NAME),
+                qos_services(),
+                qos_services(),
+            )
+            .map(ServiceServer::Ros2)
+            .map_err(|e| RosError::dds(format!("service {full}"), e))
+    }
+
+    /// Service client for `S` on `name` (resolved).
+    #[allow(clippy::type_complexity)]
+    pub fn client<S: RosService>(
+        &mut self,
+        name: &str,
+    ) -> Result<Client<S::Request, S::Response>, RosError>
+    where
+        S::Request: ros2_client::Message + Clone + 'static,
+        S::Response: ros2_client::Message + 'static,
+    {
+        let full = self.spec.resolve(name);
+        self.node
+            .create_client::<S::Request, S::Response>(
+                self.service_mapping,
+                &ros_name(&full)?,
+                &ServiceTypeName::new(S::PACKAGE, S::NAME),
+                qos_services(),
+                qos_services(),
+            )
+            .map_err(|e| RosError::dds(format!("client {full}"), e))
+    }
+}
+
+/// Waits for readable sources: a mio poll over what the node registered, woken at least
+/// every `tick` so the shutdown flag and timers are seen.
+pub struct Waiter {
+    poll: Poll,
+    events: Events,
+    next: usize,
+    tick: Duration,
+}
+
+impl std::fmt::Debug for Waiter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Waiter")
+            .field("tick", &self.tick)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Waiter {
+    /// A waiter that wakes at least every `tick`.
+    pub fn new(tick: Duration) -> Result<Waiter, RosError> {
+        Ok(Waiter {
+            poll: Poll::new().map_err(|e| RosError::dds("create the poll", e))?,
+            events: Events::with_capacity(64),
+            next: 0,
+            tick,
+        })
+    }
+
+    /// Registers a subscription, server or client.
+    pub fn register<S: ros2_client::dds::rustdds::mio1::event::Source>(
+        &mut self,
+        source: &mut S,
+    ) -> Result<(), RosError> {
+        self.next += 1;
+        self.poll
+            .registry()
+            .register(source, Token(self.next), Interest::READABLE)
+            .map_err(|e| RosError::dds("register with the poll", e))
+    }
+
+    /// Blocks until something is readable or `tick` passed. Callers then drain every source
+    /// (the sources are edge-triggered).
+    pub fn wait(&mut self) {
+        if let Err(e) = self.poll.poll(&mut self.events, Some(self.tick)) {
+            if e.kind() != std::io::ErrorKind::Interrupted {
+                log::warn!("poll: {e}");
+                std::thread::sleep(self.tick);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn spec(args: &str) -> NodeSpec {
+        NodeSpec::from_args("planner", args.split_whitespace().map(str::to_owned))
+            .unwrap()
+            .0
+    }
+
+    #[test]
+    fn names_resolve_with_namespace_and_remaps() {
+        let s = spec("--ros-args -r __ns:=/cell1 -r planned_trajectory:=/other/traj -r /abs:=rel");
+        assert_eq!(s.fully_qualified_name(), "/cell1/planner");
+        assert_eq!(s.resolve("reference_path"), "/cell1/reference_path");
+        assert_eq!(s.resolve("planned_trajectory"), "/other/traj");
+        assert_eq!(s.resolve("/abs"), "/cell1/rel");
+        assert_eq!(s.resolve("~/status"), "/cell1/planner/status");
+        let s = spec("--ros-args -r __node:=p2");
+        assert_eq!(s.resolve("plan_path"), "/plan_path");
+        assert_eq!(s.fully_qualified_name(), "/p2");
+    }
+
+    #[test]
+    fn environment_values() {
+        assert_eq!(domain_id_from_env(None).unwrap(), 0);
+        assert_eq!(domain_id_from_env(Some("42")).unwrap(), 42);
+        assert!(domain_id_from_env(Some("300"))
+            .unwrap_err()
+            .to_string()
+            .contains("ROS_DOMAIN_ID=300"));
+        assert_eq!(
+            DiscoveryRange::from_env_value(Some("LOCALHOST")).unwrap(),
+            DiscoveryRange::Localhost
+        );
+        assert_eq!(
+            DiscoveryRange::from_env_value(None).unwrap(),
+            DiscoveryRange::Subnet
+        );
+        assert!(DiscoveryRange::from_env_value(Some("MOON")).is_err());
+    }
+
+    #[test]
+    fn service_mapping_parameter() {
+        let (_, mut p) = NodeSpec::from_args(
+            "n",
+            ["--ros-args", "-p", "service_mapping:=enhanced"].map(String::from),
+        )
+        .unwrap();
+        assert_eq!(
+            CommonParams::take(&mut p).unwrap().service_mapping,
+            ServiceMapping::Enhanced
+        );
+        let (_, mut p) = NodeSpec::from_args(
+            "n",
+            ["--ros-args", "-p", "service_mapping:=zenoh"].map(String::from),
+        )
+        .unwrap();
+        let e = CommonParams::take(&mut p).unwrap_err().to_string();
+        assert!(e.contains("service_mapping") && e.contains("zenoh"), "{e}");
+        let (_, mut p) = NodeSpec::from_args("n", Vec::<String>::new()).unwrap();
+        assert_eq!(
+            CommonParams::take(&mut p).unwrap().service_mapping,
+            ServiceMapping::Cyclone
+        );
+    }
+}

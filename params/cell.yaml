@@ -1,0 +1,25 @@
+# ROS 2 parameters of the print cell's nodes (`--ros-args --params-file params/cell.yaml`).
+# Unknown or invalid parameters stop a node at start-up, naming the parameter and why.
+# Every node also takes `service_mapping`: cyclone (rmw_cyclonedds_cpp, default),
+# enhanced (rmw_fastrtps_cpp), basic.
+cnc_importer:
+  ros__parameters:
+    cnc_file: crates/uv_toolpath/tests/fixtures/windshield/windshield.nc
+    format: auto                           # auto | gcode | clsf | csv
+    import_params_file: params/toolpath.yaml
+planner:
+  ros__parameters:
+    default_method: gail-sac               # move | optimal | gail-sac
+    policy_file: models/gail_sac/policy.pt
+    planner_params_file: ""                # uv_planning YAML; "" = the shipped params/planner.yaml
+    tcp_frame: tcp
+evaluator:
+  ros__parameters:
+    tcp_frame: tcp
+kuka_bridge:
+  ros__parameters:
+    simulator: true                        # false: a real KR C4/C5 sends RSI to rsi_address
+    rsi_address: 127.0.0.1:49152
+    cycle_s: 0.004                         # 0.004 (IPO_FAST) | 0.012 (IPO)
+    start_joints_deg: [0.0, -90.0, 90.0, 0.0, 45.0, 0.0]
+    publish_rate_hz: 50.0
