@@ -3,12 +3,32 @@
 //! Reinforcement learning for joint-space print-path planning (paper §3.3–§4.3) on
 //! libtorch through `tch`. This crate is the only one that links libtorch.
 //!
-//! So far it holds the network builder shared by trainer and planner ([`nets::mlp`]) and
-//! the thread set-up; environments and algorithms (SAC, GAIL-SAC, BC-SAC, HER-SAC) build on
-//! these.
+//! * [`env`]: the printing MDP (§4.2) and the Reacher task (§5.3), the environment checker
+//!   and vectorised stepping;
+//! * [`sac`]: SAC with the GAIL (Eq. 26–27) and BC actor terms; [`train`]: the training
+//!   loop for SAC, GAIL-SAC, BC-SAC and HER-SAC, checkpoints, logs;
+//! * [`nets`]: the one builder of each network, shared by trainer and planner;
+//! * [`plan`]: rolling a trained policy out over a reference path into `traj.json`.
+//!
+//! See `docs/rl.md` for the design choices and measured figures.
 
+pub mod buffer;
+pub mod env;
+pub mod error;
+pub mod expert;
+pub mod job;
 pub mod nets;
+pub mod params;
+pub mod plan;
+#[cfg(feature = "plot")]
+pub mod plot;
+pub mod rng;
+pub mod sac;
+pub mod testing;
+pub mod train;
 
+pub use error::{Result, RlError};
+pub use params::RlParams;
 pub use tch;
 
 /// Limit libtorch's intra-op threads. With other work on a 2-core machine, 1 is fastest

@@ -1,7 +1,8 @@
 //! Network construction. One function builds each network, for trainer and planner
 //! alike, so a saved checkpoint always loads into the same layout.
 
-use tch::nn;
+use tch::nn::{self, Module};
+use tch::{Kind, Tensor};
 
 /// Errors building networks.
 #[derive(Debug, thiserror::Error)]
@@ -48,10 +49,112 @@ pub fn mlp(vs: &nn::Path, name: &str, dims: &[i64]) -> Result<nn::Sequential, Ne
     Ok(seq)
 }
 
+/// Shapes that fix every network of an agent; saved beside each checkpoint and policy.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetSpec {
+    pub obs_dim: i64,
+    pub act_dim: i64,
+    pub hidden: Vec<i64>,
+}
+
+impl NetSpec {
+    fn dims(&self, input: i64, output: i64) -> Vec<i64> {
+        let mut d = vec![input];
+        d.extend(&self.hidden);
+        d.push(output);
+        d
+    }
+}
+
+const LOG_STD_MIN: f64 = -20.0;
+const LOG_STD_MAX: f64 = 2.0;
+
+/// The tanh-squashed Gaussian policy: `obs → hidden → (mean, log σ)`, variables under
+/// `actor_l{i}`. Built by this one function for trainer and planner.
+#[derive(Debug)]
+pub struct Actor {
+    net: nn::Sequential,
+    act_dim: i64,
+}
+
+impl Actor {
+    pub fn new(vs: &nn::Path, spec: &NetSpec) -> Result<Self, NetError> {
+        Ok(Actor {
+            net: mlp(vs, "actor", &spec.dims(spec.obs_dim, 2 * spec.act_dim))?,
+            act_dim: spec.act_dim,
+        })
+    }
+
+    /// Mean and clamped log σ of the pre-squash Gaussian.
+    pub fn dist(&self, obs: &Tensor) -> (Tensor, Tensor) {
+        let out = self.net.forward(obs);
+        let parts = out.split(self.act_dim, -1);
+        (
+            parts[0].shallow_clone(),
+            parts[1].clamp(LOG_STD_MIN, LOG_STD_MAX),
+        )
+    }
+
+    /// A reparameterised sample a = tanh(μ + σ·ξ) and its log-probability [B, 1].
+    pub fn sample(&self, obs: &Tensor) -> (Tensor, Tensor) {
+        let (mean, log_std) = self.dist(obs);
+        let std = log_std.exp();
+        let xi = mean.randn_like();
+        let u = &mean + &std * &xi;
+        let a = u.tanh();
+        let log_normal = (xi.square() * -0.5) - &log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
+        let log_det = (a.square().neg() + 1.0 + 1e-6).log();
+        let logp = (log_normal - log_det).sum_dim_intlist([-1i64].as_slice(), true, Kind::Float);
+        (a, logp)
+    }
+
+    /// The deterministic action tanh(μ) (deployment).
+    pub fn act(&self, obs: &Tensor) -> Tensor {
+        self.dist(obs).0.tanh()
+    }
+}
+
+/// A Q network `(obs, act) → hidden → 1`, variables under `{name}_l{i}`.
+#[derive(Debug)]
+pub struct Critic {
+    net: nn::Sequential,
+}
+
+impl Critic {
+    pub fn new(vs: &nn::Path, name: &str, spec: &NetSpec) -> Result<Self, NetError> {
+        Ok(Critic {
+            net: mlp(vs, name, &spec.dims(spec.obs_dim + spec.act_dim, 1))?,
+        })
+    }
+
+    pub fn q(&self, obs: &Tensor, act: &Tensor) -> Tensor {
+        self.net.forward(&Tensor::cat(&[obs, act], -1))
+    }
+}
+
+/// The GAIL discriminator `D(s, a)`: logit of "expert" (D = σ(logit)), under `disc_l{i}`.
+#[derive(Debug)]
+pub struct Discriminator {
+    net: nn::Sequential,
+}
+
+impl Discriminator {
+    pub fn new(vs: &nn::Path, spec: &NetSpec) -> Result<Self, NetError> {
+        Ok(Discriminator {
+            net: mlp(vs, "disc", &spec.dims(spec.obs_dim + spec.act_dim, 1))?,
+        })
+    }
+
+    pub fn logit(&self, obs: &Tensor, act: &Tensor) -> Tensor {
+        self.net.forward(&Tensor::cat(&[obs, act], -1))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tch::{nn::Module, Device, Kind, Tensor};
+    use tch::Device;
 
     #[test]
     fn libtorch_runs_a_tensor_op() {

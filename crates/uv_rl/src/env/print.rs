@@ -1,0 +1,446 @@
+//! The printing MDP (paper §4.2).
+//!
+//! One environment step moves the robot from reference point i to i+1 (the time grid is
+//! the reference path's own points, so a rollout yields one joint vector per reference
+//! point and `traj.json` carries `ref_index` for every sample).
+//!
+//! **Action** a ∈ [−1, 1]^6 is a bounded *correction* around a model-free nominal
+//! increment:
+//!
+//! ```text
+//! Δθ_nom  = (q_t − q_{t−1}) · clamp(Δs_{i+1} / Δs_i, 0, 2)      (constant joint velocity
+//!                                                             per metre of path; 0 at rest)
+//! Δθ      = Δθ_nom + a ⊙ b,   b_j = corr_rad_per_m_j · max(Δs_{i+1}, min_step_m)
+//! q_{t+1} = clamp(q_t + Δθ, joint limits)
+//! ```
+//!
+//! Δs are reference arc-length steps (m). The nominal increment uses no kinematics, IK or
+//! planner: it only repeats the previous joint step scaled to the next path step, so every
+//! change of direction, curvature and orientation of the path has to come from the policy.
+//! Rolling out a = 0 is therefore a meaningful "no policy" baseline, reported beside the
+//! policy in docs/rl.md.
+//!
+//! **State** s_t = (P_t, D_t, AH_t) in 34 normalised values (all in `base_link`):
+//! * P_t, the TCP pose: (p − c) / 0.5 m with c the reference's centroid (3), and the
+//!   first two columns of the rotation matrix (6) — a continuous representation without
+//!   Euler-angle wrap-around;
+//! * D_t, the reference pose the step aims at (point i+1; on a path that is followed this is
+//!   the nearest reference pose): p_D − p in mm / 5 (3), the rotation vector of
+//!   R_D·Rᵀ in degrees / 5 (3);
+//! * AH_t, the pose that the nominal increment alone would reach, as its residual to D:
+//!   p_D − p_AH in mm (3) and rotvec(R_D·R_AHᵀ) in degrees / 0.1 (3);
+//! * beyond the paper's triple, the joint values q / π (6), Δθ_nom / b (6) and
+//!   Δs_{i+1} / 5 mm (1): the correction that reaches D depends on the arm's Jacobian,
+//!   i.e. on q, which the pose alone does not fix. Values are clipped to ±50.
+//!
+//! **Reward** (Eq. 25 over the AC terms Eq. 11–13):
+//! `r = −ln(1 + ∂·E_p + ε·E_e + η·(1 − C))`, E_p the distance (mm) from the TCP to the
+//! reference point of this step, E_e = sqrt((e_x² + e_y² + e_z²)/3) (degrees) with e the
+//! rotation vector of R_Dᵀ·R (the three angle errors of Eq. 12, small-angle form), and C
+//! the completed fraction of the episode's path length (Eq. 13). The paper adds +η·C,
+//! which would *penalise* progress; we use the remaining fraction 1 − C so that finishing
+//! is rewarded.
+//!
+//! **Episodes.** Training: a window of `horizon` steps starting at a random reference
+//! index, from the expert's joint values there plus N(0, start_noise_rad) (at rest with
+//! probability `p_start_at_rest`). The episode *terminates* when E_p > max_error_mm or
+//! E_e > max_error_deg; that step's reward also carries the per-step reward at the error
+//! limits times the steps left, so ending early never pays. It is *truncated* at the
+//! window's end.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Vector3};
+use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
+use uv_metrics::JointTrajectory;
+use uv_toolpath::ReferencePath;
+
+use super::{Env, Step};
+use crate::error::{Result, RlError};
+use crate::params::PrintParams;
+use crate::rng::Rng;
+
+pub const OBS_DIM: usize = 34;
+const RATIO_MAX: f64 = 2.0;
+const CLIP: f32 = 50.0;
+
+/// The reference path prepared for the MDP, shared by all environments and the planner.
+#[derive(Debug, Clone)]
+pub struct PrintTask {
+    pub robot: Arc<Robot>,
+    pub tcp: FrameId,
+    /// Reference TCP poses in `base_link`.
+    pub targets: Vec<Isometry3<f64>>,
+    /// Cumulative arc length, m (from the reference's `s_m`).
+    pub s_m: Vec<f64>,
+    /// Expert joint values per reference point (training start states and demonstrations);
+    /// empty when only planning.
+    pub expert_q: Vec<Joints>,
+    pub centroid_m: Vector3<f64>,
+}
+
+impl PrintTask {
+    /// `expert`: a planner's trajectory whose points carry `ref_index` (all reference points
+    /// covered), or `None` for planning only.
+    pub fn new(
+        robot: Arc<Robot>,
+        tcp: FrameId,
+        reference: &ReferencePath,
+        expert: Option<&JointTrajectory>,
+    ) -> Result<Self> {
+        if reference.points.len() < 2 {
+            return Err(RlError::Reference {
+                reason: format!("needs at least 2 points, has {}", reference.points.len()),
+            });
+        }
+        let targets = reference_in_base(reference);
+        let s_m: Vec<f64> = reference.points.iter().map(|p| p.s_m).collect();
+        let centroid_m = targets
+            .iter()
+            .map(|t| t.translation.vector)
+            .sum::<Vector3<f64>>()
+            / targets.len() as f64;
+        let expert_q = match expert {
+            None => Vec::new(),
+            Some(traj) => crate::expert::joints_per_reference_point(traj, targets.len())?,
+        };
+        Ok(PrintTask {
+            robot,
+            tcp,
+            targets,
+            s_m,
+            expert_q,
+            centroid_m,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.targets.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.targets.is_empty()
+    }
+
+    /// A task over reference points `range` only (a training window / curriculum).
+    pub fn slice(&self, range: std::ops::Range<usize>) -> Self {
+        let r = range.start.min(self.len())..range.end.min(self.len());
+        PrintTask {
+            robot: self.robot.clone(),
+            tcp: self.tcp,
+            targets: self.targets[r.clone()].to_vec(),
+            s_m: self.s_m[r.clone()].to_vec(),
+            expert_q: if self.expert_q.is_empty() {
+                Vec::new()
+            } else {
+                self.expert_q[r].to_vec()
+            },
+            centroid_m: self.centroid_m,
+        }
+    }
+
+    fn ds(&self, i: usize) -> f64 {
+        // arc-length step arriving at point i (0 for i = 0)
+        if i == 0 || i >= self.s_m.len() {
+            0.0
+        } else {
+            (self.s_m[i] - self.s_m[i - 1]).max(0.0)
+        }
+    }
+}
+
+/// Reference TCP poses in `base_link` (the workpiece placement applied when the points are
+/// in the workpiece frame); rotations re-orthonormalised.
+pub fn reference_in_base(reference: &ReferencePath) -> Vec<Isometry3<f64>> {
+    let iso = |r: &[[f64; 3]; 3], t: &[f64; 3]| {
+        let m = uv_toolpath::reference::matrix(r);
+        let rot =
+            nalgebra::Rotation3::from_matrix_eps(&m, 1e-12, 50, nalgebra::Rotation3::identity());
+        Isometry3::from_parts(
+            nalgebra::Translation3::from(Vector3::from(*t)),
+            nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
+        )
+    };
+    let b = &reference.base_from_workpiece;
+    let base_from_frame = match reference.frame_id {
+        uv_toolpath::FrameId::BaseLink => Isometry3::identity(),
+        uv_toolpath::FrameId::Workpiece => iso(&b.rotation, &b.position_m),
+    };
+    reference
+        .points
+        .iter()
+        .map(|p| base_from_frame * iso(&p.rotation, &p.position_m))
+        .collect()
+}
+
+/// Where the tracker is: at reference point `i` with joints `q`, having moved by `dq_last`
+/// over the arc-length step `ds_last` (0: at rest).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackState {
+    pub i: usize,
+    pub q: Joints,
+    pub dq_last: Joints,
+    pub ds_last: f64,
+}
+
+/// Errors of a pose against a reference pose: (position mm, Eq. 12 orientation deg).
+pub fn pose_errors(pose: &Isometry3<f64>, target: &Isometry3<f64>) -> (f64, f64) {
+    let ep_mm = (pose.translation.vector - target.translation.vector).norm() * 1000.0;
+    let e = (target.rotation.inverse() * pose.rotation).scaled_axis();
+    let ee_deg = ((e.x * e.x + e.y * e.y + e.z * e.z) / 3.0)
+        .sqrt()
+        .to_degrees();
+    (ep_mm, ee_deg)
+}
+
+/// The MDP's deterministic mechanics, shared by [`PrintEnv`] and the planner
+/// ([`crate::plan`]) so that training and deployment step identically.
+#[derive(Debug, Clone)]
+pub struct PrintMdp {
+    pub task: Arc<PrintTask>,
+    pub params: PrintParams,
+}
+
+impl PrintMdp {
+    /// Correction bound per joint for the step arriving at point i+1, rad.
+    pub fn bound(&self, i: usize) -> Joints {
+        let ds = self.task.ds(i + 1).max(self.params.min_step_m);
+        self.params.corr_rad_per_m.map(|c| c * ds)
+    }
+
+    /// Nominal increment of the step from point i to i+1.
+    pub fn nominal(&self, st: &TrackState) -> Joints {
+        let ds_next = self.task.ds(st.i + 1);
+        if st.ds_last <= 1e-9 {
+            return [0.0; N_JOINTS];
+        }
+        let ratio = (ds_next / st.ds_last).clamp(0.0, RATIO_MAX);
+        st.dq_last.map(|d| d * ratio)
+    }
+
+    fn clip_limits(&self, q: &mut Joints) {
+        for (j, spec) in self.task.robot.joints().iter().enumerate() {
+            q[j] = q[j].clamp(spec.lower_rad, spec.upper_rad);
+        }
+    }
+
+    /// The observation at `st` (heading for point i+1).
+    pub fn observe(&self, st: &TrackState) -> Vec<f32> {
+        let robot = &self.task.robot;
+        let pose = robot.fk(&st.q, self.task.tcp);
+        let target = &self.task.targets[(st.i + 1).min(self.task.len() - 1)];
+        let nominal = self.nominal(st);
+        let mut q_ah = st.q;
+        for j in 0..N_JOINTS {
+            q_ah[j] += nominal[j];
+        }
+        self.clip_limits(&mut q_ah);
+        let ah = robot.fk(&q_ah, self.task.tcp);
+        let bound = self.bound(st.i);
+        let mut o: Vec<f32> = Vec::with_capacity(OBS_DIM);
+        let p = pose.translation.vector;
+        o.extend(((p - self.task.centroid_m) / 0.5).iter().map(|v| *v as f32));
+        let r = pose.rotation.to_rotation_matrix();
+        let m = r.matrix();
+        for c in 0..2 {
+            for row in 0..3 {
+                o.push(m[(row, c)] as f32);
+            }
+        }
+        let pd = target.translation.vector;
+        o.extend(((pd - p) * 1000.0 / 5.0).iter().map(|v| *v as f32));
+        o.extend(
+            (target.rotation * pose.rotation.inverse())
+                .scaled_axis()
+                .iter()
+                .map(|v| (v.to_degrees() / 5.0) as f32),
+        );
+        o.extend(
+            ((pd - ah.translation.vector) * 1000.0)
+                .iter()
+                .map(|v| *v as f32),
+        );
+        o.extend(
+            (target.rotation * ah.rotation.inverse())
+                .scaled_axis()
+                .iter()
+                .map(|v| (v.to_degrees() / 0.1) as f32),
+        );
+        o.extend(st.q.iter().map(|v| (v / std::f64::consts::PI) as f32));
+        o.extend((0..N_JOINTS).map(|j| (nominal[j] / bound[j]) as f32));
+        o.push((self.task.ds(st.i + 1) * 1000.0 / 5.0) as f32);
+        for v in &mut o {
+            *v = v.clamp(-CLIP, CLIP);
+        }
+        o
+    }
+
+    /// Apply an action at `st`; returns the next state.
+    pub fn advance(&self, st: &TrackState, action: &[f32]) -> TrackState {
+        let nominal = self.nominal(st);
+        let bound = self.bound(st.i);
+        let mut q = st.q;
+        for j in 0..N_JOINTS {
+            let a = action.get(j).copied().unwrap_or(0.0).clamp(-1.0, 1.0) as f64;
+            q[j] += nominal[j] + a * bound[j];
+        }
+        self.clip_limits(&mut q);
+        let dq_last = std::array::from_fn(|j| q[j] - st.q[j]);
+        TrackState {
+            i: st.i + 1,
+            q,
+            dq_last,
+            ds_last: self.task.ds(st.i + 1),
+        }
+    }
+
+    /// The action that takes `st` exactly to joints `q_next` (clipped to ±1): the expert's
+    /// label.
+    pub fn action_towards(&self, st: &TrackState, q_next: &Joints) -> Vec<f32> {
+        let nominal = self.nominal(st);
+        let bound = self.bound(st.i);
+        (0..N_JOINTS)
+            .map(|j| ((q_next[j] - st.q[j] - nominal[j]) / bound[j]).clamp(-1.0, 1.0) as f32)
+            .collect()
+    }
+
+    /// Eq. 25 reward of being at `q` on point `i`, with the episode's path from `i0` to `i_end`.
+    pub fn reward(&self, q: &Joints, i: usize, i0: usize, i_end: usize) -> (f32, f64, f64) {
+        let pose = self.task.robot.fk(q, self.task.tcp);
+        let (ep, ee) = pose_errors(&pose, &self.task.targets[i]);
+        let total = self.task.s_m[i_end] - self.task.s_m[i0];
+        let c = if total > 0.0 {
+            ((self.task.s_m[i] - self.task.s_m[i0]) / total).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let p = &self.params;
+        let r = -(1.0
+            + p.w_position_per_mm * ep
+            + p.w_orientation_per_deg * ee
+            + p.w_completion * (1.0 - c))
+            .ln();
+        (r as f32, ep, ee)
+    }
+
+    fn limit_reward(&self) -> f32 {
+        let p = &self.params;
+        -((1.0
+            + p.w_position_per_mm * p.max_error_mm
+            + p.w_orientation_per_deg * p.max_error_deg
+            + p.w_completion)
+            .ln() as f32)
+    }
+}
+
+/// The printing environment (training windows over the reference path).
+#[derive(Debug, Clone)]
+pub struct PrintEnv {
+    pub mdp: PrintMdp,
+    rng: Rng,
+    st: TrackState,
+    i0: usize,
+    i_end: usize,
+    /// Errors of the last step (mm, deg), for logs.
+    pub last_errors: (f64, f64),
+}
+
+impl PrintEnv {
+    /// The task must hold expert joints (start states).
+    pub fn new(task: Arc<PrintTask>, params: PrintParams, seed: u64) -> Result<Self> {
+        if task.expert_q.len() != task.len() {
+            return Err(RlError::Expert { reason: "the printing environment needs expert joints for every reference point (start states)".into() });
+        }
+        let st = TrackState {
+            i: 0,
+            q: task.expert_q[0],
+            dq_last: [0.0; N_JOINTS],
+            ds_last: 0.0,
+        };
+        Ok(PrintEnv {
+            mdp: PrintMdp { task, params },
+            rng: Rng::new(seed),
+            st,
+            i0: 0,
+            i_end: 1,
+            last_errors: (0.0, 0.0),
+        })
+    }
+
+    pub fn state(&self) -> &TrackState {
+        &self.st
+    }
+
+    /// Episode window [i0, i_end].
+    pub fn window(&self) -> (usize, usize) {
+        (self.i0, self.i_end)
+    }
+}
+
+impl Env for PrintEnv {
+    fn obs_dim(&self) -> usize {
+        OBS_DIM
+    }
+    fn act_dim(&self) -> usize {
+        N_JOINTS
+    }
+    fn name(&self) -> &str {
+        "print"
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f32> {
+        if let Some(s) = seed {
+            self.rng = Rng::new(s);
+        }
+        let task = &self.mdp.task;
+        let n = task.len();
+        let h = if self.mdp.params.horizon == 0 {
+            n - 1
+        } else {
+            self.mdp.params.horizon.min(n - 1)
+        };
+        let i0 = self.rng.below(n - h);
+        self.i0 = i0;
+        self.i_end = i0 + h;
+        let mut q = task.expert_q[i0];
+        for v in q.iter_mut() {
+            *v += self.mdp.params.start_noise_rad * self.rng.normal();
+        }
+        let at_rest = i0 == 0 || self.rng.uniform() < self.mdp.params.p_start_at_rest;
+        let (dq_last, ds_last) = if at_rest {
+            ([0.0; N_JOINTS], 0.0)
+        } else {
+            (
+                std::array::from_fn(|j| task.expert_q[i0][j] - task.expert_q[i0 - 1][j]),
+                task.ds(i0),
+            )
+        };
+        self.st = TrackState {
+            i: i0,
+            q,
+            dq_last,
+            ds_last,
+        };
+        self.mdp.observe(&self.st)
+    }
+
+    fn step(&mut self, action: &[f32]) -> Step {
+        let next = self.mdp.advance(&self.st, action);
+        let (mut r, ep, ee) = self.mdp.reward(&next.q, next.i, self.i0, self.i_end);
+        self.last_errors = (ep, ee);
+        self.st = next;
+        let terminated = ep > self.mdp.params.max_error_mm || ee > self.mdp.params.max_error_deg;
+        if terminated {
+            r += self.mdp.limit_reward() * (self.i_end - next.i) as f32;
+        }
+        let truncated = !terminated && next.i >= self.i_end;
+        Step {
+            obs: self.mdp.observe(&self.st),
+            reward: r,
+            terminated,
+            truncated,
+            success: truncated,
+            achieved_goal: None,
+        }
+    }
+}

@@ -1,0 +1,212 @@
+//! Expert demonstrations (GAIL-SAC's expert buffer D^E, BC-SAC's targets).
+//!
+//! * Printing: from **any planner's `JointTrajectory`** ([`print_demos`]): the MOVE baseline
+//!   (`uv_planning::plan_move`) today, the print-grade planner when it lands — the source is
+//!   just a function argument. Each reference step i → i+1 gives the state at the expert's
+//!   joints and the action that the MDP would need to reach the expert's next joints
+//!   ([`PrintMdp::action_towards`]); `augment_copies` perturbed copies of each state are
+//!   labelled with the action that returns to the expert's next joints (a corrective
+//!   expert, so the imitation targets cover the states a learning policy visits).
+//! * Reacher: quintic joint-space polynomials from the start to the target's joints
+//!   ([`reacher_demos`]), the paper's fifth-degree-polynomial experts.
+
+use tch::{Device, Kind, Tensor};
+use uv_kinematics::{Joints, N_JOINTS};
+use uv_metrics::JointTrajectory;
+
+use crate::env::print::{PrintMdp, TrackState};
+use crate::env::reacher::ReacherEnv;
+use crate::env::Env;
+use crate::error::{Result, RlError};
+use crate::params::ExpertParams;
+use crate::rng::Rng;
+
+/// State–action pairs of an expert.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ExpertBuffer {
+    pub obs_dim: usize,
+    pub act_dim: usize,
+    pub obs: Vec<f32>,
+    pub act: Vec<f32>,
+    /// Labels that had to be clipped to ±1 (the expert leaves the action bound).
+    pub clipped: usize,
+}
+
+impl ExpertBuffer {
+    pub fn new(obs_dim: usize, act_dim: usize) -> Self {
+        ExpertBuffer {
+            obs_dim,
+            act_dim,
+            ..Default::default()
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.obs.len().checked_div(self.obs_dim).unwrap_or(0)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn push(&mut self, obs: &[f32], act: &[f32]) {
+        if act.iter().any(|a| a.abs() >= 0.999) {
+            self.clipped += 1;
+        }
+        self.obs.extend_from_slice(obs);
+        // keep labels strictly inside the tanh range
+        self.act.extend(act.iter().map(|a| a.clamp(-0.999, 0.999)));
+    }
+
+    /// A uniform mini-batch (obs [B, obs_dim], act [B, act_dim]).
+    pub fn sample(&self, batch: usize, rng: &mut Rng) -> (Tensor, Tensor) {
+        let n = self.len();
+        let mut o = Vec::with_capacity(batch * self.obs_dim);
+        let mut a = Vec::with_capacity(batch * self.act_dim);
+        for _ in 0..batch {
+            let k = rng.below(n);
+            o.extend_from_slice(&self.obs[k * self.obs_dim..(k + 1) * self.obs_dim]);
+            a.extend_from_slice(&self.act[k * self.act_dim..(k + 1) * self.act_dim]);
+        }
+        (
+            Tensor::from_slice(&o)
+                .view([batch as i64, self.obs_dim as i64])
+                .to_kind(Kind::Float)
+                .to_device(Device::Cpu),
+            Tensor::from_slice(&a).view([batch as i64, self.act_dim as i64]),
+        )
+    }
+}
+
+/// Joint values at each of `n` reference points from a trajectory whose points carry
+/// `ref_index` (the last sample on each index wins).
+pub fn joints_per_reference_point(traj: &JointTrajectory, n: usize) -> Result<Vec<Joints>> {
+    let mut q: Vec<Option<Joints>> = vec![None; n];
+    for (k, p) in traj.points.iter().enumerate() {
+        match p.ref_index {
+            Some(i) if i < n => q[i] = Some(p.positions_rad),
+            Some(i) => {
+                return Err(RlError::Expert {
+                    reason: format!(
+                        "trajectory point {k} has ref_index {i}, the reference has {n} points"
+                    ),
+                })
+            }
+            None => {}
+        }
+    }
+    q.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            v.ok_or_else(|| RlError::Expert {
+                reason: format!("no trajectory point carries ref_index {i}"),
+            })
+        })
+        .collect()
+}
+
+/// Demonstrations on the printing MDP from expert joints (one per reference point).
+pub fn print_demos(
+    mdp: &PrintMdp,
+    expert_q: &[Joints],
+    params: &ExpertParams,
+    seed: u64,
+) -> Result<ExpertBuffer> {
+    let n = expert_q.len();
+    if n < 2 || n != mdp.task.len() {
+        return Err(RlError::Expert {
+            reason: format!(
+                "{n} expert joint vectors for {} reference points",
+                mdp.task.len()
+            ),
+        });
+    }
+    let mut rng = Rng::new(seed);
+    let mut buf = ExpertBuffer::new(crate::env::print::OBS_DIM, N_JOINTS);
+    for i in 0..n - 1 {
+        let moving = if i > 0 {
+            Some(TrackState {
+                i,
+                q: expert_q[i],
+                dq_last: std::array::from_fn(|j| expert_q[i][j] - expert_q[i - 1][j]),
+                ds_last: (mdp.task.s_m[i] - mdp.task.s_m[i - 1]).max(0.0),
+            })
+        } else {
+            None
+        };
+        let rest = TrackState {
+            i,
+            q: expert_q[i],
+            dq_last: [0.0; N_JOINTS],
+            ds_last: 0.0,
+        };
+        let base = moving.unwrap_or(rest);
+        buf.push(
+            &mdp.observe(&base),
+            &mdp.action_towards(&base, &expert_q[i + 1]),
+        );
+        for c in 0..params.augment_copies {
+            let mut st = if c == 0 && moving.is_some() {
+                rest
+            } else {
+                base
+            };
+            for v in st.q.iter_mut() {
+                *v += params.augment_noise_rad * rng.normal();
+            }
+            buf.push(
+                &mdp.observe(&st),
+                &mdp.action_towards(&st, &expert_q[i + 1]),
+            );
+        }
+    }
+    Ok(buf)
+}
+
+/// Quintic (minimum-jerk) interpolation from `a` to `b`: `steps + 1` samples, ends at rest.
+pub fn quintic(a: &Joints, b: &Joints, steps: usize) -> Vec<Joints> {
+    (0..=steps)
+        .map(|k| {
+            let t = if steps == 0 {
+                1.0
+            } else {
+                k as f64 / steps as f64
+            };
+            let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+            std::array::from_fn(|j| a[j] + (b[j] - a[j]) * s)
+        })
+        .collect()
+}
+
+/// Reacher demonstrations: quintic joint paths to each episode's target joints, stepped
+/// through the environment so observations are exactly the environment's; the rest of
+/// the episode holds still.
+pub fn reacher_demos(env: &mut ReacherEnv, episodes: usize, seed: u64) -> ExpertBuffer {
+    let mut buf = ExpertBuffer::new(env.obs_dim(), env.act_dim());
+    for e in 0..episodes {
+        let mut obs = env.reset(Some(seed.wrapping_add(e as u64)));
+        let (q0, qg) = (env.q, env.q_goal);
+        // peak speed of the quintic is 1.875·Δ/T; keep it at 80 % of the action bound
+        let steps = (0..N_JOINTS)
+            .map(|j| {
+                (1.875 * (qg[j] - q0[j]).abs() / (0.8 * env.params.max_step_rad[j])).ceil() as usize
+            })
+            .max()
+            .unwrap_or(1)
+            .max(1);
+        let path = quintic(&q0, &qg, steps);
+        for t in 0..env.params.episode_steps {
+            let target = path[(t + 1).min(steps)];
+            let a: Vec<f32> = (0..N_JOINTS)
+                .map(|j| ((target[j] - env.q[j]) / env.params.max_step_rad[j]) as f32)
+                .collect();
+            buf.push(&obs, &a);
+            let st = env.step(&a);
+            obs = st.obs;
+            if st.truncated || st.terminated {
+                break;
+            }
+        }
+    }
+    buf
+}

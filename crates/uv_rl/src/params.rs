@@ -1,0 +1,350 @@
+//! Training recipes: one YAML file per environment (`params/rl/*.yaml`). Every key is
+//! optional (the defaults below); unknown keys are errors.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, RlError};
+
+/// SAC hyper-parameters (paper §3.4, §5.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SacParams {
+    /// Hidden layer sizes of actor, critics and discriminator.
+    pub hidden: Vec<i64>,
+    /// Adam learning rates (paper: 4e-4 for actor and critics).
+    pub lr_actor: f64,
+    pub lr_critic: f64,
+    pub lr_alpha: f64,
+    pub gamma: f64,
+    /// Soft target update ratio τ (Eq. 18).
+    pub tau: f64,
+    /// Mini-batch size. The paper's "experience replay buffer was set to 256" is read as
+    /// the mini-batch drawn from the buffer: a 256-transition buffer would hold about five
+    /// episodes of the Reacher task and could not train an off-policy critic.
+    pub batch_size: usize,
+    /// Replay capacity, transitions.
+    pub buffer_size: usize,
+    /// Uniform-random actions for this many environment steps before learning starts.
+    pub learning_starts: usize,
+    /// One round of `gradient_steps` updates every `train_every` environment steps.
+    pub train_every: usize,
+    pub gradient_steps: usize,
+    /// Initial temperature α; the target entropy is −dim(A) unless given.
+    pub init_alpha: f64,
+    pub target_entropy: Option<f64>,
+}
+
+impl Default for SacParams {
+    fn default() -> Self {
+        SacParams {
+            hidden: vec![256, 256],
+            lr_actor: 4e-4,
+            lr_critic: 4e-4,
+            lr_alpha: 4e-4,
+            gamma: 0.99,
+            tau: 0.005,
+            batch_size: 256,
+            buffer_size: 1_000_000,
+            learning_starts: 1000,
+            train_every: 1,
+            gradient_steps: 1,
+            init_alpha: 0.2,
+            target_entropy: None,
+        }
+    }
+}
+
+/// GAIL-SAC (Table 1, Eq. 26–27).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GailParams {
+    /// N_GAIL: episodes during which the imitation term is mixed into the actor loss.
+    pub n_gail: usize,
+    pub lr_disc: f64,
+    /// Discriminator updates per gradient step.
+    pub disc_steps: usize,
+    /// Weight of the adversarial reward −log(1 − D(s, a)) added to the environment reward
+    /// in the critic target. It is recomputed from the current D at every sampled batch,
+    /// never stored, so it cannot go stale. 0 disables it (the actor term alone).
+    pub reward_coef: f64,
+    /// Gradient penalty-free label smoothing of the expert label (1 − smoothing).
+    pub label_smoothing: f64,
+}
+
+impl Default for GailParams {
+    fn default() -> Self {
+        GailParams {
+            n_gail: 500,
+            lr_disc: 4e-4,
+            disc_steps: 1,
+            reward_coef: 0.0,
+            label_smoothing: 0.0,
+        }
+    }
+}
+
+/// BC-SAC: a behaviour-cloning term in place of GAIL's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BcParams {
+    /// Episodes with the BC term, weighted by the same ω schedule as GAIL (Eq. 27).
+    pub n_bc: usize,
+    /// Scale of the mean-squared action error (in [−1, 1] action units) before ω.
+    pub weight: f64,
+}
+
+impl Default for BcParams {
+    fn default() -> Self {
+        BcParams {
+            n_bc: 500,
+            weight: 10.0,
+        }
+    }
+}
+
+/// HER-SAC, "future" strategy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HerParams {
+    /// Relabelled copies per transition, goals drawn from later steps of the same episode.
+    pub k_future: usize,
+}
+
+impl Default for HerParams {
+    fn default() -> Self {
+        HerParams { k_future: 4 }
+    }
+}
+
+/// Reacher (paper §5.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReacherParams {
+    /// Start, KUKA-native degrees: the paper's UR-style [0, −90, 90, −90, 90, 0] mapped
+    /// to the KR210 (see `env::reacher`).
+    pub start_deg: [f64; 6],
+    pub episode_steps: usize,
+    /// Success radius, m.
+    pub tolerance_m: f64,
+    /// Consecutive steps inside the radius that count as success.
+    pub hold_steps: usize,
+    /// Largest joint increment per step, rad (action ±1).
+    pub max_step_rad: [f64; 6],
+    /// Targets: FK of the start plus a uniform joint offset within ± these, degrees.
+    pub target_offset_deg: [f64; 6],
+}
+
+impl Default for ReacherParams {
+    fn default() -> Self {
+        ReacherParams {
+            start_deg: [0.0, -90.0, 90.0, 0.0, 90.0, 0.0],
+            episode_steps: 50,
+            tolerance_m: 0.05,
+            hold_steps: 5,
+            max_step_rad: [0.06, 0.06, 0.06, 0.1, 0.1, 0.1],
+            target_offset_deg: [60.0, 25.0, 25.0, 0.0, 30.0, 0.0],
+        }
+    }
+}
+
+/// Printing MDP (paper §4.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PrintParams {
+    /// Eq. 25 weights: ∂ per mm of position error, ε per degree of orientation error,
+    /// η on the remaining fraction (1 − C).
+    pub w_position_per_mm: f64,
+    pub w_orientation_per_deg: f64,
+    pub w_completion: f64,
+    /// Steps per training episode (a window of the reference path); 0 = the whole path.
+    pub horizon: usize,
+    /// Correction bound per joint: |Δθ_corr| ≤ corr_rad_per_m · max(Δs, min_step_m).
+    pub corr_rad_per_m: [f64; 6],
+    pub min_step_m: f64,
+    /// Termination: position error above this (mm) or orientation error above this (deg).
+    pub max_error_mm: f64,
+    pub max_error_deg: f64,
+    /// Training start states: expert joints plus N(0, σ) per joint, rad.
+    pub start_noise_rad: f64,
+    /// Probability that a training episode starts at rest (nominal increment 0).
+    pub p_start_at_rest: f64,
+}
+
+impl Default for PrintParams {
+    fn default() -> Self {
+        PrintParams {
+            w_position_per_mm: 1.0,
+            w_orientation_per_deg: 1.0,
+            w_completion: 1.0,
+            horizon: 32,
+            corr_rad_per_m: [1.0; 6],
+            min_step_m: 0.001,
+            max_error_mm: 20.0,
+            max_error_deg: 10.0,
+            start_noise_rad: 2e-4,
+            p_start_at_rest: 0.1,
+        }
+    }
+}
+
+/// Expert demonstrations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExpertParams {
+    /// Perturbed copies of each expert state, labelled with the action that returns to the
+    /// expert's next joint values (a corrective expert).
+    pub augment_copies: usize,
+    pub augment_noise_rad: f64,
+    /// Reacher: demonstrations (quintic joint-space polynomials to an IK goal).
+    pub reacher_demos: usize,
+}
+
+impl Default for ExpertParams {
+    fn default() -> Self {
+        ExpertParams {
+            augment_copies: 4,
+            augment_noise_rad: 3e-4,
+            reacher_demos: 100,
+        }
+    }
+}
+
+/// Training loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainParams {
+    /// Environments stepped together (vectorised rollouts).
+    pub n_envs: usize,
+    /// Threads stepping the environments (≤ n_envs).
+    pub env_threads: usize,
+    /// libtorch intra-op threads.
+    pub torch_threads: i32,
+    /// Checkpoint every this many episodes (and at the end / on Ctrl-C).
+    pub checkpoint_every: usize,
+}
+
+impl Default for TrainParams {
+    fn default() -> Self {
+        TrainParams {
+            n_envs: 1,
+            env_threads: 1,
+            torch_threads: 1,
+            checkpoint_every: 100,
+        }
+    }
+}
+
+/// A whole recipe.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RlParams {
+    pub sac: SacParams,
+    pub gail: GailParams,
+    pub bc: BcParams,
+    pub her: HerParams,
+    pub reacher: ReacherParams,
+    pub print: PrintParams,
+    pub expert: ExpertParams,
+    pub train: TrainParams,
+}
+
+impl RlParams {
+    /// Read a recipe; errors name the file and the offending key.
+    pub fn from_yaml_file(path: &Path) -> Result<Self> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| RlError::Params {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
+        Self::from_yaml_str(&file, &text)
+    }
+
+    pub fn from_yaml_str(file: &str, text: &str) -> Result<Self> {
+        let p: RlParams = serde_yaml::from_str(text).map_err(|e| RlError::Params {
+            file: file.into(),
+            reason: e.to_string(),
+        })?;
+        p.validate().map_err(|reason| RlError::Params {
+            file: file.into(),
+            reason,
+        })?;
+        Ok(p)
+    }
+
+    /// Range checks; the message names the key and the limit.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let s = &self.sac;
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} = {v} must be a positive number"))
+            }
+        };
+        pos("sac.lr_actor", s.lr_actor)?;
+        pos("sac.lr_critic", s.lr_critic)?;
+        pos("sac.lr_alpha", s.lr_alpha)?;
+        pos("sac.init_alpha", s.init_alpha)?;
+        pos("gail.lr_disc", self.gail.lr_disc)?;
+        if !(0.0..1.0).contains(&s.gamma) {
+            return Err(format!("sac.gamma = {} must be in [0, 1)", s.gamma));
+        }
+        if !(s.tau > 0.0 && s.tau <= 1.0) {
+            return Err(format!("sac.tau = {} must be in (0, 1]", s.tau));
+        }
+        if s.batch_size == 0 || s.buffer_size < s.batch_size {
+            return Err(format!(
+                "sac.batch_size = {} must be ≥ 1 and ≤ sac.buffer_size = {}",
+                s.batch_size, s.buffer_size
+            ));
+        }
+        if s.train_every == 0 {
+            return Err("sac.train_every must be ≥ 1".into());
+        }
+        if s.hidden.is_empty() || s.hidden.iter().any(|&h| h <= 0) {
+            return Err(format!(
+                "sac.hidden = {:?} must be positive layer sizes",
+                s.hidden
+            ));
+        }
+        if self.train.n_envs == 0 {
+            return Err("train.n_envs must be ≥ 1".into());
+        }
+        if self.reacher.episode_steps == 0 {
+            return Err("reacher.episode_steps must be ≥ 1".into());
+        }
+        pos("reacher.tolerance_m", self.reacher.tolerance_m)?;
+        pos("print.max_error_mm", self.print.max_error_mm)?;
+        pos("print.max_error_deg", self.print.max_error_deg)?;
+        pos("print.min_step_m", self.print.min_step_m)?;
+        for (j, v) in self.print.corr_rad_per_m.iter().enumerate() {
+            pos(&format!("print.corr_rad_per_m[{j}]"), *v)?;
+        }
+        for (j, v) in self.reacher.max_step_rad.iter().enumerate() {
+            pos(&format!("reacher.max_step_rad[{j}]"), *v)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_unknown_keys_are_rejected() {
+        RlParams::default().validate().unwrap();
+        let p = RlParams::from_yaml_str("x.yaml", "sac:\n  batch_size: 64\n").unwrap();
+        assert_eq!(p.sac.batch_size, 64);
+        let e = RlParams::from_yaml_str("x.yaml", "sac:\n  batchsize: 64\n").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("x.yaml: sac: unknown field `batchsize`"),
+            "{e}"
+        );
+        let e = RlParams::from_yaml_str("x.yaml", "sac:\n  tau: 2\n").unwrap_err();
+        assert_eq!(e.to_string(), "x.yaml: sac.tau = 2 must be in (0, 1]");
+    }
+}

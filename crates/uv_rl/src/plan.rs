@@ -1,0 +1,228 @@
+//! Planning with a trained policy: roll the deterministic policy (tanh μ) out over the
+//! whole reference path through the *same* MDP mechanics as training
+//! ([`PrintMdp::advance`]), one joint vector per reference point.
+//!
+//! The optional [`refine`] is a separate, bounded Jacobian correction onto the path; its
+//! result is reported separately and never mixed into the pure policy's figures.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+use uv_kinematics::{FrameId, IkOptions, Joints, Robot, N_JOINTS};
+
+use crate::env::print::{pose_errors, PrintMdp, PrintTask, TrackState};
+use crate::error::{io_err, Result, RlError};
+use crate::nets::NetSpec;
+use crate::params::PrintParams;
+use crate::sac::Policy;
+
+/// What a shipped policy file carries beside its weights (`NAME.json` next to
+/// `NAME.safetensors`): the network shapes and the MDP it was trained on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyMeta {
+    pub spec: NetSpec,
+    pub env: String,
+    pub algo: String,
+    pub print: PrintParams,
+    /// How it was made: recipe file, seed, episodes, reference.
+    pub recipe: String,
+    pub seed: u64,
+    pub episodes: usize,
+    pub reference: String,
+}
+
+/// A printing policy with its MDP parameters.
+#[derive(Debug)]
+pub struct PrintPolicy {
+    pub policy: Policy,
+    pub meta: PolicyMeta,
+}
+
+/// The metadata file of a policy file.
+pub fn meta_path(policy: &Path) -> PathBuf {
+    policy.with_extension("json")
+}
+
+impl PrintPolicy {
+    pub fn load(path: &Path) -> Result<Self> {
+        let mp = meta_path(path);
+        let text = std::fs::read_to_string(&mp)
+            .map_err(|e| io_err(&mp, "read the policy's metadata", e))?;
+        let meta: PolicyMeta = serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
+            file: mp.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        let policy = Policy::load(path, meta.spec.clone())?;
+        Ok(PrintPolicy { policy, meta })
+    }
+
+    pub fn save_meta(&self, path: &Path) -> Result<()> {
+        write_meta(&self.meta, path)
+    }
+}
+
+pub fn write_meta(meta: &PolicyMeta, policy_path: &Path) -> Result<()> {
+    let mp = meta_path(policy_path);
+    let text = serde_json::to_string_pretty(meta).map_err(|e| io_err(&mp, "write", e))?;
+    std::fs::write(&mp, text + "\n").map_err(|e| io_err(&mp, "write", e))
+}
+
+/// Joint values of a rollout and their errors against the reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rollout {
+    pub q: Vec<Joints>,
+    pub position_error_mm: Vec<f64>,
+    pub orientation_error_deg: Vec<f64>,
+}
+
+impl Rollout {
+    pub fn max_position_error_mm(&self) -> f64 {
+        self.position_error_mm.iter().copied().fold(0.0, f64::max)
+    }
+    pub fn max_orientation_error_deg(&self) -> f64 {
+        self.orientation_error_deg
+            .iter()
+            .copied()
+            .fold(0.0, f64::max)
+    }
+    /// Max position error over the points flagged in `mask` (e.g. print points).
+    pub fn max_position_error_where(&self, mask: &[bool]) -> f64 {
+        self.position_error_mm
+            .iter()
+            .zip(mask)
+            .filter(|(_, m)| **m)
+            .map(|(e, _)| *e)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The closed-form IK solution of the first reference pose nearest to `seed_rad`
+/// (MOVE's rule for the first point).
+pub fn initial_joints(
+    robot: &Robot,
+    tcp: FrameId,
+    task: &PrintTask,
+    seed_rad: &Joints,
+) -> Result<Joints> {
+    let sols =
+        robot
+            .ik()?
+            .solve_within_limits(robot, tcp, &task.targets[0], &IkOptions::default())?;
+    let dist = |q: &Joints| {
+        (0..N_JOINTS)
+            .map(|j| (q[j] - seed_rad[j]).abs())
+            .sum::<f64>()
+    };
+    sols.iter()
+        .map(|s| s.q_rad)
+        .min_by(|a, b| dist(a).total_cmp(&dist(b)))
+        .ok_or_else(|| RlError::Reference {
+            reason: "the first reference pose has no IK solution".into(),
+        })
+}
+
+/// Roll out `policy` (or, with `None`, the zero correction = the nominal increment alone)
+/// from `q0` at rest over every reference point.
+pub fn rollout(mdp: &PrintMdp, policy: Option<&Policy>, q0: Joints) -> Rollout {
+    let n = mdp.task.len();
+    let mut st = TrackState {
+        i: 0,
+        q: q0,
+        dq_last: [0.0; N_JOINTS],
+        ds_last: 0.0,
+    };
+    let mut out = Rollout {
+        q: Vec::with_capacity(n),
+        position_error_mm: Vec::with_capacity(n),
+        orientation_error_deg: Vec::with_capacity(n),
+    };
+    let zero = [0.0f32; N_JOINTS];
+    let record = |q: &Joints, i: usize, out: &mut Rollout| {
+        let (ep, ee) = pose_errors(&mdp.task.robot.fk(q, mdp.task.tcp), &mdp.task.targets[i]);
+        out.q.push(*q);
+        out.position_error_mm.push(ep);
+        out.orientation_error_deg.push(ee);
+    };
+    record(&st.q, 0, &mut out);
+    for _ in 1..n {
+        st = match policy {
+            Some(p) => {
+                let a = p.act(&mdp.observe(&st));
+                mdp.advance(&st, &a)
+            }
+            None => mdp.advance(&st, &zero),
+        };
+        record(&st.q, st.i, &mut out);
+    }
+    out
+}
+
+/// The optional refinement (`--refine`): at every point, up to `iterations` damped
+/// Jacobian steps towards the reference pose, each joint moving at most `max_rad` in total.
+/// Reported separately from the pure policy.
+pub fn refine(
+    robot: &Robot,
+    tcp: FrameId,
+    task: &PrintTask,
+    q: &[Joints],
+    max_rad: f64,
+    iterations: usize,
+) -> Vec<Joints> {
+    q.iter()
+        .enumerate()
+        .map(|(i, q0)| {
+            let mut qi = *q0;
+            for _ in 0..iterations {
+                let pose = robot.fk(&qi, tcp);
+                let t = &task.targets[i];
+                let dp = t.translation.vector - pose.translation.vector;
+                let dw = (t.rotation * pose.rotation.inverse()).scaled_axis();
+                let e = nalgebra::Vector6::new(dp.x, dp.y, dp.z, dw.x, dw.y, dw.z);
+                let j = robot.jacobian(&qi, tcp);
+                let jt = j.transpose();
+                let damp = nalgebra::Matrix6::identity() * 1e-8;
+                let Some(inv) = (j * jt + damp).try_inverse() else {
+                    break;
+                };
+                let dq = jt * inv * e;
+                for k in 0..N_JOINTS {
+                    let lo = q0[k] - max_rad;
+                    let hi = q0[k] + max_rad;
+                    let spec = &robot.joints()[k];
+                    qi[k] = (qi[k] + dq[k])
+                        .clamp(lo, hi)
+                        .clamp(spec.lower_rad, spec.upper_rad);
+                }
+            }
+            qi
+        })
+        .collect()
+}
+
+/// Plan with a policy file over a reference: the task, the pure rollout.
+pub fn plan_with_policy(
+    robot: Arc<Robot>,
+    tcp: FrameId,
+    reference: &uv_toolpath::ReferencePath,
+    policy: &PrintPolicy,
+    seed_rad: &Joints,
+) -> Result<(PrintMdp, Rollout)> {
+    let task = Arc::new(PrintTask::new(robot.clone(), tcp, reference, None)?);
+    let q0 = initial_joints(&robot, tcp, &task, seed_rad)?;
+    let mdp = PrintMdp {
+        task,
+        params: policy.meta.print.clone(),
+    };
+    let r = rollout(&mdp, Some(&policy.policy), q0);
+    Ok((mdp, r))
+}
+
+/// Policy parameters that do not affect the network (kept for reports).
+pub fn describe(meta: &PolicyMeta) -> String {
+    format!(
+        "{} on {} ({}; seed {}, {} episodes, reference {})",
+        meta.algo, meta.env, meta.recipe, meta.seed, meta.episodes, meta.reference
+    )
+}

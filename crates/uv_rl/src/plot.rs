@@ -1,0 +1,118 @@
+//! PNG reward curves (paper Figs. 7 and 9): one or more runs, raw episode rewards faint,
+//! a moving average bold.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::error::{io_err, Result};
+use crate::train::moving_average;
+
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// Register a TTF as "sans-serif" once ($UV_PRINT_FONT, else uv_metrics' DejaVu candidates).
+fn ensure_font() -> std::result::Result<(), String> {
+    static READY: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
+    READY
+        .get_or_init(|| {
+            let candidates: Vec<std::path::PathBuf> = match std::env::var_os("UV_PRINT_FONT") {
+                Some(p) => vec![p.into()],
+                None => uv_metrics::plot::FONT_CANDIDATES.iter().map(std::path::PathBuf::from).collect(),
+            };
+            let bytes = candidates
+                .iter()
+                .find_map(|p| std::fs::read(p).ok())
+                .ok_or_else(|| format!("no font found (tried {candidates:?}); install fonts-dejavu-core or set UV_PRINT_FONT"))?;
+            // registered once for the process lifetime
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            for style in [FontStyle::Normal, FontStyle::Bold] {
+                plotters::style::register_font("sans-serif", style, bytes).map_err(|_| "invalid font file".to_string())?;
+            }
+            Ok(())
+        })
+        .clone()
+}
+
+/// One curve: a label and (episode, reward) points.
+#[derive(Debug, Clone)]
+pub struct Curve {
+    pub label: String,
+    pub points: Vec<(usize, f64)>,
+}
+
+/// Draw `curves` into `path` (PNG, 1000×600) with a moving average of `window` episodes.
+pub fn reward_curves(path: &Path, title: &str, curves: &[Curve], window: usize) -> Result<()> {
+    let err = |e: &dyn std::fmt::Display| io_err(path, "draw the reward curve", e);
+    ensure_font().map_err(|e| err(&e))?;
+    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let xmax = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.0))
+        .max()
+        .unwrap_or(1)
+        .max(1) as f64;
+    let ys: Vec<f64> = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .collect();
+    let (mut ymin, mut ymax) = ys
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    if !ymin.is_finite() || !ymax.is_finite() {
+        (ymin, ymax) = (-1.0, 1.0);
+    }
+    if ymax - ymin < 1e-9 {
+        ymax = ymin + 1.0;
+    }
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..xmax, ymin..ymax)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc("episode reward")
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (k, c) in curves.iter().enumerate() {
+        let col = COLOURS[k % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                c.points.iter().map(|p| (p.0 as f64, p.1)),
+                col.mix(0.2),
+            ))
+            .map_err(|e| err(&e))?;
+        let ys: Vec<f64> = c.points.iter().map(|p| p.1).collect();
+        let avg = moving_average(&ys, window);
+        chart
+            .draw_series(LineSeries::new(
+                c.points.iter().zip(avg).map(|(p, a)| (p.0 as f64, a)),
+                col.stroke_width(2),
+            ))
+            .map_err(|e| err(&e))?
+            .label(c.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

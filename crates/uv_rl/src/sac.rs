@@ -1,0 +1,398 @@
+//! Soft Actor–Critic (paper §3.4, Eq. 17–20) with the imitation terms of GAIL-SAC
+//! (Table 1, Eq. 26–27) and BC-SAC.
+//!
+//! * Actor: tanh-squashed Gaussian ([`Actor`]); twin critics Q1, Q2 with target copies
+//!   updated by Polyak averaging (τ, Eq. 18); automatic temperature with target entropy
+//!   −dim(A) (Eq. 20).
+//! * Imitation ([`Imitation`]): the actor loss becomes (1 − ω)·L_SAC + ω·L_IL, with
+//!   L_GAIL = −E_s[log D(s, ã)], ã ~ π(·|s) reparameterised, so its gradient reaches the
+//!   actor *through the current discriminator* (a GAN generator loss; nothing adversarial is
+//!   stored), or L_BC = weight · E_{(s,a)~D^E} ‖tanh μ(s) − a‖².
+//! * Optional adversarial reward (`gail.reward_coef`): c · (−log(1 − D(s, a))) is added to
+//!   the environment reward of each *sampled* batch, recomputed from the current D at
+//!   every gradient step, never written into the replay buffer, so it cannot go stale.
+
+use std::path::Path;
+
+use tch::nn::{self, OptimizerConfig};
+use tch::{Device, Kind, Tensor};
+
+use crate::buffer::Batch;
+use crate::error::{io_err, Result, RlError};
+use crate::nets::{Actor, Critic, Discriminator, NetSpec};
+use crate::params::SacParams;
+
+/// The imitation term of one actor update.
+#[derive(Debug)]
+pub enum Imitation<'a> {
+    None,
+    /// GAIL-SAC: weight ω of L_GAIL (needs the discriminator).
+    Gail {
+        omega: f64,
+    },
+    /// BC-SAC: weight ω and scale of the BC term, expert obs/act batch.
+    Bc {
+        omega: f64,
+        weight: f64,
+        expert_obs: &'a Tensor,
+        expert_act: &'a Tensor,
+    },
+}
+
+/// Losses and temperatures of one update (for logs).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct UpdateInfo {
+    pub critic_loss: f64,
+    pub actor_loss: f64,
+    pub alpha: f64,
+    pub imitation_loss: f64,
+}
+
+/// Discriminator statistics of one update.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DiscInfo {
+    pub loss: f64,
+    /// Mean D on expert and on policy samples.
+    pub d_expert: f64,
+    pub d_policy: f64,
+}
+
+struct Disc {
+    vs: nn::VarStore,
+    net: Discriminator,
+    opt: nn::Optimizer,
+}
+
+/// The SAC agent (with an optional GAIL discriminator).
+pub struct Sac {
+    pub spec: NetSpec,
+    pub params: SacParams,
+    actor_vs: nn::VarStore,
+    pub actor: Actor,
+    critic_vs: nn::VarStore,
+    q1: Critic,
+    q2: Critic,
+    target_vs: nn::VarStore,
+    q1_t: Critic,
+    q2_t: Critic,
+    alpha_vs: nn::VarStore,
+    log_alpha: Tensor,
+    opt_actor: nn::Optimizer,
+    opt_critic: nn::Optimizer,
+    opt_alpha: nn::Optimizer,
+    disc: Option<Disc>,
+    target_entropy: f64,
+    /// Adversarial reward coefficient (0 = off).
+    pub gail_reward_coef: f64,
+    pub label_smoothing: f64,
+}
+
+impl std::fmt::Debug for Sac {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sac")
+            .field("spec", &self.spec)
+            .field("alpha", &self.alpha())
+            .field("disc", &self.disc.is_some())
+            .finish()
+    }
+}
+
+fn adam(vs: &nn::VarStore, lr: f64) -> Result<nn::Optimizer> {
+    Ok(nn::Adam::default().build(vs, lr)?)
+}
+
+impl Sac {
+    /// Build every network (seeded by the caller's `tch::manual_seed`). `disc_lr`: build the
+    /// GAIL discriminator with this learning rate.
+    pub fn new(spec: NetSpec, params: SacParams, disc_lr: Option<f64>) -> Result<Self> {
+        let dev = Device::Cpu;
+        let actor_vs = nn::VarStore::new(dev);
+        let actor = Actor::new(&actor_vs.root(), &spec)?;
+        let critic_vs = nn::VarStore::new(dev);
+        let q1 = Critic::new(&critic_vs.root(), "q1", &spec)?;
+        let q2 = Critic::new(&critic_vs.root(), "q2", &spec)?;
+        let mut target_vs = nn::VarStore::new(dev);
+        let q1_t = Critic::new(&target_vs.root(), "q1", &spec)?;
+        let q2_t = Critic::new(&target_vs.root(), "q2", &spec)?;
+        target_vs.copy(&critic_vs)?;
+        target_vs.freeze();
+        let alpha_vs = nn::VarStore::new(dev);
+        let log_alpha =
+            alpha_vs
+                .root()
+                .var("log_alpha", &[1], nn::Init::Const(params.init_alpha.ln()));
+        let opt_actor = adam(&actor_vs, params.lr_actor)?;
+        let opt_critic = adam(&critic_vs, params.lr_critic)?;
+        let opt_alpha = adam(&alpha_vs, params.lr_alpha)?;
+        let disc = match disc_lr {
+            None => None,
+            Some(lr) => {
+                let vs = nn::VarStore::new(dev);
+                let net = Discriminator::new(&vs.root(), &spec)?;
+                let opt = adam(&vs, lr)?;
+                Some(Disc { vs, net, opt })
+            }
+        };
+        let target_entropy = params.target_entropy.unwrap_or(-(spec.act_dim as f64));
+        Ok(Sac {
+            spec,
+            params,
+            actor_vs,
+            actor,
+            critic_vs,
+            q1,
+            q2,
+            target_vs,
+            q1_t,
+            q2_t,
+            alpha_vs,
+            log_alpha,
+            opt_actor,
+            opt_critic,
+            opt_alpha,
+            disc,
+            target_entropy,
+            gail_reward_coef: 0.0,
+            label_smoothing: 0.0,
+        })
+    }
+
+    pub fn alpha(&self) -> f64 {
+        self.log_alpha.exp().double_value(&[0])
+    }
+
+    pub fn has_discriminator(&self) -> bool {
+        self.disc.is_some()
+    }
+
+    /// Actions for a batch of observations (stochastic for exploration, or tanh μ).
+    pub fn act_batch(&self, obs: &[Vec<f32>], deterministic: bool) -> Vec<Vec<f32>> {
+        let n = obs.len() as i64;
+        let flat: Vec<f32> = obs.iter().flatten().copied().collect();
+        let t = Tensor::from_slice(&flat).view([n, self.spec.obs_dim]);
+        let a = tch::no_grad(|| {
+            if deterministic {
+                self.actor.act(&t)
+            } else {
+                self.actor.sample(&t).0
+            }
+        });
+        let v: Vec<f32> = a.flatten(0, -1).try_into().unwrap_or_default();
+        v.chunks(self.spec.act_dim as usize)
+            .map(|c| c.to_vec())
+            .collect()
+    }
+
+    /// Mean D(s, a) (probability "expert") of a batch.
+    pub fn discriminate(&self, obs: &Tensor, act: &Tensor) -> Option<Tensor> {
+        self.disc
+            .as_ref()
+            .map(|d| tch::no_grad(|| d.net.logit(obs, act).sigmoid()))
+    }
+
+    /// One discriminator step: expert pairs labelled 1, policy pairs 0 (Eq. 22).
+    pub fn update_discriminator(
+        &mut self,
+        expert_obs: &Tensor,
+        expert_act: &Tensor,
+        policy_obs: &Tensor,
+        policy_act: &Tensor,
+    ) -> Option<DiscInfo> {
+        let smoothing = self.label_smoothing;
+        let d = self.disc.as_mut()?;
+        let le = d.net.logit(expert_obs, expert_act);
+        let lp = d.net.logit(policy_obs, policy_act);
+        let ones = le.ones_like() * (1.0 - smoothing);
+        let zeros = lp.zeros_like();
+        let loss =
+            le.binary_cross_entropy_with_logits::<Tensor>(&ones, None, None, tch::Reduction::Mean)
+                + lp.binary_cross_entropy_with_logits::<Tensor>(
+                    &zeros,
+                    None,
+                    None,
+                    tch::Reduction::Mean,
+                );
+        d.opt.backward_step(&loss);
+        Some(DiscInfo {
+            loss: loss.double_value(&[]),
+            d_expert: le.sigmoid().mean(Kind::Float).double_value(&[]),
+            d_policy: lp.sigmoid().mean(Kind::Float).double_value(&[]),
+        })
+    }
+
+    /// One SAC gradient step on `batch` with an optional imitation term.
+    pub fn update(&mut self, batch: &Batch, imitation: Imitation<'_>) -> UpdateInfo {
+        let gamma = self.params.gamma;
+        let alpha = self.log_alpha.exp().detach();
+        // critic target (Eq. 17), with the adversarial reward recomputed now if enabled
+        let target = tch::no_grad(|| {
+            let (a2, logp2) = self.actor.sample(&batch.next_obs);
+            let q_t = self
+                .q1_t
+                .q(&batch.next_obs, &a2)
+                .min_other(&self.q2_t.q(&batch.next_obs, &a2));
+            let mut r = batch.rew.shallow_clone();
+            if self.gail_reward_coef > 0.0 {
+                if let Some(d) = &self.disc {
+                    r += d.net.logit(&batch.obs, &batch.act).softplus() * self.gail_reward_coef;
+                }
+            }
+            r + (batch.done.ones_like() - &batch.done) * gamma * (q_t - &alpha * logp2)
+        });
+        let q1 = self.q1.q(&batch.obs, &batch.act);
+        let q2 = self.q2.q(&batch.obs, &batch.act);
+        let critic_loss =
+            (&q1 - &target).square().mean(Kind::Float) + (&q2 - &target).square().mean(Kind::Float);
+        self.opt_critic.backward_step(&critic_loss);
+
+        // actor (Eq. 19, minimised as α·log π − Q) mixed with the imitation term (Eq. 26)
+        let (a, logp) = self.actor.sample(&batch.obs);
+        let q_pi = self
+            .q1
+            .q(&batch.obs, &a)
+            .min_other(&self.q2.q(&batch.obs, &a));
+        let l_sac = (&alpha * &logp - q_pi).mean(Kind::Float);
+        let (actor_loss, il) = match imitation {
+            Imitation::None => (l_sac, 0.0),
+            Imitation::Gail { omega } => match &self.disc {
+                Some(d) => {
+                    let l_gail = d
+                        .net
+                        .logit(&batch.obs, &a)
+                        .neg()
+                        .softplus()
+                        .mean(Kind::Float);
+                    let v = l_gail.double_value(&[]);
+                    (l_sac * (1.0 - omega) + l_gail * omega, v)
+                }
+                None => (l_sac, 0.0),
+            },
+            Imitation::Bc {
+                omega,
+                weight,
+                expert_obs,
+                expert_act,
+            } => {
+                let l_bc = (self.actor.act(expert_obs) - expert_act)
+                    .square()
+                    .mean(Kind::Float)
+                    * weight;
+                let v = l_bc.double_value(&[]);
+                (l_sac * (1.0 - omega) + l_bc * omega, v)
+            }
+        };
+        self.opt_actor.backward_step(&actor_loss);
+
+        // temperature (Eq. 20)
+        let alpha_loss = (&self.log_alpha * (logp.detach() + self.target_entropy))
+            .mean(Kind::Float)
+            .neg();
+        self.opt_alpha.backward_step(&alpha_loss);
+
+        // Polyak averaging of the targets (Eq. 18)
+        let tau = self.params.tau;
+        tch::no_grad(|| {
+            let src = self.critic_vs.variables();
+            for (name, mut t) in self.target_vs.variables() {
+                if let Some(s) = src.get(&name) {
+                    t.copy_(&(s * tau + &t * (1.0 - tau)));
+                }
+            }
+        });
+        UpdateInfo {
+            critic_loss: critic_loss.double_value(&[]),
+            actor_loss: actor_loss.double_value(&[]),
+            alpha: self.alpha(),
+            imitation_loss: il,
+        }
+    }
+
+    /// Write a checkpoint: actor, critics, targets, temperature and discriminator as
+    /// safetensors files in `dir`, plus `spec.json`.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| io_err(dir, "create the checkpoint directory", e))?;
+        self.actor_vs.save(dir.join("actor.safetensors"))?;
+        self.critic_vs.save(dir.join("critic.safetensors"))?;
+        self.target_vs.save(dir.join("critic_target.safetensors"))?;
+        self.alpha_vs.save(dir.join("alpha.safetensors"))?;
+        if let Some(d) = &self.disc {
+            d.vs.save(dir.join("disc.safetensors"))?;
+        }
+        let spec = serde_json::to_string_pretty(&self.spec)
+            .map_err(|e| io_err(dir, "write spec.json", e))?;
+        std::fs::write(dir.join("spec.json"), spec)
+            .map_err(|e| io_err(&dir.join("spec.json"), "write", e))?;
+        Ok(())
+    }
+
+    /// Load every network saved by [`Sac::save`] into this agent (same spec).
+    pub fn load(&mut self, dir: &Path) -> Result<()> {
+        let spec = read_spec(&dir.join("spec.json"))?;
+        if spec != self.spec {
+            return Err(RlError::Checkpoint {
+                file: dir.display().to_string(),
+                reason: format!("networks {spec:?} differ from this agent's {:?}", self.spec),
+            });
+        }
+        self.actor_vs.load(dir.join("actor.safetensors"))?;
+        self.critic_vs.load(dir.join("critic.safetensors"))?;
+        self.target_vs.load(dir.join("critic_target.safetensors"))?;
+        self.alpha_vs.load(dir.join("alpha.safetensors"))?;
+        if let Some(d) = &mut self.disc {
+            let f = dir.join("disc.safetensors");
+            if f.exists() {
+                d.vs.load(f)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Save only the policy (actor) as `path` (.safetensors) with its spec beside it.
+    pub fn save_policy(&self, path: &Path) -> Result<()> {
+        self.actor_vs.save(path)?;
+        Ok(())
+    }
+}
+
+pub(crate) fn read_spec(path: &Path) -> Result<NetSpec> {
+    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, "read", e))?;
+    serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
+        file: path.display().to_string(),
+        reason: e.to_string(),
+    })
+}
+
+/// A deployed policy: the actor alone, loaded from a `.safetensors` file.
+#[derive(Debug)]
+pub struct Policy {
+    pub spec: NetSpec,
+    _vs: nn::VarStore,
+    actor: Actor,
+}
+
+impl Policy {
+    /// Load an actor saved by [`Sac::save`] (`dir/actor.safetensors`) or
+    /// [`Sac::save_policy`], building it with the same [`Actor::new`].
+    pub fn load(path: &Path, spec: NetSpec) -> Result<Self> {
+        let mut vs = nn::VarStore::new(Device::Cpu);
+        let actor = Actor::new(&vs.root(), &spec)?;
+        vs.load(path).map_err(|e| RlError::Checkpoint {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        vs.freeze();
+        Ok(Policy {
+            spec,
+            _vs: vs,
+            actor,
+        })
+    }
+
+    /// The deterministic action tanh μ(s) for one observation.
+    pub fn act(&self, obs: &[f32]) -> Vec<f32> {
+        let t = Tensor::from_slice(obs).view([1, self.spec.obs_dim]);
+        let a = tch::no_grad(|| self.actor.act(&t));
+        a.flatten(0, -1).try_into().unwrap_or_default()
+    }
+}

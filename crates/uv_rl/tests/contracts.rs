@@ -1,0 +1,226 @@
+#![allow(clippy::unwrap_used)]
+//! Contract tests (one contract each, 1 torch thread): environment checker on both
+//! environments, seeded determinism, SAC learns a toy task, save/load round trip (also the
+//! policy alone), the discriminator separates expert from random samples.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use uv_rl::env::print::{PrintEnv, PrintMdp, PrintTask};
+use uv_rl::env::reacher::ReacherEnv;
+use uv_rl::env::toy::ToyEnv;
+use uv_rl::env::{check_env, Env};
+use uv_rl::nets::NetSpec;
+use uv_rl::params::{ExpertParams, RlParams};
+use uv_rl::sac::{Policy, Sac};
+use uv_rl::train::{evaluate, omega, Algo, Trainer};
+
+/// libtorch's generator and thread pool are process-wide: torch tests run one at a time.
+static TORCH: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn lock() -> std::sync::MutexGuard<'static, ()> {
+    let g = TORCH.lock().unwrap_or_else(|e| e.into_inner());
+    tch::set_num_threads(1);
+    g
+}
+
+fn small(params: &mut RlParams) {
+    params.sac.hidden = vec![64, 64];
+    params.sac.batch_size = 64;
+    params.sac.learning_starts = 300;
+}
+
+fn print_task(n: usize) -> Arc<PrintTask> {
+    let (robot, tcp) = uv_rl::testing::robot();
+    let (reference, traj) = uv_rl::testing::synthetic_path(&robot, tcp, n);
+    Arc::new(PrintTask::new(robot, tcp, &reference, Some(&traj)).unwrap())
+}
+
+#[test]
+fn env_checker_passes_on_both_environments() {
+    let _g = lock();
+    let (robot, tcp) = uv_rl::testing::robot();
+    let mut reacher = ReacherEnv::new(robot, tcp, Default::default(), 0);
+    let r = check_env(&mut reacher, 5, 300).unwrap();
+    assert_eq!((r.obs_dim, r.act_dim), (15, 6));
+    assert!(
+        r.episodes >= 5 && r.reward_min >= 0.0 && r.reward_max <= 1.0,
+        "{r:?}"
+    );
+    let mut print = PrintEnv::new(print_task(200), Default::default(), 0).unwrap();
+    let r = check_env(&mut print, 5, 300).unwrap();
+    assert_eq!((r.obs_dim, r.act_dim), (34, 6));
+    assert!(r.episodes >= 5 && r.reward_max <= 0.0, "{r:?}");
+}
+
+#[test]
+fn the_expert_action_tracks_the_synthetic_path_exactly() {
+    let task = print_task(200);
+    let mdp = PrintMdp {
+        task: task.clone(),
+        params: Default::default(),
+    };
+    let demos =
+        uv_rl::expert::print_demos(&mdp, &task.expert_q, &ExpertParams::default(), 1).unwrap();
+    assert_eq!(demos.len(), 199 * 5);
+    // only a few perturbed at-rest copies need more than the correction bound
+    assert!(
+        demos.clipped * 100 < demos.len(),
+        "{} clipped",
+        demos.clipped
+    );
+    // replaying the unperturbed expert labels reproduces the expert's joints
+    let mut env = PrintEnv::new(
+        task.clone(),
+        uv_rl::params::PrintParams {
+            horizon: 0,
+            start_noise_rad: 0.0,
+            p_start_at_rest: 1.0,
+            ..Default::default()
+        },
+        0,
+    )
+    .unwrap();
+    env.reset(Some(0));
+    for i in 0..199 {
+        let a = mdp.action_towards(env.state(), &task.expert_q[i + 1]);
+        let st = env.step(&a);
+        assert!(env.last_errors.0 < 1e-6, "step {i}: {:?}", env.last_errors);
+        assert!(!st.terminated);
+    }
+}
+
+#[test]
+fn same_seed_gives_identical_first_1000_rewards() {
+    let _g = lock();
+    let run = || {
+        let mut p = RlParams::default();
+        small(&mut p);
+        let envs: Vec<Box<dyn Env>> = vec![Box::new(
+            PrintEnv::new(print_task(120), p.print.clone(), 0).unwrap(),
+        )];
+        let mut t = Trainer::new(Algo::Sac, p, envs, None, 11).unwrap();
+        t.step_rewards = Some(Vec::new());
+        while t.env_steps < 1000 {
+            t.step().unwrap();
+        }
+        t.step_rewards.unwrap()
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a.len(), 1000);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn sac_solves_the_toy_task() {
+    let _g = lock();
+    let mut p = RlParams::default();
+    small(&mut p);
+    p.sac.learning_starts = 500;
+    let envs: Vec<Box<dyn Env>> = vec![Box::new(ToyEnv::new(0))];
+    let mut t = Trainer::new(Algo::Sac, p, envs, None, 3).unwrap();
+    let stop = AtomicBool::new(false);
+    t.run(150, &stop, &mut |_, _| Ok(())).unwrap();
+    let (reward, _) = evaluate(&t.agent, &mut ToyEnv::new(99), 20, 1000);
+    // random actions return about −10; the optimum about −1.2 on average
+    assert!(reward > -2.5, "toy return {reward}");
+}
+
+#[test]
+fn checkpoint_and_policy_round_trip() {
+    let _g = lock();
+    let mut p = RlParams::default();
+    small(&mut p);
+    p.sac.learning_starts = 100;
+    let (robot, tcp) = uv_rl::testing::robot();
+    let mut demo_env = ReacherEnv::new(robot.clone(), tcp, p.reacher.clone(), 0);
+    let demos = uv_rl::expert::reacher_demos(&mut demo_env, 5, 0);
+    let envs: Vec<Box<dyn Env>> = vec![Box::new(ReacherEnv::new(robot, tcp, p.reacher.clone(), 0))];
+    let mut t = Trainer::new(Algo::GailSac, p.clone(), envs, Some(demos), 5).unwrap();
+    while t.env_steps < 300 {
+        t.step().unwrap();
+    }
+    let dir = std::env::temp_dir().join(format!("uv_rl_ckpt_{}", std::process::id()));
+    t.save_checkpoint(&dir, "reacher").unwrap();
+    let obs: Vec<Vec<f32>> = (0..4)
+        .map(|k| (0..15).map(|i| ((i * 7 + k) % 5) as f32 * 0.1).collect())
+        .collect();
+    let before = t.agent.act_batch(&obs, true);
+    let spec = NetSpec {
+        obs_dim: 15,
+        act_dim: 6,
+        hidden: vec![64, 64],
+    };
+    let mut fresh = Sac::new(spec.clone(), p.sac.clone(), Some(p.gail.lr_disc)).unwrap();
+    assert_ne!(fresh.act_batch(&obs, true), before);
+    fresh.load(&dir).unwrap();
+    assert_eq!(fresh.act_batch(&obs, true), before);
+    // the policy alone, through the same builder
+    let policy = Policy::load(&dir.join("actor.safetensors"), spec).unwrap();
+    for (o, a) in obs.iter().zip(&before) {
+        // batch 1 vs batch 4 may take different kernels: equal to float rounding
+        for (x, y) in policy.act(o).iter().zip(a) {
+            assert!((x - y).abs() < 1e-5, "{x} vs {y}");
+        }
+    }
+    // resume
+    let envs: Vec<Box<dyn Env>> = vec![Box::new(ReacherEnv::new(
+        uv_rl::testing::robot().0,
+        tcp,
+        p.reacher.clone(),
+        0,
+    ))];
+    let mut demo_env = ReacherEnv::new(uv_rl::testing::robot().0, tcp, p.reacher.clone(), 0);
+    let demos = uv_rl::expert::reacher_demos(&mut demo_env, 5, 0);
+    let mut t2 = Trainer::new(Algo::GailSac, p, envs, Some(demos), 6).unwrap();
+    let st = t2.load_checkpoint(&dir).unwrap();
+    assert_eq!((t2.episode, t2.env_steps), (st.episode, 300));
+    assert_eq!(t2.agent.act_batch(&obs, true), before);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn discriminator_separates_expert_from_random_samples() {
+    let _g = lock();
+    let (robot, tcp) = uv_rl::testing::robot();
+    let mut env = ReacherEnv::new(robot, tcp, Default::default(), 0);
+    let demos = uv_rl::expert::reacher_demos(&mut env, 20, 0);
+    tch::manual_seed(0);
+    let p = RlParams::default();
+    let spec = NetSpec {
+        obs_dim: 15,
+        act_dim: 6,
+        hidden: vec![64, 64],
+    };
+    let mut agent = Sac::new(spec, p.sac, Some(1e-3)).unwrap();
+    let mut rng = uv_rl::rng::Rng::new(1);
+    let random_like = |obs: &tch::Tensor| obs.size()[0];
+    for _ in 0..400 {
+        let (eo, ea) = demos.sample(128, &mut rng);
+        let (po, _) = demos.sample(128, &mut rng);
+        let pa = tch::Tensor::rand([random_like(&po), 6], (tch::Kind::Float, tch::Device::Cpu))
+            * 2.0
+            - 1.0;
+        agent.update_discriminator(&eo, &ea, &po, &pa);
+    }
+    let (eo, ea) = demos.sample(512, &mut rng);
+    let pa = tch::Tensor::rand([512, 6], (tch::Kind::Float, tch::Device::Cpu)) * 2.0 - 1.0;
+    let de = agent
+        .discriminate(&eo, &ea)
+        .unwrap()
+        .mean(tch::Kind::Float)
+        .double_value(&[]);
+    let dp = agent
+        .discriminate(&eo, &pa)
+        .unwrap()
+        .mean(tch::Kind::Float)
+        .double_value(&[]);
+    assert!(de > 0.8 && dp < 0.2, "D(expert) {de}, D(random) {dp}");
+}
+
+#[test]
+fn omega_follows_eq_27() {
+    assert!((omega(0, 200) - 1.0 / (1.0 + (-5.0f64).exp())).abs() < 1e-12);
+    assert!((omega(100, 200) - 0.5).abs() < 1e-12);
+    assert_eq!(omega(201, 200), 0.0);
+}
