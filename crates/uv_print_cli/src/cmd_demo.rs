@@ -9,11 +9,12 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
-use uv_metrics::metrics::{Evaluation, Evaluator};
+use uv_metrics::metrics::{Evaluation, Evaluator, Metrics};
 use uv_metrics::plot::{write_figures, Run};
 use uv_planning::{plan, Method, PlannerConfig};
 use uv_toolpath::{import_file, FrameId, ImportParams};
 
+use crate::plan_rl::{plan_rl, RlMethod};
 use crate::robot_args::RobotArgs;
 
 #[derive(clap::Args, Debug)]
@@ -147,35 +148,66 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         for n in &p.notes {
             notes.push(format!("{}: {n}", m.name()));
         }
-        let mt = &ev.metrics;
         let paper = PAPER.iter().find(|r| r.method == m.name());
-        rows.push(Row {
-            method: m.name().into(),
+        rows.push(row(
+            m.name(),
             plan_ms,
-            max_position_error_mm: mt.max_position_error_mm,
-            mse_mm2: [mt.mse_mm2.xz, mt.mse_mm2.xy, mt.mse_mm2.yz],
-            max_error_mm: [mt.max_error_mm.xz, mt.max_error_mm.xy, mt.max_error_mm.yz],
-            max_orientation_error_deg: mt.max_orientation_error_deg,
-            joint_velocity_std: mt.joint_velocity_std,
-            joint_velocity_change_std: mt.joint_velocity_change_std,
-            cartesian_velocity_variation_std: [
-                mt.cartesian_velocity_variation_std.x,
-                mt.cartesian_velocity_variation_std.y,
-                mt.cartesian_velocity_variation_std.z,
-            ],
-            tcp_speed_cv: mt.tcp_speed_cv,
-            max_joint_speed_ratio: mt.max_joint_speed_ratio,
-            max_joint_accel_ratio: mt.max_joint_accel_ratio,
-            duration_s: mt.duration_s,
-            points_with_issues: p.diagnostics.len(),
-            paper_max_error_mm: paper.and_then(|r| r.max_error_mm),
-            paper_mse_mm2: paper.and_then(|r| r.mse),
-        });
+            &ev.metrics,
+            p.diagnostics.len(),
+            paper,
+        ));
         evaluations.push((m.name().to_string(), ev));
     }
-    let missing_rl =
-        "sac, bc, gail-sac: not run — no trained policy ships with the repository yet (issue 6)";
-    notes.push(missing_rl.into());
+    // The learned methods: the shipped policy of each, else an experimental one (table
+    // only: its figures would swamp the plots), else a note.
+    let mut plotted = evaluations.len();
+    for m in [RlMethod::Sac, RlMethod::Bc, RlMethod::GailSac] {
+        let shipped = m.default_policy();
+        let stem = shipped
+            .file_stem()
+            .and_then(|f| f.to_str())
+            .unwrap_or("")
+            .to_string();
+        let experimental = shipped.parent().map(|d| {
+            d.join("experimental")
+                .join(format!("{stem}_v0.safetensors"))
+        });
+        let (policy, label) = if shipped.exists() {
+            (shipped, m.name().to_string())
+        } else if let Some(e) = experimental.filter(|e| e.exists()) {
+            (e, format!("{} (experimental)", m.name()))
+        } else {
+            notes.push(format!(
+                "{}: not run — no trained policy ships with the repository yet (issue 6)",
+                m.name()
+            ));
+            continue;
+        };
+        eprintln!("[demo] planning with {label} ({}) …", policy.display());
+        let t0 = Instant::now();
+        let p = plan_rl(&robot, tcp, &reference, m, Some(&policy), None, &cfg.common)?;
+        let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let traj_path = a.out.join(format!("traj_{}.json", m.name()));
+        p.trajectory.save(&traj_path)?;
+        let ev = evaluator.evaluate(&p.trajectory, &traj_path.display().to_string())?;
+        eprintln!(
+            "[demo]     {label} in {plan_ms:.0} ms: max error {:.3} mm",
+            ev.metrics.max_position_error_mm
+        );
+        for n in &p.notes {
+            notes.push(format!("{label}: {n}"));
+        }
+        let paper = PAPER.iter().find(|r| r.method == m.name());
+        rows.push(row(&label, plan_ms, &ev.metrics, 0, paper));
+        if label == m.name() {
+            evaluations.insert(plotted, (label, ev));
+            plotted += 1;
+        } else {
+            notes.push(format!(
+                "{label}: in the table only; the figures show the other methods"
+            ));
+        }
+    }
 
     eprintln!("[demo] writing figures");
     let runs: Vec<Run<'_>> = evaluations
@@ -213,6 +245,37 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         a.out.join("report.html").display()
     );
     Ok(())
+}
+
+fn row(
+    method: &str,
+    plan_ms: f64,
+    mt: &Metrics,
+    points_with_issues: usize,
+    paper: Option<&PaperRow>,
+) -> Row {
+    Row {
+        method: method.into(),
+        plan_ms,
+        max_position_error_mm: mt.max_position_error_mm,
+        mse_mm2: [mt.mse_mm2.xz, mt.mse_mm2.xy, mt.mse_mm2.yz],
+        max_error_mm: [mt.max_error_mm.xz, mt.max_error_mm.xy, mt.max_error_mm.yz],
+        max_orientation_error_deg: mt.max_orientation_error_deg,
+        joint_velocity_std: mt.joint_velocity_std,
+        joint_velocity_change_std: mt.joint_velocity_change_std,
+        cartesian_velocity_variation_std: [
+            mt.cartesian_velocity_variation_std.x,
+            mt.cartesian_velocity_variation_std.y,
+            mt.cartesian_velocity_variation_std.z,
+        ],
+        tcp_speed_cv: mt.tcp_speed_cv,
+        max_joint_speed_ratio: mt.max_joint_speed_ratio,
+        max_joint_accel_ratio: mt.max_joint_accel_ratio,
+        duration_s: mt.duration_s,
+        points_with_issues,
+        paper_max_error_mm: paper.and_then(|r| r.max_error_mm),
+        paper_mse_mm2: paper.and_then(|r| r.mse),
+    }
 }
 
 fn opt(v: Option<f64>, prec: usize) -> String {

@@ -4,9 +4,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
+use clap::ValueEnum as _;
 use uv_planning::{plan, Method, PlannerConfig};
 use uv_toolpath::reference::ReferencePath;
 
+use crate::plan_rl::{plan_rl, RlMethod};
 use crate::robot_args::RobotArgs;
 
 /// Planning methods of `uv_print plan`.
@@ -29,6 +31,38 @@ impl From<MethodArg> for Method {
     }
 }
 
+/// Every method of `uv_print plan`: the planners of `uv_planning` and the learned ones.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanMethodArg {
+    Move,
+    Ga,
+    Pso,
+    Optimal,
+    Sac,
+    GailSac,
+    Bc,
+}
+
+impl PlanMethodArg {
+    fn classical(self) -> Option<Method> {
+        match self {
+            PlanMethodArg::Move => Some(Method::Move),
+            PlanMethodArg::Ga => Some(Method::Ga),
+            PlanMethodArg::Pso => Some(Method::Pso),
+            PlanMethodArg::Optimal => Some(Method::Optimal),
+            _ => None,
+        }
+    }
+    fn learned(self) -> Option<RlMethod> {
+        match self {
+            PlanMethodArg::Sac => Some(RlMethod::Sac),
+            PlanMethodArg::GailSac => Some(RlMethod::GailSac),
+            PlanMethodArg::Bc => Some(RlMethod::Bc),
+            _ => None,
+        }
+    }
+}
+
 #[derive(clap::Args, Debug)]
 pub struct PlanArgs {
     /// Reference path (`ref.json` from `uv_print import`).
@@ -36,7 +70,17 @@ pub struct PlanArgs {
     pub reference: PathBuf,
     /// Planning method.
     #[arg(long, value_enum)]
-    pub method: MethodArg,
+    pub method: PlanMethodArg,
+    /// Policy file for sac / gail-sac / bc (default: the shipped policy of the method).
+    #[arg(long, value_name = "FILE")]
+    pub policy: Option<PathBuf>,
+    /// Also write a bounded correction of the policy's output onto the path (at most DEG
+    /// per joint) to `--refined-out`; the pure policy output stays in `--out`.
+    #[arg(long, value_name = "DEG")]
+    pub refine: Option<f64>,
+    /// Where `--refine` writes its trajectory (default: OUT with `.refined.json`).
+    #[arg(long, value_name = "FILE")]
+    pub refined_out: Option<PathBuf>,
     /// Planner parameters (default: the repository's params/planner.yaml).
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
@@ -57,26 +101,58 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     let cfg = PlannerConfig::from_yaml_file(&cfg_path)?;
     let reference = ReferencePath::load(&a.reference)?;
     let t0 = Instant::now();
-    let plan = plan(&robot, tcp, &reference, a.method.into(), &cfg)
-        .with_context(|| format!("planning {} with {:?}", a.reference.display(), a.method))?;
+    let name = a
+        .method
+        .to_possible_value()
+        .map(|v| v.get_name().to_string())
+        .unwrap_or_default();
+    let (trajectory, diagnostics, notes) = if let Some(m) = a.method.classical() {
+        let p = plan(&robot, tcp, &reference, m, &cfg)
+            .with_context(|| format!("planning {} with {name}", a.reference.display()))?;
+        (p.trajectory, Some(p.diagnostics), p.notes)
+    } else if let Some(m) = a.method.learned() {
+        let p = plan_rl(
+            &robot,
+            tcp,
+            &reference,
+            m,
+            a.policy.as_deref(),
+            a.refine,
+            &cfg.common,
+        )?;
+        if let Some(r) = &p.refined {
+            let path = a
+                .refined_out
+                .clone()
+                .unwrap_or_else(|| a.out.with_extension("refined.json"));
+            r.save(&path)
+                .with_context(|| format!("writing {}", path.display()))?;
+            eprintln!(
+                "plan: --refine output (not the pure policy) in {}",
+                path.display()
+            );
+        }
+        (p.trajectory, None, p.notes)
+    } else {
+        anyhow::bail!("method {name} is not implemented");
+    };
     let took = t0.elapsed();
-    plan.trajectory
+    trajectory
         .save(&a.out)
         .with_context(|| format!("writing {}", a.out.display()))?;
-    if let Some(d) = &a.diagnostics {
-        let text = serde_json::to_string_pretty(&plan.diagnostics)?;
+    if let (Some(d), Some(diag)) = (&a.diagnostics, &diagnostics) {
+        let text = serde_json::to_string_pretty(diag)?;
         std::fs::write(d, text).with_context(|| format!("writing {}", d.display()))?;
     }
-    for n in &plan.notes {
+    for n in &notes {
         eprintln!("note: {n}");
     }
-    let duration = plan.trajectory.points.last().map(|p| p.t_s).unwrap_or(0.0);
+    let duration = trajectory.points.last().map(|p| p.t_s).unwrap_or(0.0);
     eprintln!(
-        "plan: method {}, {} points, duration {:.2} s, {} points with issues, planned in {:.1} ms",
-        Method::from(a.method).name(),
-        plan.trajectory.points.len(),
+        "plan: method {name}, {} points, duration {:.2} s, {} points with issues, planned in {:.1} ms",
+        trajectory.points.len(),
         duration,
-        plan.diagnostics.len(),
+        diagnostics.as_ref().map_or(0, Vec::len),
         took.as_secs_f64() * 1e3
     );
     Ok(())

@@ -14,6 +14,8 @@ mod cmd_import;
 mod cmd_kin;
 mod cmd_plan;
 mod cmd_stream;
+mod cmd_train;
+mod plan_rl;
 mod robot_args;
 
 #[derive(Parser, Debug)]
@@ -45,6 +47,8 @@ enum Command {
     Demo(cmd_demo::DemoArgs),
     /// The whole print cell: four nodes + RSI simulator, until Ctrl-C.
     Cell(cmd_cell::CellArgs),
+    /// Train SAC / GAIL-SAC / BC-SAC / HER-SAC, or overlay runs (--plot).
+    Train(cmd_train::TrainArgs),
     /// Kinematics round trip on the robot: random joint vectors → FK → all IK solutions → FK.
     Roundtrip(cmd_kin::RoundtripArgs),
 }
@@ -60,6 +64,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Stream(a) => cmd_stream::run(&a),
         Command::Demo(a) => cmd_demo::run(&a),
         Command::Cell(a) => cmd_cell::run(&a),
+        Command::Train(a) => cmd_train::run(&a),
     }
 }
 

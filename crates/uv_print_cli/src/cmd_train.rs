@@ -1,0 +1,211 @@
+//! `uv_print train`: train SAC / GAIL-SAC / BC-SAC / HER-SAC on the printing or Reacher
+//! environment (a thin layer over `uv_rl::job`), or overlay finished runs (`--plot`).
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use anyhow::Context;
+use uv_planning::{plan, Method, PlannerConfig};
+use uv_rl::job::{EnvKind, Job, PrintJob};
+use uv_rl::train::Algo;
+use uv_rl::RlParams;
+use uv_toolpath::reference::ReferencePath;
+
+use crate::cmd_plan::MethodArg;
+use crate::robot_args::RobotArgs;
+
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EnvArg {
+    Print,
+    Reacher,
+}
+
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AlgoArg {
+    Sac,
+    GailSac,
+    BcSac,
+    HerSac,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TrainArgs {
+    /// Environment: the printing MDP (needs --reference) or Reacher.
+    #[arg(long, value_enum, required_unless_present = "plot")]
+    pub env: Option<EnvArg>,
+    /// Algorithm.
+    #[arg(long, value_enum, required_unless_present = "plot")]
+    pub algo: Option<AlgoArg>,
+    /// Episodes in total (a resumed run continues up to this count).
+    #[arg(long, default_value_t = 600)]
+    pub episodes: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Reference path (`ref.json`) of the printing environment.
+    #[arg(long, value_name = "FILE")]
+    pub reference: Option<PathBuf>,
+    /// Expert trajectory (`traj.json` of any planner over --reference); default: planned
+    /// now with --expert-method.
+    #[arg(long, value_name = "FILE")]
+    pub expert: Option<PathBuf>,
+    /// Planner that makes the expert demonstrations when --expert is not given.
+    #[arg(long, value_enum, default_value = "optimal")]
+    pub expert_method: MethodArg,
+    /// Planner parameters for the expert (default: params/planner.yaml).
+    #[arg(long, value_name = "FILE")]
+    pub planner_params: Option<PathBuf>,
+    /// Train on reference points START..END only (a curriculum window).
+    #[arg(long, value_name = "START..END")]
+    pub window: Option<String>,
+    /// Training recipe (default: params/rl/<env>.yaml).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Output directory: rewards.csv, checkpoint/, reward.png, policy.safetensors.
+    #[arg(long, value_name = "DIR", required_unless_present = "plot")]
+    pub out: Option<PathBuf>,
+    /// Resume from a checkpoint directory (e.g. OUT/checkpoint).
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// Overlay the reward curves of these run directories into one PNG and exit.
+    #[arg(long, value_name = "DIR", num_args = 1..)]
+    pub plot: Vec<PathBuf>,
+    /// Output of --plot (default: rewards.png).
+    #[arg(long, value_name = "FILE", default_value = "rewards.png")]
+    pub plot_out: PathBuf,
+    /// Moving-average window of the curves, episodes.
+    #[arg(long, default_value_t = 50)]
+    pub smooth: usize,
+    #[command(flatten)]
+    pub robot: RobotArgs,
+}
+
+fn repo_path(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+}
+
+fn parse_window(s: &str) -> anyhow::Result<std::ops::Range<usize>> {
+    let (a, b) = s
+        .split_once("..")
+        .with_context(|| format!("--window {s}: expected START..END"))?;
+    let (a, b): (usize, usize) = (
+        a.trim()
+            .parse()
+            .with_context(|| format!("--window {s}: START"))?,
+        b.trim()
+            .parse()
+            .with_context(|| format!("--window {s}: END"))?,
+    );
+    anyhow::ensure!(b > a + 1, "--window {s}: END must exceed START + 1");
+    Ok(a..b)
+}
+
+pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
+    if !a.plot.is_empty() {
+        uv_rl::job::overlay(&a.plot, &a.plot_out, a.smooth)?;
+        eprintln!("wrote {}", a.plot_out.display());
+        return Ok(());
+    }
+    // clap enforces these unless --plot
+    let (Some(env), Some(algo), Some(out)) = (a.env, a.algo, a.out.clone()) else {
+        anyhow::bail!("train: --env, --algo and --out are required");
+    };
+    let env = match env {
+        EnvArg::Print => EnvKind::Print,
+        EnvArg::Reacher => EnvKind::Reacher,
+    };
+    let algo = match algo {
+        AlgoArg::Sac => Algo::Sac,
+        AlgoArg::GailSac => Algo::GailSac,
+        AlgoArg::BcSac => Algo::BcSac,
+        AlgoArg::HerSac => Algo::HerSac,
+    };
+    let params_path = a
+        .params
+        .clone()
+        .unwrap_or_else(|| repo_path(&format!("params/rl/{}.yaml", env.name())));
+    let params = RlParams::from_yaml_file(&params_path)?;
+    let robot = a.robot.load()?;
+    let tcp = robot.frame("tcp")?;
+    let print = if env == EnvKind::Print {
+        let ref_path = a
+            .reference
+            .clone()
+            .context("train --env print needs --reference ref.json")?;
+        let reference = ReferencePath::load(&ref_path)?;
+        let expert = match &a.expert {
+            Some(p) => uv_metrics::JointTrajectory::load(p)?,
+            None => {
+                let cfg_path = a
+                    .planner_params
+                    .clone()
+                    .unwrap_or_else(PlannerConfig::default_path);
+                let cfg = PlannerConfig::from_yaml_file(&cfg_path)?;
+                let method: Method = a.expert_method.into();
+                eprintln!(
+                    "expert: planning {} with {}",
+                    ref_path.display(),
+                    method.name()
+                );
+                plan(&robot, tcp, &reference, method, &cfg)
+                    .context("planning the expert demonstrations")?
+                    .trajectory
+            }
+        };
+        Some(PrintJob {
+            reference,
+            reference_name: ref_path.display().to_string(),
+            expert,
+            window: a.window.as_deref().map(parse_window).transpose()?,
+        })
+    } else {
+        None
+    };
+    if algo == Algo::HerSac && env == EnvKind::Print {
+        anyhow::bail!("her-sac needs a goal-conditioned environment: use --env reacher");
+    }
+    let job = Job {
+        env,
+        algo,
+        episodes: a.episodes,
+        seed: a.seed,
+        params,
+        params_name: params_path.display().to_string(),
+        out: out.clone(),
+        resume: a.resume.clone(),
+        print,
+        progress: true,
+    };
+    // Ctrl-C sets the flag; the trainer stops after the current step and checkpoints.
+    let stop = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGINT, stop.clone())
+        .context("installing the Ctrl-C handler")?;
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, stop.clone())
+        .context("installing the SIGTERM handler")?;
+    let s = uv_rl::job::run(&job, Arc::new(robot), tcp, &stop)?;
+    eprintln!(
+        "train: {} on {}: {} episodes, {} env steps in {:.1} s ({:.0} steps/s, {}); last-100 reward {:.3}, success {:.1}%{}",
+        algo.name(),
+        env.name(),
+        s.episodes,
+        s.env_steps,
+        s.wall_s,
+        s.steps_per_s,
+        uv_rl::backend_description(),
+        s.final_reward,
+        100.0 * s.final_success,
+        if s.interrupted { " (interrupted; resume with --resume OUT/checkpoint)" } else { "" }
+    );
+    eprintln!(
+        "wrote {}/{{rewards.csv,checkpoint/,reward.png{}}}",
+        out.display(),
+        if env == EnvKind::Print {
+            ",policy.safetensors,policy.json"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
