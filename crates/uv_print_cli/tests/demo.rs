@@ -45,10 +45,15 @@ fn reduced_demo_writes_a_complete_report() {
     assert_eq!(methods[..4], ["move", "ga", "pso", "optimal"]);
     // the learned methods appear when a (shipped or experimental) policy exists
     let policies = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../policies");
-    if policies.join("experimental/windshield_gail_sac_v0.safetensors").exists()
+    if policies
+        .join("experimental/windshield_gail_sac_v0.safetensors")
+        .exists()
         || policies.join("windshield_gail_sac.safetensors").exists()
     {
-        assert!(methods.iter().any(|m| m.starts_with("gail-sac")), "{methods:?}");
+        assert!(
+            methods.iter().any(|m| m.starts_with("gail-sac")),
+            "{methods:?}"
+        );
     }
     for r in rows.as_array().unwrap() {
         for key in [
