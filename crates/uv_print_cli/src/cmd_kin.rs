@@ -4,6 +4,7 @@ use anyhow::{bail, Context};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde::Serialize;
 use uv_kinematics::{rotation_from_rows, rotation_rows, IkOptions, Robot};
+use uv_planning::rng::SplitMix64;
 
 use crate::robot_args::RobotArgs;
 
@@ -222,19 +223,6 @@ pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// splitmix64: a tiny deterministic generator for the round trip's samples.
-struct SplitMix(u64);
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 #[derive(Serialize, Default)]
 struct RoundtripJson {
     robot: String,
@@ -254,7 +242,7 @@ pub fn roundtrip(a: &RoundtripArgs) -> anyhow::Result<()> {
     let frame = robot.frame(a.frame.name())?;
     let ik = robot.ik()?;
     let opts = IkOptions::default();
-    let mut rng = SplitMix(a.seed);
+    let mut rng = SplitMix64::new(a.seed);
     let mut out = RoundtripJson {
         robot: robot.name().into(),
         frame: a.frame.name().into(),
@@ -265,7 +253,7 @@ pub fn roundtrip(a: &RoundtripArgs) -> anyhow::Result<()> {
     for _ in 0..a.samples {
         let q: [f64; 6] = std::array::from_fn(|i| {
             let j = &robot.joints()[i];
-            j.lower_rad + rng.next_f64() * (j.upper_rad - j.lower_rad)
+            j.lower_rad + rng.uniform() * (j.upper_rad - j.lower_rad)
         });
         let target = robot.fk(&q, frame);
         let t0 = std::time::Instant::now();
