@@ -10,7 +10,7 @@ cnc_importer:
 planner:
   ros__parameters:
     default_method: gail-sac               # move | optimal | gail-sac
-    policy_file: models/gail_sac/policy.pt
+    policy_file: policies/windshield_gail_sac.safetensors
     planner_params_file: ""                # uv_planning YAML; "" = the shipped params/planner.yaml
     tcp_frame: tcp
 evaluator:

@@ -160,7 +160,7 @@ fn main_inner() -> anyhow::Result<()> {
     )?;
     let policy_file: PathBuf = params.get(
         "policy_file",
-        uv_ros_common::repo_path("models/gail_sac/policy.pt"),
+        uv_ros_common::repo_path("policies/windshield_gail_sac.safetensors"),
     )?;
     let planner_file: PathBuf = params.get("planner_params_file", PathBuf::new())?;
     let planner_params = if planner_file.as_os_str().is_empty() {

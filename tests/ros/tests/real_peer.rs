@@ -137,7 +137,7 @@ fn nodes_against_cyclone_dds() {
     assert!(calls["default_gail_sac"]["message"]
         .as_str()
         .unwrap()
-        .contains("policy.pt"));
+        .contains("windshield_gail_sac.safetensors"));
     for key in ["unknown_method", "bad_quaternion", "wrong_frame"] {
         assert_eq!(calls[key]["success"], false, "{key}");
         assert!(!calls[key]["message"].as_str().unwrap().is_empty(), "{key}");
