@@ -87,16 +87,7 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
         None => StreamParams::default(),
     };
     let robot = a.robot_model.load()?;
-    let limits = JointLimits {
-        min_deg: std::array::from_fn(|i| robot.joints()[i].lower_rad.to_degrees()),
-        max_deg: std::array::from_fn(|i| robot.joints()[i].upper_rad.to_degrees()),
-        speed_deg_s: std::array::from_fn(|i| robot.joints()[i].max_velocity_rad_s.to_degrees()),
-        accel_rad_s2: std::array::from_fn(|i| {
-            robot.joints()[i]
-                .max_acceleration_rad_s2
-                .unwrap_or(robot.joints()[i].max_velocity_rad_s)
-        }),
-    };
+    let limits = JointLimits::from_robot(&robot);
     let mut cfg = SessionConfig::new(limits, p.cycle_s);
     cfg.speed_factor = p.speed_factor;
     cfg.accel_factor = p.accel_factor;

@@ -21,6 +21,23 @@ pub struct JointLimits {
 }
 
 impl JointLimits {
+    /// The limits of a robot model (URDF position and speed limits, acceleration limits
+    /// from the robot parameter file), so the bridge and the planners share one source.
+    /// A joint without an acceleration limit gets its speed limit's number in rad/s² (as
+    /// the print-grade planner does).
+    pub fn from_robot(robot: &uv_kinematics::Robot) -> JointLimits {
+        let j = robot.joints();
+        JointLimits {
+            min_deg: std::array::from_fn(|i| j[i].lower_rad.to_degrees()),
+            max_deg: std::array::from_fn(|i| j[i].upper_rad.to_degrees()),
+            speed_deg_s: std::array::from_fn(|i| j[i].max_velocity_rad_s.to_degrees()),
+            accel_rad_s2: std::array::from_fn(|i| {
+                j[i].max_acceleration_rad_s2
+                    .unwrap_or(j[i].max_velocity_rad_s)
+            }),
+        }
+    }
+
     /// Check that every axis has finite limits with min < max and positive speed and
     /// acceleration.
     pub fn validate(&self) -> Result<(), RsiError> {
@@ -57,6 +74,21 @@ impl JointLimits {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_robot_model_gives_the_sample_limits() {
+        let robot = uv_kinematics::load_robot(uv_kinematics::default_robot_params_path()).unwrap();
+        let from_model = JointLimits::from_robot(&robot);
+        from_model.validate().unwrap();
+        let sample: JointLimits =
+            serde_json::from_str(include_str!("../config/kr210_r2700_2_limits.json")).unwrap();
+        for i in 0..6 {
+            assert!((from_model.min_deg[i] - sample.min_deg[i]).abs() < 1e-9);
+            assert!((from_model.max_deg[i] - sample.max_deg[i]).abs() < 1e-9);
+            assert!((from_model.speed_deg_s[i] - sample.speed_deg_s[i]).abs() < 1e-6);
+            assert!((from_model.accel_rad_s2[i] - sample.accel_rad_s2[i]).abs() < 1e-12);
+        }
+    }
 
     #[test]
     fn sample_config_loads_and_validates() {

@@ -219,14 +219,6 @@ fn main_inner() -> anyhow::Result<()> {
             Err("expected 0.004 (IPO_FAST) or 0.012 (IPO)".into())
         }
     })?;
-    let limits_file: PathBuf = params.get(
-        "limits_file",
-        uv_ros_common::repo_path("crates/uv_rsi/config/kr210_r2700_2_limits.json"),
-    )?;
-    let limits: JointLimits = std::fs::read(&limits_file)
-        .map_err(|e| e.to_string())
-        .and_then(|b| serde_json::from_slice(&b).map_err(|e| e.to_string()))
-        .map_err(|e| params.invalid("limits_file", e))?;
     let rate: f64 = params.get_checked("publish_rate_hz", 50.0, |v: &f64| {
         if v.is_finite() && *v > 0.0 && *v <= 1000.0 {
             Ok(())
@@ -238,6 +230,16 @@ fn main_inner() -> anyhow::Result<()> {
         params.get("robot_params", uv_kinematics::default_robot_params_path())?;
     let robot = uv_kinematics::load_robot(&robot_params)
         .map_err(|e| params.invalid("robot_params", e.to_string()))?;
+    // "" (the default): the robot model's limits, the same ones the planners use
+    let limits_file: PathBuf = params.get("limits_file", PathBuf::new())?;
+    let limits: JointLimits = if limits_file.as_os_str().is_empty() {
+        JointLimits::from_robot(&robot)
+    } else {
+        std::fs::read(&limits_file)
+            .map_err(|e| e.to_string())
+            .and_then(|b| serde_json::from_slice(&b).map_err(|e| e.to_string()))
+            .map_err(|e| params.invalid("limits_file", e))?
+    };
     params.finish()?;
     let settings = Settings {
         rsi_address,
