@@ -26,7 +26,10 @@ RUN apt-get update && apt-get install -y --no-install-recommends ros-jazzy-rmw-c
 COPY --from=msgs /opt/uv_print_msgs /opt/uv_print_msgs
 COPY --from=build /src/target/release/cnc_importer /src/target/release/planner \
      /src/target/release/evaluator /src/target/release/kuka_bridge /src/target/release/uv_print /opt/uv_print/bin/
+# libtorch (the planner and uv_print link it; their rpath names this build-stage path)
+COPY --from=build /src/.deps/libtorch /src/.deps/libtorch
 COPY params /opt/uv_print/params
+COPY policies /opt/uv_print/policies
 COPY urdf /opt/uv_print/urdf
 COPY launch /opt/uv_print/launch
 COPY crates/uv_rsi/config /opt/uv_print/crates/uv_rsi/config

@@ -2,6 +2,7 @@
 common:
   print_speed_mm_s: 200.0      # TCP speed held on print swaths
   link_speed_mm_s: 500.0       # TCP speed cap on retract / return / approach moves
+  link_rotation_speed_deg_s: 45.0  # head turning rate on link moves (B/C repositions)
   seed_joints_deg: [0.0, -90.0, 90.0, 0.0, 45.0, 0.0]   # first IK solution is chosen near this
   joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]         # |Δq| weights for nearest-solution choice
 optimal:

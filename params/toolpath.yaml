@@ -11,6 +11,11 @@ resample:
   step_mm: 1.0
   include_rapid: false   # resample link (rapid) moves too
 
+# Moves that turn the TCP by more than this are cut into equal pieces (orientation by
+# slerp, position linear), as the machine interpolates its rotary axes along a block. The
+# sample windshield's links reposition B/C by ≈ 57° over 12 mm in one block. 0 = off.
+max_rotation_step_deg: 1.0
+
 # Workpiece frame in the robot's base_link (KR210 R2700-2 base at the origin, z up).
 # The workpiece origin is the centre of the part's bottom (paper §3.1). The part lies on a
 # fixture table 0.8 m high, 1.7 m in front of the robot, so the sample windshield spans

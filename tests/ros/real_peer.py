@@ -79,7 +79,8 @@ def scenario(args, res):
         ("move", T.PlanPathRequest(method="move")),
     ]:
         reply, dt = plan.call(req, timeout_s=30, retry_s=5)
-        calls[key] = {"success": reply.success, "message": reply.message, "s": dt}
+        calls[key] = {"success": reply.success, "message": reply.message, "s": dt,
+                      "points": len(reply.trajectory.points)}
         if key == "move":
             res["trajectory"] = {
                 "frame_id": reply.trajectory.header.frame_id,

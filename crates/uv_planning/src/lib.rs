@@ -30,6 +30,8 @@ pub enum PlanError {
     Params { path: String, reason: String },
     #[error("reference path has no points")]
     EmptyReference,
+    #[error("joint {joint} has no acceleration limit in the robot model; the print-grade planner needs one (set it in the robot parameter file)")]
+    MissingAccelLimit { joint: String },
     #[error("no reference point is reachable inside the joint limits (first problem at point {index}: {reason})")]
     NothingReachable { index: usize, reason: String },
     #[error(transparent)]
@@ -44,6 +46,10 @@ pub struct PlannerParams {
     pub print_speed_mm_s: f64,
     /// TCP speed on rapid / link segments, mm/s.
     pub link_speed_mm_s: f64,
+    /// TCP turning rate on link segments, °/s: a link step takes at least its rotation
+    /// over this rate (a B/C reposition turns the head on the spot; at the link speed alone
+    /// it would be given almost no time).
+    pub link_rotation_speed_deg_s: f64,
     /// Configuration the first point's IK solution is chosen closest to, degrees.
     pub seed_joints_deg: [f64; N_JOINTS],
     /// Weights of |Δq| per joint when choosing the nearest IK solution.
@@ -55,6 +61,7 @@ impl Default for PlannerParams {
         PlannerParams {
             print_speed_mm_s: 200.0,
             link_speed_mm_s: 500.0,
+            link_rotation_speed_deg_s: 45.0,
             seed_joints_deg: [0.0, -90.0, 90.0, 0.0, 45.0, 0.0],
             joint_weights: [1.0; N_JOINTS],
         }
@@ -83,6 +90,12 @@ impl PlannerParams {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{name} = {v} must be a positive number of mm/s"));
             }
+        }
+        let w = self.link_rotation_speed_deg_s;
+        if !(w.is_finite() && w > 0.0) {
+            return Err(format!(
+                "link_rotation_speed_deg_s = {w} must be a positive number of °/s"
+            ));
         }
         if let Some((i, w)) = self
             .joint_weights
@@ -267,21 +280,38 @@ pub fn plan_move(
 pub fn arc_length_times(reference: &ReferencePath, params: &PlannerParams) -> Vec<f64> {
     let mut t = Vec::with_capacity(reference.points.len());
     let mut now = 0.0;
-    for (i, p) in reference.points.iter().enumerate() {
+    for i in 0..reference.points.len() {
         if i > 0 {
-            let prev = &reference.points[i - 1];
-            let ds_mm = ((p.s_m - prev.s_m) * 1000.0).max(0.0);
-            let speed = if p.print && prev.print {
-                params.print_speed_mm_s
-            } else {
-                params.link_speed_mm_s
-            };
-            // a zero-length step still takes one millisecond so that time increases
-            now += (ds_mm / speed).max(1e-3);
+            now += step_time_s(reference, i, params);
         }
         t.push(now);
     }
     t
+}
+
+/// Nominal time of the reference step arriving at point `i` (i ≥ 1): its arc length at the
+/// print or link speed; a link step also takes at least its rotation over
+/// `link_rotation_speed_deg_s`; never under 1 ms, so that time increases.
+pub fn step_time_s(reference: &ReferencePath, i: usize, params: &PlannerParams) -> f64 {
+    let (prev, p) = (&reference.points[i - 1], &reference.points[i]);
+    let ds_mm = ((p.s_m - prev.s_m) * 1000.0).max(0.0);
+    if p.print && prev.print {
+        return (ds_mm / params.print_speed_mm_s).max(1e-3);
+    }
+    let turn_rad = rotation_between(&prev.rotation, &p.rotation);
+    (ds_mm / params.link_speed_mm_s)
+        .max(turn_rad.to_degrees() / params.link_rotation_speed_deg_s)
+        .max(1e-3)
+}
+
+/// Angle between two rotation matrices (row-major), rad.
+fn rotation_between(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
+    // trace(Aᵀ·B) = Σ a_ij·b_ij = 1 + 2·cos θ
+    let tr: f64 = (0..3)
+        .flat_map(|r| (0..3).map(move |c| (r, c)))
+        .map(|(r, c)| a[r][c] * b[r][c])
+        .sum();
+    ((tr - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
 }
 
 /// Build `traj.json` from joint values at given times; velocities by central differences

@@ -108,11 +108,16 @@ pub fn plan_optimal(
     let targets = reference_in_base(reference);
     let n = targets.len();
     let vmax: Joints = std::array::from_fn(|j| robot.joints()[j].max_velocity_rad_s);
-    let amax: Joints = std::array::from_fn(|j| {
-        robot.joints()[j]
+    // the time parameterization needs a real acceleration limit per joint, never a guess
+    let mut amax: Joints = [0.0; N_JOINTS];
+    for (j, a) in amax.iter_mut().enumerate() {
+        let spec = &robot.joints()[j];
+        *a = spec
             .max_acceleration_rad_s2
-            .unwrap_or(robot.joints()[j].max_velocity_rad_s)
-    });
+            .ok_or_else(|| PlanError::MissingAccelLimit {
+                joint: spec.name.clone(),
+            })?;
+    }
 
     // --- 1. candidates per layer
     let ns = opt.rotation_samples.max(1) | 1;
@@ -160,15 +165,7 @@ pub fn plan_optimal(
 
     // nominal segment times for pruning
     let pts = &reference.points;
-    let seg_time = |i: usize| -> f64 {
-        let ds_mm = ((pts[i].s_m - pts[i - 1].s_m) * 1000.0).max(0.0);
-        let v = if pts[i].print && pts[i - 1].print {
-            params.print_speed_mm_s
-        } else {
-            params.link_speed_mm_s
-        };
-        (ds_mm / v).max(1e-3)
-    };
+    let seg_time = |i: usize| -> f64 { crate::step_time_s(reference, i, params) };
     let node_cost = |c: &Candidate| -> f64 {
         opt.rotation_weight * c.delta_rad.abs()
             + opt.singularity_weight * (0.1 - c.sol.singularity.wrist).max(0.0)

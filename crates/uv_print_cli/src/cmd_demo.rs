@@ -217,11 +217,12 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             evaluation: e,
         })
         .collect();
-    let figures = write_figures(
+    let mut figures = write_figures(
         &a.out.join("figures"),
         evaluator.reference_in_base_m(),
         &runs,
     )?;
+    figures.extend(training_figures(&a.out.join("figures"), &mut notes)?);
 
     let table = text_table(&rows);
     println!("{table}");
@@ -245,6 +246,58 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         a.out.join("report.html").display()
     );
     Ok(())
+}
+
+/// The training runs behind the shipped policies: `policies/training/<run>.csv` (each
+/// run's `rewards.csv`), one figure per environment like the paper's Figs. 7 and 9.
+const TRAINING_FIGURES: [(&str, &str, usize, &[&str]); 2] = [
+    (
+        "fig07_reacher_rewards.png",
+        "Reacher (paper Fig. 7): episode reward",
+        20,
+        &[
+            "reacher_sac",
+            "reacher_her_sac",
+            "reacher_bc_sac",
+            "reacher_gail_sac",
+        ],
+    ),
+    (
+        "fig09_print_rewards.png",
+        "printing MDP, windshield (paper Fig. 9): episode reward",
+        200,
+        &["windshield_sac", "windshield_bc_sac", "windshield_gail_sac"],
+    ),
+];
+
+fn training_figures(dir: &Path, notes: &mut Vec<String>) -> anyhow::Result<Vec<PathBuf>> {
+    let training = RlMethod::policies_dir().join("training");
+    let mut out = Vec::new();
+    for (file, title, window, runs) in TRAINING_FIGURES {
+        let mut curves = Vec::new();
+        for run in runs {
+            let csv = training.join(format!("{run}.csv"));
+            if !csv.exists() {
+                notes.push(format!("{file}: no training log {} shipped", csv.display()));
+                continue;
+            }
+            let rows = uv_rl::train::read_csv(&csv)
+                .with_context(|| format!("reading training log {}", csv.display()))?;
+            curves.push(uv_rl::plot::Curve {
+                label: run.replace('_', " "),
+                points: rows.iter().map(|r| (r.0, r.1)).collect(),
+            });
+        }
+        if curves.is_empty() {
+            continue;
+        }
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let path = dir.join(file);
+        uv_rl::plot::reward_curves(&path, title, &curves, window)
+            .with_context(|| format!("drawing {}", path.display()))?;
+        out.push(path);
+    }
+    Ok(out)
 }
 
 fn row(

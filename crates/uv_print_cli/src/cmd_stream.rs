@@ -74,6 +74,9 @@ struct Summary {
     max_step_deg: [f64; 6],
     final_error_deg: [f64; 6],
     ignored_packets: u64,
+    /// Late replies the controller itself reported (its `Delay D=` counter); each was
+    /// replayed from the pose the robot held, so `max_step_deg` is what the axes saw.
+    late_reported_by_robot: u64,
     state: String,
 }
 
@@ -87,7 +90,7 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
         None => StreamParams::default(),
     };
     let robot = a.robot_model.load()?;
-    let limits = JointLimits::from_robot(&robot);
+    let limits = JointLimits::from_robot(&robot).context("joint limits of the robot model")?;
     let mut cfg = SessionConfig::new(limits, p.cycle_s);
     cfg.speed_factor = p.speed_factor;
     cfg.accel_factor = p.accel_factor;
@@ -191,6 +194,7 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
         max_step_deg: session.counters().max_step_deg,
         final_error_deg: std::array::from_fn(|i| actual[i] - last_deg[i]),
         ignored_packets: ignored,
+        late_reported_by_robot: session.counters().late_reported,
         state: session.state().name().to_string(),
     };
     println!("{}", serde_json::to_string(&summary)?);

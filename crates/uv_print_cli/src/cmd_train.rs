@@ -67,6 +67,10 @@ pub struct TrainArgs {
     /// Resume from a checkpoint directory (e.g. OUT/checkpoint).
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
+    /// Start the actor from this policy file (e.g. a BC-SAC run's policy.safetensors: a
+    /// warm start); critics, temperature and discriminator start fresh.
+    #[arg(long, value_name = "FILE", conflicts_with = "resume")]
+    pub init_actor: Option<PathBuf>,
     /// Overlay the reward curves of these run directories into one PNG and exit.
     #[arg(long, value_name = "DIR", num_args = 1..)]
     pub plot: Vec<PathBuf>,
@@ -175,6 +179,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         params_name: params_path.display().to_string(),
         out: out.clone(),
         resume: a.resume.clone(),
+        init_actor: a.init_actor.clone(),
         print,
         progress: true,
     };

@@ -8,8 +8,8 @@ use std::sync::Arc;
 use anyhow::Context;
 use uv_kinematics::{FrameId, Robot};
 use uv_metrics::JointTrajectory;
-use uv_planning::{arc_length_times, timed_trajectory, PlannerParams};
-use uv_rl::plan::{plan_with_policy, refine, PrintPolicy};
+use uv_planning::PlannerParams;
+use uv_rl::plan::{plan_timed, PrintPolicy};
 use uv_toolpath::reference::ReferencePath;
 
 /// The learned methods.
@@ -36,9 +36,12 @@ impl RlMethod {
             RlMethod::GailSac => "windshield_gail_sac.safetensors",
             RlMethod::Bc => "windshield_bc_sac.safetensors",
         };
-        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../policies")
-            .join(file)
+        Self::policies_dir().join(file)
+    }
+
+    /// The repository's `policies/` folder.
+    pub fn policies_dir() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../policies")
     }
 }
 
@@ -76,29 +79,18 @@ pub fn plan_rl(
     uv_rl::set_torch_threads(1);
     let policy =
         PrintPolicy::load(&path).with_context(|| format!("loading policy {}", path.display()))?;
-    let seed = params.seed_joints_deg.map(f64::to_radians);
-    let (mdp, roll) = plan_with_policy(Arc::new(robot.clone()), tcp, reference, &policy, &seed)?;
-    let times = arc_length_times(reference, params);
-    let mut notes = vec![
-        format!(
-            "policy {} ({})",
-            path.display(),
-            uv_rl::plan::describe(&policy.meta)
-        ),
-        format!(
-            "pure policy: max position error {:.3} mm, max orientation error {:.4}°",
-            roll.max_position_error_mm(),
-            roll.max_orientation_error_deg()
-        ),
-    ];
-    let refined = refine_max_deg.map(|deg| {
-        let q = refine(robot, tcp, &mdp.task, &roll.q, deg.to_radians(), 3);
-        notes.push(format!("--refine: bounded correction (≤ {deg}° per joint) applied after the policy; its figures are separate"));
-        timed_trajectory(robot, &q, &times)
-    });
+    let plan = plan_timed(
+        &Arc::new(robot.clone()),
+        tcp,
+        reference,
+        &policy,
+        &path.display().to_string(),
+        refine_max_deg.map(f64::to_radians),
+        params,
+    )?;
     Ok(RlPlan {
-        trajectory: timed_trajectory(robot, &roll.q, &times),
-        refined,
-        notes,
+        trajectory: plan.trajectory,
+        refined: plan.refined,
+        notes: plan.notes,
     })
 }

@@ -58,6 +58,36 @@ impl ExpertBuffer {
         self.act.extend(act.iter().map(|a| a.clamp(-0.999, 0.999)));
     }
 
+    /// Add a pair, keeping at most `keep_first + cap` pairs: once full, a random pair at
+    /// index ≥ `keep_first` is replaced (the original demonstrations stay).
+    pub fn push_capped(
+        &mut self,
+        obs: &[f32],
+        act: &[f32],
+        keep_first: usize,
+        cap: usize,
+        rng: &mut Rng,
+    ) {
+        if self.len() < keep_first + cap {
+            self.push(obs, act);
+            return;
+        }
+        if cap == 0 {
+            return;
+        }
+        let k = keep_first + rng.below(cap);
+        if act.iter().any(|a| a.abs() >= 0.999) {
+            self.clipped += 1;
+        }
+        self.obs[k * self.obs_dim..(k + 1) * self.obs_dim].copy_from_slice(obs);
+        for (d, a) in self.act[k * self.act_dim..(k + 1) * self.act_dim]
+            .iter_mut()
+            .zip(act)
+        {
+            *d = a.clamp(-0.999, 0.999);
+        }
+    }
+
     /// A uniform mini-batch (obs [B, obs_dim], act [B, act_dim]).
     pub fn sample(&self, batch: usize, rng: &mut Rng) -> (Tensor, Tensor) {
         let n = self.len();
@@ -129,7 +159,7 @@ pub fn print_demos(
                 i,
                 q: expert_q[i],
                 dq_last: std::array::from_fn(|j| expert_q[i][j] - expert_q[i - 1][j]),
-                ds_last: (mdp.task.s_m[i] - mdp.task.s_m[i - 1]).max(0.0),
+                ds_last: mdp.step_len(i),
             })
         } else {
             None
@@ -161,6 +191,75 @@ pub fn print_demos(
         }
     }
     Ok(buf)
+}
+
+/// DAgger relabelling on the printing MDP (see [`crate::params::DaggerParams`]).
+#[derive(Debug, Clone)]
+pub struct PrintDagger {
+    pub mdp: PrintMdp,
+    pub params: crate::params::DaggerParams,
+    /// Size of the original demonstration set inside the expert buffer (never replaced).
+    pub base_pairs: usize,
+}
+
+/// What one relabelling round did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DaggerRound {
+    pub states: usize,
+    /// Largest position error the policy reached in the round, mm.
+    pub max_error_mm: f64,
+}
+
+impl PrintDagger {
+    /// Roll `policy` (deterministic) out from random expert states and add every visited
+    /// state, labelled by the expert, to `buf`.
+    pub fn round(
+        &self,
+        policy: &mut dyn FnMut(&[f32]) -> Vec<f32>,
+        buf: &mut ExpertBuffer,
+        rng: &mut Rng,
+    ) -> DaggerRound {
+        let task = &self.mdp.task;
+        let n = task.len();
+        let mut out = DaggerRound::default();
+        if n < 2 || task.expert_q.len() != n {
+            return out;
+        }
+        for _ in 0..self.params.rollouts {
+            let h = if self.params.horizon == 0 {
+                n - 1
+            } else {
+                self.params.horizon.min(n - 1)
+            };
+            let i0 = rng.below(n - h);
+            let moving = i0 > 0 && rng.uniform() >= self.mdp.params.p_start_at_rest;
+            let mut st = TrackState {
+                i: i0,
+                q: task.expert_q[i0],
+                dq_last: if moving {
+                    std::array::from_fn(|j| task.expert_q[i0][j] - task.expert_q[i0 - 1][j])
+                } else {
+                    [0.0; N_JOINTS]
+                },
+                ds_last: if moving { self.mdp.step_len(i0) } else { 0.0 },
+            };
+            for _ in 0..h {
+                let obs = self.mdp.observe(&st);
+                let label = self.mdp.action_towards(&st, &task.expert_q[st.i + 1]);
+                buf.push_capped(&obs, &label, self.base_pairs, self.params.max_pairs, rng);
+                out.states += 1;
+                let a = policy(&obs);
+                st = self.mdp.advance(&st, &a);
+                let pose = task.robot.fk(&st.q, task.tcp);
+                let (ep, _) = crate::env::print::pose_errors(&pose, &task.targets[st.i]);
+                out.max_error_mm = out.max_error_mm.max(ep);
+                if ep > self.params.stop_error_mm || st.i + 1 >= n {
+                    break;
+                }
+            }
+        }
+        out
+    }
 }
 
 /// Quintic (minimum-jerk) interpolation from `a` to `b`: `steps + 1` samples, ends at rest.

@@ -58,6 +58,8 @@ pub struct Job {
     pub params_name: String,
     pub out: PathBuf,
     pub resume: Option<PathBuf>,
+    /// Warm start: the actor's weights from a policy file.
+    pub init_actor: Option<PathBuf>,
     pub print: Option<PrintJob>,
     /// Progress line on stderr.
     pub progress: bool,
@@ -144,7 +146,25 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
     } else {
         None
     };
+    let base_pairs = expert.as_ref().map_or(0, |e| e.len());
     let mut trainer = Trainer::new(job.algo, job.params.clone(), envs, expert, job.seed)?;
+    if let (EnvKind::Print, Some(t), true) = (
+        job.env,
+        &task,
+        job.params.dagger.every_env_steps > 0 && job.algo.needs_expert(),
+    ) {
+        trainer.dagger = Some(crate::expert::PrintDagger {
+            mdp: PrintMdp {
+                task: t.clone(),
+                params: job.params.print.clone(),
+            },
+            params: job.params.dagger.clone(),
+            base_pairs,
+        });
+    }
+    if let Some(f) = &job.init_actor {
+        trainer.agent.load_actor(f)?;
+    }
     let csv = job.out.join("rewards.csv");
     let ckpt = job.out.join("checkpoint");
     if let Some(dir) = &job.resume {
@@ -176,7 +196,7 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
             let bar_w = 30;
             let done = (log.episode * bar_w / job.episodes.max(1)).min(bar_w);
             eprint!(
-                "\r[{}{}] ep {}/{} reward {:9.3} (avg100 {:9.3}) success {:5.1}% {:7.0} steps/s α {:.4} ω {:.3}   ",
+                "\r[{}{}] ep {}/{} reward {:9.3} (avg100 {:9.3}) success {:5.1}% {:7.0} steps/s α {:.4} ω {:.3}{}   ",
                 "#".repeat(done),
                 " ".repeat(bar_w - done),
                 log.episode,
@@ -186,7 +206,14 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
                 100.0 * s,
                 log.env_steps as f64 / log.wall_s.max(1e-9),
                 log.alpha,
-                log.omega
+                log.omega,
+                t.last_dagger
+                    .map(|d| format!(
+                        " dagger {} pairs, rollout max {:.2} mm",
+                        t.expert_len(),
+                        d.max_error_mm
+                    ))
+                    .unwrap_or_default()
             );
             let _ = std::io::stderr().flush();
         }
@@ -208,7 +235,10 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
             env: env_name.into(),
             algo: job.algo.name().into(),
             print: job.params.print.clone(),
-            recipe: job.params_name.clone(),
+            recipe: match &job.init_actor {
+                Some(f) => format!("{}; actor warm start {}", job.params_name, f.display()),
+                None => job.params_name.clone(),
+            },
             seed: job.seed,
             episodes: trainer.episode,
             reference: job

@@ -71,6 +71,23 @@ pub struct GailParams {
     pub reward_coef: f64,
     /// Gradient penalty-free label smoothing of the expert label (1 − smoothing).
     pub label_smoothing: f64,
+    /// Where the discriminator's policy samples and the actor's L_GAIL are taken:
+    /// `replay` — (s, a) pairs of the replay buffer and its states, as Table 1 reads;
+    /// `expert_states` — the current policy's sampled actions ã ~ π(·|s_E) on the expert
+    /// buffer's states. With `replay` the discriminator can tell expert from policy by the
+    /// *state* alone (the policy's stochastic episodes wander where the expert never is), so
+    /// its gradient says little about the action; on shared states it can only judge the
+    /// action, which is what a sub-millimetre tracker needs (docs/rl.md).
+    pub negatives: GailNegatives,
+}
+
+/// See [`GailParams::negatives`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum GailNegatives {
+    #[default]
+    Replay,
+    ExpertStates,
 }
 
 impl Default for GailParams {
@@ -81,6 +98,7 @@ impl Default for GailParams {
             disc_steps: 1,
             reward_coef: 0.0,
             label_smoothing: 0.0,
+            negatives: GailNegatives::Replay,
         }
     }
 }
@@ -160,8 +178,13 @@ pub struct PrintParams {
     pub w_completion: f64,
     /// Steps per training episode (a window of the reference path); 0 = the whole path.
     pub horizon: usize,
-    /// Correction bound per joint: |Δθ_corr| ≤ corr_rad_per_m · max(Δs, min_step_m).
+    /// Correction bound per joint: |Δθ_corr| ≤ corr_rad_per_m · max(σ, min_step_m), with
+    /// the step measure σ = Δs + rot_length_m · Δφ (Δs the reference's arc-length step, m;
+    /// Δφ its rotation, rad).
     pub corr_rad_per_m: [f64; 6],
+    /// Length one radian of reference rotation counts as in the step measure σ, m (a turn
+    /// on the spot needs joint motion too).
+    pub rot_length_m: f64,
     pub min_step_m: f64,
     /// Termination: position error above this (mm) or orientation error above this (deg).
     pub max_error_mm: f64,
@@ -180,6 +203,7 @@ impl Default for PrintParams {
             w_completion: 1.0,
             horizon: 32,
             corr_rad_per_m: [1.0; 6],
+            rot_length_m: 1.0,
             min_step_m: 0.001,
             max_error_mm: 20.0,
             max_error_deg: 10.0,
@@ -207,6 +231,43 @@ impl Default for ExpertParams {
             augment_copies: 4,
             augment_noise_rad: 3e-4,
             reacher_demos: 100,
+        }
+    }
+}
+
+/// DAgger-style relabelling (printing MDP): the policy's own states, labelled by the expert.
+///
+/// Every `every_env_steps` environment steps (counted over all environments) the current deterministic policy (tanh μ) is rolled out
+/// `rollouts` times over `horizon` reference steps (0 = to the end of the path) from a
+/// random expert state; each state it visits is labelled with the action that returns to
+/// the expert's next joint values ([`crate::env::print::PrintMdp::action_towards`]) and
+/// added to the expert buffer D^E (GAIL-SAC's discriminator and BC-SAC's targets). This is
+/// how the training covers the states a long, reset-free plan rollout reaches; without it
+/// a policy trained on short windows near the expert drifts (docs/rl.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DaggerParams {
+    /// 0 = off. Counted in environment steps, not episodes: early episodes end after a
+    /// step or two, and rounds per episode would flood D^E with a naive policy's states.
+    pub every_env_steps: usize,
+    pub rollouts: usize,
+    pub horizon: usize,
+    /// A rollout stops once its position error exceeds this (mm): beyond it the labels
+    /// saturate and teach nothing.
+    pub stop_error_mm: f64,
+    /// Relabelled pairs kept (the oldest are replaced at random); the original
+    /// demonstrations are always kept.
+    pub max_pairs: usize,
+}
+
+impl Default for DaggerParams {
+    fn default() -> Self {
+        DaggerParams {
+            every_env_steps: 0,
+            rollouts: 1,
+            horizon: 256,
+            stop_error_mm: 50.0,
+            max_pairs: 200_000,
         }
     }
 }
@@ -247,6 +308,7 @@ pub struct RlParams {
     pub reacher: ReacherParams,
     pub print: PrintParams,
     pub expert: ExpertParams,
+    pub dagger: DaggerParams,
     pub train: TrainParams,
 }
 
@@ -319,8 +381,20 @@ impl RlParams {
         pos("print.max_error_mm", self.print.max_error_mm)?;
         pos("print.max_error_deg", self.print.max_error_deg)?;
         pos("print.min_step_m", self.print.min_step_m)?;
+        if !(self.print.rot_length_m.is_finite() && self.print.rot_length_m >= 0.0) {
+            return Err(format!(
+                "print.rot_length_m = {} must be ≥ 0",
+                self.print.rot_length_m
+            ));
+        }
         for (j, v) in self.print.corr_rad_per_m.iter().enumerate() {
             pos(&format!("print.corr_rad_per_m[{j}]"), *v)?;
+        }
+        if self.dagger.every_env_steps > 0 {
+            if self.dagger.rollouts == 0 {
+                return Err("dagger.rollouts must be ≥ 1 when dagger.every_env_steps > 0".into());
+            }
+            pos("dagger.stop_error_mm", self.dagger.stop_error_mm)?;
         }
         for (j, v) in self.reacher.max_step_rad.iter().enumerate() {
             pos(&format!("reacher.max_step_rad[{j}]"), *v)?;

@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use uv_kinematics::{FrameId, IkOptions, Joints, Robot, N_JOINTS};
+use uv_metrics::JointTrajectory;
 
 use crate::env::print::{pose_errors, PrintMdp, PrintTask, TrackState};
 use crate::error::{io_err, Result, RlError};
@@ -217,6 +218,59 @@ pub fn plan_with_policy(
     };
     let r = rollout(&mdp, Some(&policy.policy), q0);
     Ok((mdp, r))
+}
+
+/// A timed plan made by a policy: what `uv_print plan --method sac|gail-sac|bc` and the
+/// planner node's `/plan_path` return.
+#[derive(Debug)]
+pub struct TimedPlan {
+    /// The pure policy output, timed like the other planners.
+    pub trajectory: JointTrajectory,
+    /// The `--refine` output (reported separately), if asked for.
+    pub refined: Option<JointTrajectory>,
+    pub max_position_error_mm: f64,
+    pub max_orientation_error_deg: f64,
+    pub notes: Vec<String>,
+}
+
+/// Roll `policy` out over `reference` and time the joint path with the planner's
+/// arc-length timing (`uv_planning::arc_length_times`: print / link speeds, link rotation
+/// rate). `refine_max_rad`: also apply the bounded [`refine`] correction, kept apart.
+pub fn plan_timed(
+    robot: &Arc<Robot>,
+    tcp: FrameId,
+    reference: &uv_toolpath::ReferencePath,
+    policy: &PrintPolicy,
+    policy_name: &str,
+    refine_max_rad: Option<f64>,
+    params: &uv_planning::PlannerParams,
+) -> Result<TimedPlan> {
+    let seed = params.seed_joints_deg.map(f64::to_radians);
+    let (mdp, roll) = plan_with_policy(robot.clone(), tcp, reference, policy, &seed)?;
+    let times = uv_planning::arc_length_times(reference, params);
+    let mut notes = vec![
+        format!("policy {policy_name} ({})", describe(&policy.meta)),
+        format!(
+            "pure policy: max position error {:.3} mm, max orientation error {:.4}°",
+            roll.max_position_error_mm(),
+            roll.max_orientation_error_deg()
+        ),
+    ];
+    let refined = refine_max_rad.map(|max| {
+        let q = refine(robot, tcp, &mdp.task, &roll.q, max, 3);
+        notes.push(format!(
+            "--refine: bounded correction (≤ {:.3}° per joint) applied after the policy; its figures are separate",
+            max.to_degrees()
+        ));
+        uv_planning::timed_trajectory(robot, &q, &times)
+    });
+    Ok(TimedPlan {
+        trajectory: uv_planning::timed_trajectory(robot, &roll.q, &times),
+        refined,
+        max_position_error_mm: roll.max_position_error_mm(),
+        max_orientation_error_deg: roll.max_orientation_error_deg(),
+        notes,
+    })
 }
 
 /// Policy parameters that do not affect the network (kept for reports).

@@ -29,6 +29,8 @@ pub enum Imitation<'a> {
     /// GAIL-SAC: weight ω of L_GAIL (needs the discriminator).
     Gail {
         omega: f64,
+        /// States L_GAIL is taken on (`None`: the replay batch's).
+        states: Option<&'a Tensor>,
     },
     /// BC-SAC: weight ω and scale of the BC term, expert obs/act batch.
     Bc {
@@ -183,6 +185,11 @@ impl Sac {
             .collect()
     }
 
+    /// Sampled actions ã ~ π(·|s) for a batch of states (no gradient).
+    pub fn sample_actions(&self, obs: &Tensor) -> Tensor {
+        tch::no_grad(|| self.actor.sample(obs).0)
+    }
+
     /// Mean D(s, a) (probability "expert") of a batch.
     pub fn discriminate(&self, obs: &Tensor, act: &Tensor) -> Option<Tensor> {
         self.disc
@@ -254,15 +261,29 @@ impl Sac {
         let l_sac = (&alpha * &logp - q_pi).mean(Kind::Float);
         let (actor_loss, il) = match imitation {
             Imitation::None => (l_sac, 0.0),
-            Imitation::Gail { omega } => match &self.disc {
+            Imitation::Gail { omega, states } => match &self.disc {
                 Some(d) => {
-                    let l_gail = d
-                        .net
-                        .logit(&batch.obs, &a)
-                        .neg()
-                        .softplus()
-                        .mean(Kind::Float);
+                    let (l_gail, logp_g) = match states {
+                        None => (
+                            d.net
+                                .logit(&batch.obs, &a)
+                                .neg()
+                                .softplus()
+                                .mean(Kind::Float),
+                            logp.shallow_clone(),
+                        ),
+                        Some(s_e) => {
+                            let (a_e, logp_e) = self.actor.sample(s_e);
+                            (
+                                d.net.logit(s_e, &a_e).neg().softplus().mean(Kind::Float),
+                                logp_e,
+                            )
+                        }
+                    };
                     let v = l_gail.double_value(&[]);
+                    // GAIL's causal-entropy term −λH(π) with SAC's learned temperature as λ,
+                    // so the temperature keeps its meaning while ω ≈ 1 (docs/rl.md)
+                    let l_gail = l_gail + (&alpha * &logp_g).mean(Kind::Float);
                     (l_sac * (1.0 - omega) + l_gail * omega, v)
                 }
                 None => (l_sac, 0.0),
@@ -278,6 +299,8 @@ impl Sac {
                     .mean(Kind::Float)
                     * weight;
                 let v = l_bc.double_value(&[]);
+                // the same entropy term: BC fits tanh μ only, the temperature keeps σ
+                let l_bc = l_bc + (&alpha * &logp).mean(Kind::Float);
                 (l_sac * (1.0 - omega) + l_bc * omega, v)
             }
         };
@@ -346,6 +369,14 @@ impl Sac {
             }
         }
         Ok(())
+    }
+
+    /// Load the actor's weights from a policy file ([`Sac::save_policy`], same spec).
+    pub fn load_actor(&mut self, path: &Path) -> Result<()> {
+        self.actor_vs.load(path).map_err(|e| RlError::Checkpoint {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        })
     }
 
     /// Save only the policy (actor) as `path` (.safetensors) with its spec beside it.

@@ -14,6 +14,7 @@ use crate::env::{Env, VecEnv};
 use crate::error::{io_err, Result, RlError};
 use crate::expert::ExpertBuffer;
 use crate::nets::NetSpec;
+use crate::params::GailNegatives;
 use crate::params::RlParams;
 use crate::rng::Rng;
 use crate::sac::{Imitation, Sac};
@@ -110,6 +111,10 @@ pub struct Trainer {
     venv: VecEnv,
     buffer: ReplayBuffer,
     expert: Option<ExpertBuffer>,
+    /// DAgger relabelling of the policy's own states into `expert` (printing MDP).
+    pub dagger: Option<crate::expert::PrintDagger>,
+    /// The last relabelling round.
+    pub last_dagger: Option<crate::expert::DaggerRound>,
     rng: Rng,
     obs: Vec<Vec<f32>>,
     ep_reward: Vec<f64>,
@@ -193,6 +198,8 @@ impl Trainer {
             agent,
             venv,
             expert,
+            dagger: None,
+            last_dagger: None,
             rng: Rng::new(seed ^ 0xA5A5_A5A5),
             obs,
             ep_reward: vec![0.0; n],
@@ -296,6 +303,7 @@ impl Trainer {
             }
         }
         self.vec_steps += 1;
+        self.maybe_relabel(n);
         let p = &self.params.sac;
         if self.env_steps >= self.learning_starts
             && self.buffer.len() >= p.batch_size
@@ -306,6 +314,34 @@ impl Trainer {
             }
         }
         Ok(ended)
+    }
+
+    /// A DAgger round when one is due (after learning has started); `n` environment steps
+    /// were just taken.
+    fn maybe_relabel(&mut self, n: usize) {
+        let every = self.params.dagger.every_env_steps;
+        if every == 0
+            || self.env_steps < self.learning_starts
+            || self.env_steps / every == (self.env_steps - n) / every
+        {
+            return;
+        }
+        let (Some(dagger), Some(expert)) = (&self.dagger, &mut self.expert) else {
+            return;
+        };
+        let agent = &self.agent;
+        let mut policy = |o: &[f32]| {
+            agent
+                .act_batch(&[o.to_vec()], true)
+                .pop()
+                .unwrap_or_default()
+        };
+        self.last_dagger = Some(dagger.round(&mut policy, expert, &mut self.rng));
+    }
+
+    /// Pairs in the expert buffer (demonstrations + relabelled).
+    pub fn expert_len(&self) -> usize {
+        self.expert.as_ref().map_or(0, |e| e.len())
     }
 
     /// "Future" strategy: k relabelled copies of each transition with a goal achieved later
@@ -339,15 +375,26 @@ impl Trainer {
             (Algo::GailSac, Some(expert)) => {
                 let gail_active =
                     self.episode <= self.params.gail.n_gail || self.params.gail.reward_coef > 0.0;
+                let on_expert_states = self.params.gail.negatives == GailNegatives::ExpertStates;
                 if gail_active {
                     for _ in 0..self.params.gail.disc_steps.max(1) {
                         let (eo, ea) = expert.sample(bs, &mut self.rng);
-                        self.agent
-                            .update_discriminator(&eo, &ea, &batch.obs, &batch.act);
+                        if on_expert_states {
+                            let (no, _) = expert.sample(bs, &mut self.rng);
+                            let na = self.agent.sample_actions(&no);
+                            self.agent.update_discriminator(&eo, &ea, &no, &na);
+                        } else {
+                            self.agent
+                                .update_discriminator(&eo, &ea, &batch.obs, &batch.act);
+                        }
                     }
                 }
+                let states = on_expert_states.then(|| expert.sample(bs, &mut self.rng).0);
                 let im = if self.episode <= self.params.gail.n_gail {
-                    Imitation::Gail { omega: w }
+                    Imitation::Gail {
+                        omega: w,
+                        states: states.as_ref(),
+                    }
                 } else {
                     Imitation::None
                 };

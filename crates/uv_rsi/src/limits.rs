@@ -23,19 +23,23 @@ pub struct JointLimits {
 impl JointLimits {
     /// The limits of a robot model (URDF position and speed limits, acceleration limits
     /// from the robot parameter file), so the bridge and the planners share one source.
-    /// A joint without an acceleration limit gets its speed limit's number in rad/s² (as
-    /// the print-grade planner does).
-    pub fn from_robot(robot: &uv_kinematics::Robot) -> JointLimits {
+    /// A joint without an acceleration limit is an error naming it: the stop ramp and the
+    /// trajectory check need a real number, not a guess.
+    pub fn from_robot(robot: &uv_kinematics::Robot) -> Result<JointLimits, RsiError> {
         let j = robot.joints();
-        JointLimits {
+        let mut accel_rad_s2 = [0.0; 6];
+        for (i, a) in accel_rad_s2.iter_mut().enumerate() {
+            *a = j[i].max_acceleration_rad_s2.ok_or(RsiError::InvalidLimits {
+                joint: JOINT_NAMES[i],
+                reason: "the robot model has no acceleration limit for it (set acceleration limits in the robot parameter file)",
+            })?;
+        }
+        Ok(JointLimits {
             min_deg: std::array::from_fn(|i| j[i].lower_rad.to_degrees()),
             max_deg: std::array::from_fn(|i| j[i].upper_rad.to_degrees()),
             speed_deg_s: std::array::from_fn(|i| j[i].max_velocity_rad_s.to_degrees()),
-            accel_rad_s2: std::array::from_fn(|i| {
-                j[i].max_acceleration_rad_s2
-                    .unwrap_or(j[i].max_velocity_rad_s)
-            }),
-        }
+            accel_rad_s2,
+        })
     }
 
     /// Check that every axis has finite limits with min < max and positive speed and
@@ -78,7 +82,7 @@ mod tests {
     #[test]
     fn the_robot_model_gives_the_sample_limits() {
         let robot = uv_kinematics::load_robot(uv_kinematics::default_robot_params_path()).unwrap();
-        let from_model = JointLimits::from_robot(&robot);
+        let from_model = JointLimits::from_robot(&robot).unwrap();
         from_model.validate().unwrap();
         let sample: JointLimits =
             serde_json::from_str(include_str!("../config/kr210_r2700_2_limits.json")).unwrap();

@@ -250,8 +250,21 @@ pub struct SessionCounters {
     pub speed_clamps: u64,
     /// Cycles where a target was clamped to the joint limits or the correction range.
     pub position_clamps: u64,
-    /// Largest commanded step per axis in degrees.
+    /// Largest commanded step per axis in degrees (measured from the command the robot
+    /// actually holds, so a replay after a late reply counts from there).
     pub max_step_deg: [f64; 6],
+    /// Late replies the controller reported (increases of its `Delay D=` counter).
+    pub late_reported: u64,
+}
+
+/// What the session commanded before the current cycle, to fall back to when the controller
+/// reports that the cycle's reply came late (and so was not used).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Snapshot {
+    cmd_deg: [f64; 6],
+    step_deg: [f64; 6],
+    index: usize,
+    state: SessionState,
 }
 
 /// Report of a successful load.
@@ -299,6 +312,9 @@ pub struct Session {
     index: usize,
     stop: Arc<AtomicBool>,
     counters: SessionCounters,
+    /// The state before the last answered cycle, and the controller's Delay count then.
+    before_last: Option<Snapshot>,
+    last_delay: Option<u64>,
 }
 
 fn per_axis(f: impl Fn(usize) -> f64) -> [f64; 6] {
@@ -369,6 +385,8 @@ impl Session {
             index: 0,
             stop: Arc::new(AtomicBool::new(false)),
             counters: SessionCounters::default(),
+            before_last: None,
+            last_delay: None,
             config,
         })
     }
@@ -460,6 +478,13 @@ impl Session {
             self.set_start(frame.ai_pos_deg);
         }
         self.actual_deg = frame.ai_pos_deg;
+        self.check_late(frame.delay);
+        self.before_last = Some(Snapshot {
+            cmd_deg: self.cmd_deg,
+            step_deg: self.step_deg,
+            index: self.index,
+            state: self.state,
+        });
         if self.stop.swap(false, Ordering::AcqRel) {
             self.state = match self.state {
                 SessionState::Approaching | SessionState::Streaming | SessionState::Finishing => {
@@ -472,6 +497,33 @@ impl Session {
         let status = self.advance();
         self.answer(frame.ipoc, reply)?;
         Ok(status)
+    }
+
+    /// The controller counts a reply that missed its cycle in `Delay D=` and keeps the
+    /// correction it had: our last command never reached the axes. Go back to the state
+    /// before it (the command the robot holds, and the trajectory sample not yet executed),
+    /// so the next step is measured from where the robot really is and no sample is
+    /// skipped. A stop requested meanwhile stays requested.
+    fn check_late(&mut self, delay: Option<u64>) {
+        let Some(d) = delay else { return };
+        let previous = self.last_delay.replace(d);
+        let Some(prev) = previous else { return };
+        if d <= prev {
+            return; // unchanged, or the controller reset its counter
+        }
+        self.counters.late_reported += d - prev;
+        if let Some(snap) = self.before_last.take() {
+            let stopping = matches!(self.state, SessionState::Stopping | SessionState::Stopped);
+            self.cmd_deg = snap.cmd_deg;
+            self.step_deg = snap.step_deg;
+            self.index = snap.index;
+            self.state = snap.state;
+            if stopping && self.state.is_moving() {
+                self.state = SessionState::Stopping;
+            } else if stopping {
+                self.state = SessionState::Stopped;
+            }
+        }
     }
 
     /// One cycle for raw packet bytes. A malformed packet is counted and answered by holding
@@ -888,6 +940,51 @@ mod tests {
         let mut reply = Reply::default();
         s.update(&frame(HOME_DEG, 1), &mut reply).unwrap();
         s
+    }
+
+    #[test]
+    fn a_late_reply_reported_by_the_controller_is_replayed_from_the_held_pose() {
+        let mut s = started(SessionConfig::new(kr210(), 0.004));
+        s.load_trajectory(&cosine(
+            HOME_DEG,
+            [90.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            2.1,
+            0.01,
+        ))
+        .unwrap();
+        let mut reply = Reply::default();
+        let mut held = s.commanded_deg();
+        let mut delay = 0u64;
+        let mut robot_steps: Vec<f64> = Vec::new();
+        for k in 0..400u64 {
+            // every 7th reply is "late": the robot keeps its previous command
+            let mut f = frame(held, 1000 + 4 * k);
+            f.delay = Some(delay);
+            s.update(&f, &mut reply).unwrap();
+            if k % 7 == 3 {
+                delay += 1;
+            } else {
+                let c = s.commanded_deg();
+                robot_steps.push((c[0] - held[0]).abs());
+                held = c;
+            }
+        }
+        let max = robot_steps.iter().copied().fold(0.0, f64::max);
+        assert!(
+            max <= s.step_max_deg()[0] + 1e-9,
+            "the robot saw a step of {max}° (limit {}°)",
+            s.step_max_deg()[0]
+        );
+        assert_eq!(s.counters().late_reported, delay - u64::from(400 % 7 > 3));
+        // no sample lost: the robot still arrives exactly
+        for k in 400..1200u64 {
+            let mut f = frame(held, 1000 + 4 * k);
+            f.delay = Some(delay);
+            s.update(&f, &mut reply).unwrap();
+            held = s.commanded_deg();
+        }
+        assert_eq!(s.state(), SessionState::Finished);
+        assert!((held[0] - (HOME_DEG[0] + 90.0)).abs() < 1e-9, "{held:?}");
     }
 
     #[test]

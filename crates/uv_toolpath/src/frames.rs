@@ -272,6 +272,61 @@ pub fn resample(
     Ok(out)
 }
 
+/// Cuts every move whose TCP frame turns by more than `max_rad` into `⌈angle / max_rad⌉`
+/// equal pieces: the orientation is interpolated by quaternion slerp (uniform angular
+/// rate), the position linearly; inserted points take the print flag and source line of
+/// the move's end point and are marked `original: false`. This is how a 5-axis controller
+/// moves through a block that repositions its rotary axes (the sample windshield's links
+/// turn the head by ≈ 57° over 12 mm); without it a single reference step would ask the
+/// robot's wrist for a jump no planner can follow point by point.
+pub fn subdivide_rotations(points: &[TcpPoint], max_rad: f64, file: &str) -> Result<Vec<TcpPoint>> {
+    use nalgebra::{Rotation3, UnitQuaternion};
+    let mut out = Vec::with_capacity(points.len());
+    for (i, a) in points.iter().enumerate() {
+        out.push(*a);
+        let Some(b) = points.get(i + 1) else { break };
+        let qa = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            a.workpiece_from_tcp,
+        ));
+        let qb = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            b.workpiece_from_tcp,
+        ));
+        let angle = qa.angle_to(&qb);
+        let pieces = (angle / max_rad - 1e-9).ceil();
+        if pieces.is_nan() || pieces <= 1.0 {
+            continue;
+        }
+        if pieces > (MAX_POINTS - out.len().min(MAX_POINTS)) as f64 {
+            return Err(ToolpathError::InvalidValue {
+                file: file.to_owned(),
+                line: b.source_line,
+                col: 1,
+                text: format!("{:.1}° turn", angle.to_degrees()),
+                why: format!(
+                    "subdividing it would create more than {MAX_POINTS} points; raise max_rotation_step_deg"
+                ),
+            });
+        }
+        // Cannot truncate: pieces is a positive integer below MAX_POINTS.
+        let m = pieces as usize;
+        let d = b.position_in_workpiece_mm - a.position_in_workpiece_mm;
+        for k in 1..m {
+            let t = k as f64 / m as f64;
+            // slerp of two unit quaternions at < 180° apart is always defined; fall back
+            // to the start orientation at exactly 180° (opposite quaternions)
+            let q = qa.try_slerp(&qb, t, 1e-9).unwrap_or(qa);
+            out.push(TcpPoint {
+                position_in_workpiece_mm: a.position_in_workpiece_mm + d * t,
+                workpiece_from_tcp: *q.to_rotation_matrix().matrix(),
+                print: b.print,
+                source_line: b.source_line,
+                original: false,
+            });
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -349,6 +404,33 @@ mod tests {
         for p in tcp_frames(&poses, 2.0) {
             assert_orthonormal(&p.workpiece_from_tcp);
         }
+    }
+
+    #[test]
+    fn large_turns_are_subdivided_by_slerp() {
+        let n = Vector3::new(0.0, 0.0, 1.0);
+        let tilted = Vector3::new(0.5f64.sin(), 0.0, 0.5f64.cos());
+        let poses = vec![
+            pose(0.0, 0.0, 0.0, n, true),
+            pose(10.0, 0.0, 0.0, n, true),
+            pose(22.0, 0.0, 0.0, tilted, false),
+            pose(34.0, 0.0, 0.0, tilted, true),
+        ];
+        let frames = tcp_frames(&poses, 0.0);
+        let max = 2f64.to_radians();
+        let out = subdivide_rotations(&frames, max, "t.nc").unwrap();
+        assert!(out.len() > frames.len(), "{} points", out.len());
+        assert_eq!(out.iter().filter(|p| p.original).count(), frames.len());
+        for w in out.windows(2) {
+            let ra = nalgebra::Rotation3::from_matrix_unchecked(w[0].workpiece_from_tcp);
+            let rb = nalgebra::Rotation3::from_matrix_unchecked(w[1].workpiece_from_tcp);
+            assert!(ra.angle_to(&rb) <= max + 1e-9, "{}", ra.angle_to(&rb));
+            assert_orthonormal(&w[1].workpiece_from_tcp);
+            assert!(w[1].position_in_workpiece_mm.x >= w[0].position_in_workpiece_mm.x);
+        }
+        // small turns pass through untouched
+        let same = subdivide_rotations(&frames, 90f64.to_radians(), "t.nc").unwrap();
+        assert_eq!(same.len(), frames.len());
     }
 
     #[test]

@@ -197,6 +197,13 @@ pub fn convert(cl: &ClPath, params: &ImportParams, frame: FrameId) -> Result<Imp
             &cl.file,
         )?;
     }
+    if params.max_rotation_step_deg > 0.0 {
+        points = frames::subdivide_rotations(
+            &points,
+            params.max_rotation_step_deg.to_radians(),
+            &cl.file,
+        )?;
+    }
     let (r_bw, t_bw_m) = params.base_from_workpiece.rotation_and_translation_m();
     let mut out = Vec::with_capacity(points.len());
     let mut s_m = 0.0;

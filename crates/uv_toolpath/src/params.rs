@@ -20,6 +20,12 @@ pub struct ImportParams {
     pub standoff_mm: f64,
     /// Uniform arc-length resampling.
     pub resample: ResampleParams,
+    /// Moves that turn the TCP by more than this (degrees) are cut into equal pieces with
+    /// the orientation interpolated (quaternion slerp) and the position linear — what the
+    /// machine's controller does when it interpolates its rotary axes along one block
+    /// (e.g. a B/C reposition on a link move). 0 = off. Applies whether or not
+    /// `resample.enabled`.
+    pub max_rotation_step_deg: f64,
     /// Where the workpiece frame sits in the robot's `base_link`.
     pub base_from_workpiece: PlacementParams,
     /// Rotary-axis kinematics of the machine the G-code was posted for.
@@ -33,6 +39,7 @@ impl Default for ImportParams {
         Self {
             standoff_mm: 2.0,
             resample: ResampleParams::default(),
+            max_rotation_step_deg: 1.0,
             base_from_workpiece: PlacementParams::default(),
             machine: MachineConfig::default(),
             swath: SwathParams::default(),
@@ -192,6 +199,17 @@ impl ImportParams {
             return bad(
                 "resample.step_mm",
                 format!("must be at least 0.01 mm, got {}", self.resample.step_mm),
+            );
+        }
+        if !(self.max_rotation_step_deg.is_finite()
+            && (self.max_rotation_step_deg == 0.0 || self.max_rotation_step_deg >= 0.01))
+        {
+            return bad(
+                "max_rotation_step_deg",
+                format!(
+                    "must be 0 (off) or at least 0.01°, got {}",
+                    self.max_rotation_step_deg
+                ),
             );
         }
         let p = &self.base_from_workpiece;

@@ -151,7 +151,16 @@ fn linuxcnc_style_program_with_tcpm() {
         "%\n( LinuxCNC 5-axis, TCP on )\nG21 G17 G90 G94 G40 G49 G64 P0.01\nT1 M6\nG43.4 H1\n\
                 G0 X0 Y0 Z50 B0 C0\nG1 X0 Y0 Z0 B30 C90 F1000\nG1 X10\nG49\nM2\n%\n";
     let r = import_bytes("l.ngc", text.as_bytes(), None, &params, FrameId::Workpiece).unwrap();
-    let p = &r.reference.points[1];
+    // the 30° turn of line 7 is subdivided (max_rotation_step_deg); its end point is the
+    // last point carrying line 7
+    let p = r
+        .reference
+        .points
+        .iter()
+        .rev()
+        .find(|p| p.source_line == 7)
+        .unwrap();
+    assert!(r.reference.points.len() > 3, "turn not subdivided");
     // tip (0,0,0) + 2 mm standoff along the tool axis Rz(90°)·Ry(30°)·e_z = (0, sin30, cos30)
     let want = [0.0, 0.002 * 0.5, 0.002 * 3f64.sqrt() / 2.0];
     for k in 0..3 {
@@ -161,5 +170,4 @@ fn linuxcnc_style_program_with_tcpm() {
             p.position_m
         );
     }
-    assert_eq!(r.reference.points[1].source_line, 7);
 }

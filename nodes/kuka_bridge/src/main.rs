@@ -234,6 +234,7 @@ fn main_inner() -> anyhow::Result<()> {
     let limits_file: PathBuf = params.get("limits_file", PathBuf::new())?;
     let limits: JointLimits = if limits_file.as_os_str().is_empty() {
         JointLimits::from_robot(&robot)
+            .map_err(|e| params.invalid("robot_params", e.to_string()))?
     } else {
         std::fs::read(&limits_file)
             .map_err(|e| e.to_string())

@@ -5,8 +5,10 @@
 //! * publishes every successful plan on `planned_trajectory` (trajectory_msgs/JointTrajectory).
 //!
 //! Methods: `move` (the paper's baseline) and `optimal` (the print-grade planner), both
-//! from `uv_planning`; `gail-sac` is answered with `success = false` and the reason until
-//! the trained policy ships (`policy_file`; nothing is faked).
+//! from `uv_planning`, and `gail-sac`: the trained policy (`policy_file`, loaded once at
+//! start-up) rolled out over the reference by `uv_rl::plan` — the pure policy, timed like
+//! the other planners; its max position/orientation error is in the reply's `message`.
+//! Without a policy file, gail-sac requests get `success = false` and the reason.
 //!
 //! Parameters: `default_method` (gail-sac), `policy_file`, `planner_params_file`
 //! (uv_planning YAML; empty = the shipped params/planner.yaml), `robot_params`, `tcp_frame`, plus
@@ -34,11 +36,13 @@ const METHODS: [&str; 3] = [
 ];
 
 struct Planner {
-    robot: Robot,
+    robot: std::sync::Arc<Robot>,
     tcp: FrameId,
     params: PlannerConfig,
     default_method: String,
     policy_file: PathBuf,
+    /// The GAIL-SAC policy, or why there is none.
+    policy: Result<uv_rl::plan::PrintPolicy, String>,
 }
 
 impl Planner {
@@ -77,17 +81,31 @@ impl Planner {
                 Ok((convert::trajectory_to_msg(traj, Time::now()), summary))
             }
             PlanPathRequest::METHOD_GAIL_SAC => {
-                if self.policy_file.is_file() {
-                    Err(format!(
-                        "method gail-sac: the policy {} exists but this planner build cannot run it yet (uv_rl inference is not wired in); use move",
-                        self.policy_file.display()
-                    ))
-                } else {
-                    Err(format!(
-                        "method gail-sac: the GAIL-SAC policy file {} is missing (not trained/shipped yet); use method move or set policy_file",
-                        self.policy_file.display()
-                    ))
-                }
+                let policy = self
+                    .policy
+                    .as_ref()
+                    .map_err(|why| format!("method gail-sac: {why}"))?;
+                let t0 = Instant::now();
+                let plan = uv_rl::plan::plan_timed(
+                    &self.robot,
+                    self.tcp,
+                    reference,
+                    policy,
+                    &self.policy_file.display().to_string(),
+                    None,
+                    &self.params.common,
+                )
+                .map_err(|e| format!("gail-sac: {e}"))?;
+                let traj = &plan.trajectory;
+                let duration_s = traj.points.last().map_or(0.0, |p| p.t_s);
+                let summary = format!(
+                    "gail-sac: {} points, {duration_s:.2} s, pure policy max position error {:.3} mm, max orientation error {:.4}°, planned in {:.1} ms",
+                    traj.points.len(),
+                    plan.max_position_error_mm,
+                    plan.max_orientation_error_deg,
+                    t0.elapsed().as_secs_f64() * 1e3
+                );
+                Ok((convert::trajectory_to_msg(traj, Time::now()), summary))
             }
             other => Err(format!(
                 "unknown method `{other}`; expected one of {}",
@@ -183,22 +201,40 @@ fn main_inner() -> anyhow::Result<()> {
     let tcp = robot
         .frame(&tcp_frame)
         .map_err(|e| params.invalid("tcp_frame", e.to_string()))?;
-    params.finish()?;
-    if default_method == PlanPathRequest::METHOD_GAIL_SAC && !policy_file.is_file() {
-        log::warn!(
-            "default_method gail-sac: policy file {} is missing; gail-sac requests will fail until it exists (method move works)",
+    // batch-1 inference beside DDS threads: one libtorch thread
+    uv_rl::set_torch_threads(1);
+    // a policy file that exists but does not load is a bad parameter: refuse to start
+    let policy = if policy_file.is_file() {
+        Ok(uv_rl::plan::PrintPolicy::load(&policy_file)
+            .map_err(|e| params.invalid("policy_file", e.to_string()))?)
+    } else {
+        Err(format!(
+            "the GAIL-SAC policy file {} is missing; use method move or optimal, or set policy_file",
             policy_file.display()
-        );
+        ))
+    };
+    params.finish()?;
+    match &policy {
+        Ok(p) => log::info!(
+            "gail-sac policy {} ({})",
+            policy_file.display(),
+            uv_rl::plan::describe(&p.meta)
+        ),
+        Err(why) if default_method == PlanPathRequest::METHOD_GAIL_SAC => {
+            log::warn!("default_method gail-sac: {why}")
+        }
+        Err(_) => {}
     }
     let node = RosNode::start(spec, common).context("start the node")?;
     run(
         node,
         Planner {
-            robot,
+            robot: std::sync::Arc::new(robot),
             tcp,
             params: planner_params,
             default_method,
             policy_file,
+            policy,
         },
     )
 }

@@ -133,11 +133,22 @@ fn nodes_against_cyclone_dds() {
 
     // malformed requests: success = false with a reason, and the node keeps serving
     let calls = &res["plan_calls"];
-    assert_eq!(calls["default_gail_sac"]["success"], false);
-    assert!(calls["default_gail_sac"]["message"]
-        .as_str()
-        .unwrap()
-        .contains("windshield_gail_sac.safetensors"));
+    // the default method is the shipped GAIL-SAC policy: one joint vector per pose
+    let gail = &calls["default_gail_sac"];
+    assert_eq!(gail["success"], true, "{}", gail["message"]);
+    assert!(
+        gail["message"].as_str().unwrap().contains("gail-sac: ")
+            && gail["message"]
+                .as_str()
+                .unwrap()
+                .contains("pure policy max position error"),
+        "{}",
+        gail["message"]
+    );
+    assert_eq!(
+        gail["points"].as_u64().unwrap() as usize,
+        expected.points.len()
+    );
     for key in ["unknown_method", "bad_quaternion", "wrong_frame"] {
         assert_eq!(calls[key]["success"], false, "{key}");
         assert!(!calls[key]["message"].as_str().unwrap().is_empty(), "{key}");

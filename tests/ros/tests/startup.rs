@@ -96,6 +96,24 @@ fn invalid_values_are_named_with_the_reason() {
 }
 
 #[test]
+fn a_policy_file_that_does_not_load_is_named() {
+    let dir = std::env::temp_dir().join(format!("uv_print_policy_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("broken.safetensors");
+    std::fs::write(&bad, b"not a safetensors file").unwrap();
+    let arg = format!("policy_file:={}", bad.display());
+    let Some((ok, err)) = run("planner", &["--ros-args", "-p", &arg]) else {
+        return;
+    };
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(!ok);
+    assert!(
+        err.contains("`policy_file`") && err.contains("broken"),
+        "{err}"
+    );
+}
+
+#[test]
 fn bad_params_file_and_flags_are_named() {
     let dir = std::env::temp_dir().join(format!("uv_print_startup_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

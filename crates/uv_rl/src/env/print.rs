@@ -8,13 +8,16 @@
 //! increment:
 //!
 //! ```text
-//! Δθ_nom  = (q_t − q_{t−1}) · clamp(Δs_{i+1} / Δs_i, 0, 2)      (constant joint velocity
-//!                                                             per metre of path; 0 at rest)
-//! Δθ      = Δθ_nom + a ⊙ b,   b_j = corr_rad_per_m_j · max(Δs_{i+1}, min_step_m)
+//! Δθ_nom  = (q_t − q_{t−1}) · clamp(σ_{i+1} / σ_i, 0, 2)       (constant joint velocity
+//!                                                             per unit of step; 0 at rest)
+//! Δθ      = Δθ_nom + a ⊙ b,   b_j = corr_rad_per_m_j · max(σ_{i+1}, min_step_m)
 //! q_{t+1} = clamp(q_t + Δθ, joint limits)
 //! ```
 //!
-//! Δs are reference arc-length steps (m). The nominal increment uses no kinematics, IK or
+//! σ_i = Δs_i + rot_length_m · Δφ_i is the reference's step arriving at point i: its
+//! arc-length step Δs (m) plus its rotation Δφ (rad) counted as a length, so that a step
+//! that mostly turns the head (a link's B/C reposition, subdivided by the importer) gets
+//! the correction range it needs. The nominal increment uses no kinematics, IK or
 //! planner: it only repeats the previous joint step scaled to the next path step, so every
 //! change of direction, curvature and orientation of the path has to come from the policy.
 //! Rolling out a = 0 is therefore a meaningful "no policy" baseline, reported beside the
@@ -31,7 +34,8 @@
 //!   p_D − p_AH in mm (3) and rotvec(R_D·R_AHᵀ) in degrees / 0.1 (3);
 //! * beyond the paper's triple, the joint values q / π (6), Δθ_nom / b (6) and
 //!   Δs_{i+1} / 5 mm (1): the correction that reaches D depends on the arm's Jacobian,
-//!   i.e. on q, which the pose alone does not fix. Values are clipped to ±50.
+//!   i.e. on q, which the pose alone does not fix; σ_{i+1} in mm / 5 stands where the
+//!   list says Δs. Values are clipped to ±50.
 //!
 //! **Reward** (Eq. 25 over the AC terms Eq. 11–13):
 //! `r = −ln(1 + ∂·E_p + ε·E_e + η·(1 − C))`, E_p the distance (mm) from the TCP to the
@@ -73,6 +77,8 @@ pub struct PrintTask {
     pub targets: Vec<Isometry3<f64>>,
     /// Cumulative arc length, m (from the reference's `s_m`).
     pub s_m: Vec<f64>,
+    /// Rotation of the reference frame arriving at point i, rad (0 for i = 0).
+    pub rot_step_rad: Vec<f64>,
     /// Expert joint values per reference point (training start states and demonstrations);
     /// empty when only planning.
     pub expert_q: Vec<Joints>,
@@ -100,6 +106,15 @@ impl PrintTask {
             .map(|t| t.translation.vector)
             .sum::<Vector3<f64>>()
             / targets.len() as f64;
+        let rot_step_rad = (0..targets.len())
+            .map(|i| {
+                if i == 0 {
+                    0.0
+                } else {
+                    targets[i - 1].rotation.angle_to(&targets[i].rotation)
+                }
+            })
+            .collect();
         let expert_q = match expert {
             None => Vec::new(),
             Some(traj) => crate::expert::joints_per_reference_point(traj, targets.len())?,
@@ -109,6 +124,7 @@ impl PrintTask {
             tcp,
             targets,
             s_m,
+            rot_step_rad,
             expert_q,
             centroid_m,
         })
@@ -130,6 +146,13 @@ impl PrintTask {
             tcp: self.tcp,
             targets: self.targets[r.clone()].to_vec(),
             s_m: self.s_m[r.clone()].to_vec(),
+            rot_step_rad: {
+                let mut v = self.rot_step_rad[r.clone()].to_vec();
+                if let Some(first) = v.first_mut() {
+                    *first = 0.0;
+                }
+                v
+            },
             expert_q: if self.expert_q.is_empty() {
                 Vec::new()
             } else {
@@ -174,7 +197,7 @@ pub fn reference_in_base(reference: &ReferencePath) -> Vec<Isometry3<f64>> {
 }
 
 /// Where the tracker is: at reference point `i` with joints `q`, having moved by `dq_last`
-/// over the arc-length step `ds_last` (0: at rest).
+/// over the step `ds_last` (the step measure σ of [`PrintMdp::step_len`], m; 0: at rest).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackState {
     pub i: usize,
@@ -202,15 +225,21 @@ pub struct PrintMdp {
 }
 
 impl PrintMdp {
+    /// The step measure σ arriving at point i (m): arc length plus rotation × rot_length_m.
+    pub fn step_len(&self, i: usize) -> f64 {
+        let rot = self.task.rot_step_rad.get(i).copied().unwrap_or(0.0);
+        self.task.ds(i) + self.params.rot_length_m * rot
+    }
+
     /// Correction bound per joint for the step arriving at point i+1, rad.
     pub fn bound(&self, i: usize) -> Joints {
-        let ds = self.task.ds(i + 1).max(self.params.min_step_m);
+        let ds = self.step_len(i + 1).max(self.params.min_step_m);
         self.params.corr_rad_per_m.map(|c| c * ds)
     }
 
     /// Nominal increment of the step from point i to i+1.
     pub fn nominal(&self, st: &TrackState) -> Joints {
-        let ds_next = self.task.ds(st.i + 1);
+        let ds_next = self.step_len(st.i + 1);
         if st.ds_last <= 1e-9 {
             return [0.0; N_JOINTS];
         }
@@ -268,7 +297,7 @@ impl PrintMdp {
         );
         o.extend(st.q.iter().map(|v| (v / std::f64::consts::PI) as f32));
         o.extend((0..N_JOINTS).map(|j| (nominal[j] / bound[j]) as f32));
-        o.push((self.task.ds(st.i + 1) * 1000.0 / 5.0) as f32);
+        o.push((self.step_len(st.i + 1) * 1000.0 / 5.0) as f32);
         for v in &mut o {
             *v = v.clamp(-CLIP, CLIP);
         }
@@ -290,7 +319,7 @@ impl PrintMdp {
             i: st.i + 1,
             q,
             dq_last,
-            ds_last: self.task.ds(st.i + 1),
+            ds_last: self.step_len(st.i + 1),
         }
     }
 
@@ -412,7 +441,7 @@ impl Env for PrintEnv {
         } else {
             (
                 std::array::from_fn(|j| task.expert_q[i0][j] - task.expert_q[i0 - 1][j]),
-                task.ds(i0),
+                self.mdp.step_len(i0),
             )
         };
         self.st = TrackState {

@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""Copy a finished `uv_print train` run into policies/: the policy (printing runs), its
+metadata with a repository-relative reference, and the reward log as block means.
+
+    python3 scripts/ship_run.py RUN_DIR NAME [--block N]
+
+writes policies/NAME.safetensors + NAME.json (when RUN_DIR has a policy) and
+policies/training/NAME.csv: the run's rewards.csv averaged over blocks of N episodes
+(default: 1 for runs of at most 2,000 episodes, else so that about 1,000 rows remain), with
+the same columns (episode = last episode of the block; success = the block's success rate).
+"""
+import csv
+import json
+import shutil
+import sys
+from pathlib import Path
+
+REFERENCE = ("crates/uv_toolpath/tests/fixtures/windshield/windshield.nc "
+             "(uv_print import, params/toolpath.yaml)")
+
+
+def main():
+    args = sys.argv[1:]
+    block = None
+    if "--block" in args:
+        k = args.index("--block")
+        block = int(args[k + 1])
+        del args[k:k + 2]
+    if len(args) != 2:
+        sys.exit(__doc__)
+    run, name = Path(args[0]), args[1]
+    repo = Path(__file__).resolve().parent.parent
+    out = repo / "policies"
+    (out / "training").mkdir(parents=True, exist_ok=True)
+    policy = run / "policy.safetensors"
+    if policy.exists():
+        shutil.copyfile(policy, out / f"{name}.safetensors")
+        meta = json.loads((run / "policy.json").read_text())
+        meta["reference"] = REFERENCE
+        (out / f"{name}.json").write_text(json.dumps(meta, indent=2) + "\n")
+    with open(run / "rewards.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        sys.exit(f"{run}/rewards.csv has no episodes")
+    if block is None:
+        block = 1 if len(rows) <= 2000 else max(1, len(rows) // 1000)
+    cols = list(rows[0].keys())
+    with open(out / "training" / f"{name}.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for i in range(0, len(rows), block):
+            chunk = rows[i:i + block]
+            last = chunk[-1]
+            mean = lambda c: sum(float(r[c]) for r in chunk) / len(chunk)
+            w.writerow([
+                last["episode"],
+                f"{mean('reward'):.6f}",
+                f"{mean('length'):.2f}",
+                f"{mean('success'):.3f}" if block > 1 else last["success"],
+                last["env_steps"],
+                last["wall_s"],
+                last["omega"],
+                last["alpha"],
+            ])
+    print(f"{name}: {len(rows)} episodes, blocks of {block}")
+
+
+if __name__ == "__main__":
+    main()
