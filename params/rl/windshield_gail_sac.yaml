@@ -1,10 +1,17 @@
 # Recipe of the shipped windshield policies (policies/windshield_{gail_sac,bc_sac,sac}):
 #   uv_print import crates/uv_toolpath/tests/fixtures/windshield/windshield.nc --out ws/ref.json
-#   uv_print train --env print --algo gail-sac --episodes <N in policies/windshield_gail_sac.json> \
-#     --seed 1 --params params/rl/windshield_gail_sac.yaml --reference ws/ref.json --out DIR
-# (the expert is planned by the print-grade planner, --expert-method optimal, the default).
-# 1 torch thread and 1 environment thread: the run is deterministic for a given seed and
-# episode count. Keys: uv_rl::params::RlParams; the reasoning behind each is in docs/rl.md.
+#   uv_print train --env print --algo gail-sac --episodes 7976 --seed 1 \
+#     --params params/rl/windshield_gail_sac.yaml --reference ws/ref.json --out runs/gail_sac
+#   uv_print train --env print --algo bc-sac --episodes 100000 --seed 1 ... --out runs/bc_sac
+#   uv_print train --env print --algo sac --episodes 16722 --seed 1 ... --out runs/sac
+#   python3 scripts/ship_run.py runs/gail_sac windshield_gail_sac   # (and the others)
+# The expert is planned by the print-grade planner (--expert-method optimal, the default,
+# params/planner.yaml). The GAIL-SAC and SAC runs were stopped by SIGINT after 2,400 s and
+# 900 s, at episode 7,976 / 295,982 env steps and 16,722 / 143,988; `--episodes N` stops at
+# the first step that completes episode N, so a rerun matches them up to the few steps
+# between that and the signal. BC-SAC ran to its 100,000 episodes (145,750 env steps). 1 torch
+# thread and 1 environment thread: a run is deterministic for a given seed and episode count.
+# Keys: uv_rl::params::RlParams; the reasoning behind each is in docs/rl.md.
 sac:
   hidden: [256, 256]
   lr_actor: 4.0e-4      # paper §5.1

@@ -2,7 +2,7 @@
 `cyclonedds`) as the other side. Run inside a private network namespace (netns.sh).
 Writes what it saw as JSON; the Rust test (tests/ros/tests/real_peer.rs) checks it.
 
-  python3 real_peer.py --bin-dir target/debug --cnc-file PART --out DIR [--bench N]
+  python3 real_peer.py --bin-dir target/debug --cnc-file PART --out DIR [--bench N] [--bench-methods ,move]
 """
 import argparse
 import json
@@ -112,16 +112,20 @@ def scenario(args, res):
     res["move_after_malformed"] = reply.success
 
     if args.bench:
-        times = []
-        for _ in range(args.bench):
-            reply, dt = plan.call(T.PlanPathRequest(method="move"), timeout_s=30, retry_s=5)
-            if not reply.success:
-                raise RuntimeError(reply.message)
-            times.append(dt)
-        times.sort()
-        res["bench"] = {"calls": len(times), "p50_ms": 1e3 * times[len(times) // 2],
-                        "p99_ms": 1e3 * times[min(len(times) - 1, int(0.99 * len(times)))],
-                        "max_ms": 1e3 * times[-1], "points": len(res["trajectory"]["positions"])}
+        res["bench"] = {}
+        for method in args.bench_methods.split(","):
+            times = []
+            for _ in range(args.bench):
+                reply, dt = plan.call(T.PlanPathRequest(method=method), timeout_s=30, retry_s=5)
+                if not reply.success:
+                    raise RuntimeError(reply.message)
+                times.append(dt)
+            times.sort()
+            res["bench"][method or "(default)"] = {
+                "calls": len(times), "p50_ms": 1e3 * times[len(times) // 2],
+                "p99_ms": 1e3 * times[min(len(times) - 1, int(0.99 * len(times)))],
+                "max_ms": 1e3 * times[-1], "points": len(reply.trajectory.points),
+                "message": reply.message}
 
 
 def main():
@@ -130,6 +134,8 @@ def main():
     ap.add_argument("--cnc-file", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--bench", type=int, default=0)
+    ap.add_argument("--bench-methods", default=",move",
+                    help="comma-separated PlanPath methods to time; empty = the node's default (gail-sac)")
     ap.add_argument("--late-s", type=float, default=2.0)
     args = ap.parse_args()
     if os.environ.get("UV_PRINT_IN_NETNS") != "1":

@@ -126,6 +126,7 @@ class PathMetrics(IdlStruct, typename="uv_print_msgs::msg::dds_::PathMetrics_"):
     trajectory_samples: t.uint32 = 0
     reference_points: t.uint32 = 0
     compared_points: t.uint32 = 0
+    max_print_position_error_mm: t.float64 = 0.0
 
 
 # ---- services, with rmw_cyclonedds' request header (guid, seq) in front ----

@@ -139,6 +139,9 @@ pub struct Metrics {
     pub mean_orientation_error_deg: f64,
     /// Mean TCP speed on print intervals, mm/s (`None` without print intervals).
     pub tcp_print_speed_mean_mm_s: Option<f64>,
+    /// max |e_i| over the compared points whose reference point prints (the swaths, without
+    /// lead-ins, lead-outs and links), mm (`None` without print points).
+    pub max_print_position_error_mm: Option<f64>,
     /// Per-joint max |v| / v_max.
     pub joint_speed_ratio: [f64; N_JOINTS],
     /// Per-joint max |a| / a_max (`None` where the joint has no acceleration limit).
@@ -616,6 +619,13 @@ impl<'a> Evaluator<'a> {
             max_orientation_error_eq12_deg: max_of(&s.orientation_error_eq12_deg),
             mean_orientation_error_deg: mean_of(&s.orientation_error_deg),
             tcp_print_speed_mean_mm_s: any_print.then_some(speed_mean),
+            max_print_position_error_mm: s
+                .compared_ref
+                .iter()
+                .zip(&s.position_error_mm)
+                .filter(|(r, _)| self.reference.points[**r].print)
+                .map(|(_, e)| *e)
+                .reduce(f64::max),
             joint_speed_ratio,
             joint_accel_ratio,
             path_length_mm: traversed_mm,

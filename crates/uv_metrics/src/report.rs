@@ -78,6 +78,9 @@ fn rows(all: &[&Metrics]) -> Vec<(String, &'static str, Vec<String>)> {
     row("TCP velocity variation std Z", "mm/s²", &|m| {
         format!("{:.3}", m.cartesian_velocity_variation_std.z)
     });
+    row("max position error, print points", "mm", &|m| {
+        opt(m.max_print_position_error_mm, 3)
+    });
     row("TCP print speed mean", "mm/s", &|m| {
         opt(m.tcp_print_speed_mean_mm_s, 2)
     });

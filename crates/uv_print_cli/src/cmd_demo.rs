@@ -77,6 +77,8 @@ struct Row {
     method: String,
     plan_ms: f64,
     max_position_error_mm: f64,
+    /// Over the print points only (swaths without lead-ins/outs and links).
+    max_print_position_error_mm: Option<f64>,
     mse_mm2: [f64; 3],
     max_error_mm: [f64; 3],
     max_orientation_error_deg: f64,
@@ -199,12 +201,13 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         }
         let paper = PAPER.iter().find(|r| r.method == m.name());
         rows.push(row(&label, plan_ms, &ev.metrics, 0, paper));
-        if label == m.name() {
+        let err_mm = ev.metrics.max_position_error_mm;
+        if label == m.name() && err_mm <= PLOT_MAX_ERROR_MM {
             evaluations.insert(plotted, (label, ev));
             plotted += 1;
         } else {
             notes.push(format!(
-                "{label}: in the table only; the figures show the other methods"
+                "{label}: in the table only (max error {err_mm:.0} mm would swamp the figures; they show the other methods)"
             ));
         }
     }
@@ -247,6 +250,10 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+/// A learned method whose path strays further than this (mm) is reported in the table only:
+/// drawn beside sub-millimetre paths it would flatten every other curve.
+const PLOT_MAX_ERROR_MM: f64 = 100.0;
 
 /// The training runs behind the shipped policies: `policies/training/<run>.csv` (each
 /// run's `rewards.csv`), one figure per environment like the paper's Figs. 7 and 9.
@@ -311,6 +318,7 @@ fn row(
         method: method.into(),
         plan_ms,
         max_position_error_mm: mt.max_position_error_mm,
+        max_print_position_error_mm: mt.max_print_position_error_mm,
         mse_mm2: [mt.mse_mm2.xz, mt.mse_mm2.xy, mt.mse_mm2.yz],
         max_error_mm: [mt.max_error_mm.xz, mt.max_error_mm.xy, mt.max_error_mm.yz],
         max_orientation_error_deg: mt.max_orientation_error_deg,
@@ -335,9 +343,12 @@ fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or("-".into(), |x| format!("{x:.prec$}"))
 }
 
-const HEADERS: [&str; 14] = [
+const COLUMNS: usize = 15;
+
+const HEADERS: [&str; COLUMNS] = [
     "method",
     "max err mm",
+    "print max err",
     "paper max err",
     "MSE XZ",
     "MSE XY",
@@ -352,10 +363,11 @@ const HEADERS: [&str; 14] = [
     "plan ms",
 ];
 
-fn cells(r: &Row) -> [String; 14] {
+fn cells(r: &Row) -> [String; COLUMNS] {
     [
         r.method.clone(),
         format!("{:.4}", r.max_position_error_mm),
+        opt(r.max_print_position_error_mm, 4),
         opt(r.paper_max_error_mm, 2),
         format!("{:.4}", r.mse_mm2[0]),
         format!("{:.4}", r.mse_mm2[1]),
@@ -379,8 +391,8 @@ fn cells(r: &Row) -> [String; 14] {
 }
 
 fn text_table(rows: &[Row]) -> String {
-    let all: Vec<[String; 14]> = rows.iter().map(cells).collect();
-    let widths: Vec<usize> = (0..14)
+    let all: Vec<[String; COLUMNS]> = rows.iter().map(cells).collect();
+    let widths: Vec<usize> = (0..COLUMNS)
         .map(|c| {
             all.iter()
                 .map(|r| r[c].chars().count())

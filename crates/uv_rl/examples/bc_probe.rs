@@ -11,7 +11,7 @@ use uv_rl::env::print::{PrintMdp, PrintTask};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a: Vec<String> = std::env::args().collect();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let robot = Arc::new(uv_kinematics::load_robot(&root.join("params/robot.yaml"))?);
+    let robot = Arc::new(uv_kinematics::load_robot(root.join("params/robot.yaml"))?);
     let tcp = robot.frame("tcp")?;
     let reference = uv_toolpath::ReferencePath::load(std::path::Path::new(&a[1]))?;
     let expert: uv_metrics::JointTrajectory =

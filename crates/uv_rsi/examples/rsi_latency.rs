@@ -4,6 +4,7 @@
 //!
 //! ```text
 //! cargo run --release -p uv_rsi --example rsi_latency -- --cycles 100000   # 400 s at 4 ms
+//! chrt -f 50 target/release/examples/rsi_latency --cycles 100000           # real-time priority
 //! ```
 //! Prints one JSON object.
 
@@ -41,6 +42,14 @@ fn run() -> Result<(), String> {
         .iter()
         .filter(|&&ns| ns > 1_000_000)
         .count();
+    // answers that took the PC longer than a cycle: the late cycles the bridge caused (the
+    // rest of `late_replies` are cycles the simulated controller itself was late to close)
+    let cycle_ns = (cycle_s * 1e9) as u32;
+    let over_cycle = report
+        .latency_ns
+        .iter()
+        .filter(|&&ns| ns > cycle_ns)
+        .count();
     let out = serde_json::json!({
         "cycles": report.summary.cycles,
         "cycle_ms": cycle_ms,
@@ -51,6 +60,7 @@ fn run() -> Result<(), String> {
         "answered": report.latency_ns.len(),
         "latency_us": { "p50": p50, "p99": p99, "p99_9": p999, "max": max },
         "answers_over_1ms": over_1ms,
+        "answers_over_cycle": over_cycle,
         "robot_round_trip_us": {
             "p50": report.sim.rtt_p50_us,
             "p99": report.sim.rtt_p99_us,

@@ -43,3 +43,7 @@ float64 duration_s
 uint32 trajectory_samples
 uint32 reference_points
 uint32 compared_points
+
+# Added: max position error over the print points only (swaths without lead-ins, lead-outs
+# and links), mm; NaN without print points.
+float64 max_print_position_error_mm

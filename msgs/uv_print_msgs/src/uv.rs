@@ -40,6 +40,7 @@ ros_msg! {
         trajectory_samples: u32,
         reference_points: u32,
         compared_points: u32,
+        max_print_position_error_mm: f64,
     }
 }
 

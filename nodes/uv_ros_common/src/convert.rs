@@ -247,6 +247,7 @@ pub fn metrics_to_msg(m: &Metrics, header: Header, method: &str) -> PathMetrics 
         trajectory_samples: count(m.trajectory_samples),
         reference_points: count(m.reference_points),
         compared_points: count(m.compared_points),
+        max_print_position_error_mm: m.max_print_position_error_mm.unwrap_or(f64::NAN),
     }
 }
 
