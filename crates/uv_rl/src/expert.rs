@@ -231,7 +231,7 @@ impl PrintDagger {
             } else {
                 self.params.horizon.min(n - 1)
             };
-            let i0 = rng.below(n - h);
+            let i0 = self.mdp.window_start(h, rng);
             let moving = i0 > 0 && rng.uniform() >= self.mdp.params.p_start_at_rest;
             let mut st = TrackState {
                 i: i0,

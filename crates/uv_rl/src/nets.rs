@@ -59,7 +59,7 @@ pub struct NetSpec {
 }
 
 impl NetSpec {
-    fn dims(&self, input: i64, output: i64) -> Vec<i64> {
+    pub(crate) fn dims(&self, input: i64, output: i64) -> Vec<i64> {
         let mut d = vec![input];
         d.extend(&self.hidden);
         d.push(output);

@@ -193,6 +193,12 @@ pub struct PrintParams {
     pub start_noise_rad: f64,
     /// Probability that a training episode starts at rest (nominal increment 0).
     pub p_start_at_rest: f64,
+    /// Probability that a training window (and a DAgger rollout) is placed over a *turn*: a
+    /// reference step that rotates the head by more than `turn_min_deg` (the link moves'
+    /// subdivided B/C repositions, 12 % of the windshield's points and all of a policy's
+    /// large errors). 0 = windows uniform over the path.
+    pub p_start_in_turns: f64,
+    pub turn_min_deg: f64,
 }
 
 impl Default for PrintParams {
@@ -209,6 +215,8 @@ impl Default for PrintParams {
             max_error_deg: 10.0,
             start_noise_rad: 2e-4,
             p_start_at_rest: 0.1,
+            p_start_in_turns: 0.0,
+            turn_min_deg: 0.5,
         }
     }
 }
@@ -381,6 +389,12 @@ impl RlParams {
         pos("print.max_error_mm", self.print.max_error_mm)?;
         pos("print.max_error_deg", self.print.max_error_deg)?;
         pos("print.min_step_m", self.print.min_step_m)?;
+        if !(0.0..=1.0).contains(&self.print.p_start_in_turns) {
+            return Err(format!(
+                "print.p_start_in_turns = {} must be in [0, 1]",
+                self.print.p_start_in_turns
+            ));
+        }
         if !(self.print.rot_length_m.is_finite() && self.print.rot_length_m >= 0.0) {
             return Err(format!(
                 "print.rot_length_m = {} must be ≥ 0",

@@ -162,6 +162,10 @@ fn checkpoint_and_policy_round_trip() {
         for (x, y) in policy.act(o).iter().zip(a) {
             assert!((x - y).abs() < 1e-5, "{x} vs {y}");
         }
+        // the dense inference copy and libtorch agree
+        for (x, y) in policy.act(o).iter().zip(policy.act_torch(o)) {
+            assert!((x - y).abs() < 1e-5, "dense {x} vs libtorch {y}");
+        }
     }
     // resume
     let envs: Vec<Box<dyn Env>> = vec![Box::new(ReacherEnv::new(

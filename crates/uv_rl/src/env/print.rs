@@ -374,6 +374,28 @@ pub struct PrintEnv {
     pub last_errors: (f64, f64),
 }
 
+impl PrintMdp {
+    /// First index of a `h`-step window: uniform over the path, or — with probability
+    /// `p_start_in_turns` — one that contains a turn (see [`PrintParams::p_start_in_turns`]).
+    /// Draws nothing extra from `rng` when that probability is 0.
+    pub fn window_start(&self, h: usize, rng: &mut Rng) -> usize {
+        let n = self.task.len();
+        let p = self.params.p_start_in_turns;
+        if p > 0.0 && rng.uniform() < p {
+            let min_rad = self.params.turn_min_deg.to_radians();
+            let turns: Vec<usize> = (1..n)
+                .filter(|&i| self.task.rot_step_rad[i] > min_rad)
+                .collect();
+            if !turns.is_empty() {
+                let k = turns[rng.below(turns.len())];
+                let back = rng.below(h);
+                return k.saturating_sub(back).min(n - 1 - h);
+            }
+        }
+        rng.below(n - h)
+    }
+}
+
 impl PrintEnv {
     /// The task must hold expert joints (start states).
     pub fn new(task: Arc<PrintTask>, params: PrintParams, seed: u64) -> Result<Self> {
@@ -428,7 +450,7 @@ impl Env for PrintEnv {
         } else {
             self.mdp.params.horizon.min(n - 1)
         };
-        let i0 = self.rng.below(n - h);
+        let i0 = self.mdp.window_start(h, &mut self.rng);
         self.i0 = i0;
         self.i_end = i0 + h;
         let mut q = task.expert_q[i0];
