@@ -236,23 +236,15 @@ pub fn resample(
             continue;
         }
         let d = b.position_in_workpiece_mm - a.position_in_workpiece_mm;
-        let pieces = (d.norm() / step_mm - 1e-9).ceil();
-        if pieces.is_nan() || pieces <= 1.0 {
+        let Some(m) = piece_count(d.norm() / step_mm, out.len(), b, file, || {
+            (
+                format!("{:.3} mm move", d.norm()),
+                "resampling would create more than {MAX_POINTS} points; raise resample.step_mm",
+            )
+        })?
+        else {
             continue;
-        }
-        if pieces > (MAX_POINTS - out.len().min(MAX_POINTS)) as f64 {
-            return Err(ToolpathError::InvalidValue {
-                file: file.to_owned(),
-                line: b.source_line,
-                col: 1,
-                text: format!("{:.3} mm move", d.norm()),
-                why: format!(
-                    "resampling would create more than {MAX_POINTS} points; raise resample.step_mm"
-                ),
-            });
-        }
-        // Cannot truncate: pieces is a positive integer below MAX_POINTS.
-        let m = pieces as usize;
+        };
         let (za, zb) = (a.z_axis(), b.z_axis());
         let (xa, xb) = (a.x_axis(), b.x_axis());
         for k in 1..m {
@@ -270,6 +262,34 @@ pub fn resample(
         }
     }
     Ok(out)
+}
+
+/// Into how many equal pieces a move of `ratio` (its length over the allowed step) is cut:
+/// `None` when it needs no cut; an error naming the move when the points would exceed
+/// [`MAX_POINTS`] (`describe` gives the move's text and the reason, `{MAX_POINTS}` filled in).
+fn piece_count(
+    ratio: f64,
+    have: usize,
+    b: &TcpPoint,
+    file: &str,
+    describe: impl Fn() -> (String, &'static str),
+) -> Result<Option<usize>> {
+    let pieces = (ratio - 1e-9).ceil();
+    if pieces.is_nan() || pieces <= 1.0 {
+        return Ok(None);
+    }
+    if pieces > (MAX_POINTS - have.min(MAX_POINTS)) as f64 {
+        let (text, why) = describe();
+        return Err(ToolpathError::InvalidValue {
+            file: file.to_owned(),
+            line: b.source_line,
+            col: 1,
+            text,
+            why: why.replace("{MAX_POINTS}", &MAX_POINTS.to_string()),
+        });
+    }
+    // Cannot truncate: pieces is a positive integer below MAX_POINTS.
+    Ok(Some(pieces as usize))
 }
 
 /// Cuts every move whose TCP frame turns by more than `max_rad` into `⌈angle / max_rad⌉`
@@ -292,23 +312,15 @@ pub fn subdivide_rotations(points: &[TcpPoint], max_rad: f64, file: &str) -> Res
             b.workpiece_from_tcp,
         ));
         let angle = qa.angle_to(&qb);
-        let pieces = (angle / max_rad - 1e-9).ceil();
-        if pieces.is_nan() || pieces <= 1.0 {
+        let Some(m) = piece_count(angle / max_rad, out.len(), b, file, || {
+            (
+                format!("{:.1}° turn", angle.to_degrees()),
+                "subdividing it would create more than {MAX_POINTS} points; raise max_rotation_step_deg",
+            )
+        })?
+        else {
             continue;
-        }
-        if pieces > (MAX_POINTS - out.len().min(MAX_POINTS)) as f64 {
-            return Err(ToolpathError::InvalidValue {
-                file: file.to_owned(),
-                line: b.source_line,
-                col: 1,
-                text: format!("{:.1}° turn", angle.to_degrees()),
-                why: format!(
-                    "subdividing it would create more than {MAX_POINTS} points; raise max_rotation_step_deg"
-                ),
-            });
-        }
-        // Cannot truncate: pieces is a positive integer below MAX_POINTS.
-        let m = pieces as usize;
+        };
         let d = b.position_in_workpiece_mm - a.position_in_workpiece_mm;
         for k in 1..m {
             let t = k as f64 / m as f64;
