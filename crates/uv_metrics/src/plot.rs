@@ -41,9 +41,10 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-/// Registers the TTF once per process (its bytes live for the process: plotters keeps a
-/// `'static` reference).
-fn ensure_font() -> std::result::Result<(), String> {
+/// Registers the TTF as "sans-serif" once per process ($UV_PRINT_FONT, else
+/// [`FONT_CANDIDATES`]; its bytes live for the process: plotters keeps a `'static`
+/// reference). Every crate that draws (uv_rl's reward curves too) calls this one.
+pub fn ensure_font() -> std::result::Result<(), String> {
     static FONT_READY: OnceLock<std::result::Result<(), String>> = OnceLock::new();
     FONT_READY
         .get_or_init(|| {

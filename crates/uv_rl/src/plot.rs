@@ -17,29 +17,6 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-/// Register a TTF as "sans-serif" once ($UV_PRINT_FONT, else uv_metrics' DejaVu candidates).
-fn ensure_font() -> std::result::Result<(), String> {
-    static READY: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
-    READY
-        .get_or_init(|| {
-            let candidates: Vec<std::path::PathBuf> = match std::env::var_os("UV_PRINT_FONT") {
-                Some(p) => vec![p.into()],
-                None => uv_metrics::plot::FONT_CANDIDATES.iter().map(std::path::PathBuf::from).collect(),
-            };
-            let bytes = candidates
-                .iter()
-                .find_map(|p| std::fs::read(p).ok())
-                .ok_or_else(|| format!("no font found (tried {candidates:?}); install fonts-dejavu-core or set UV_PRINT_FONT"))?;
-            // registered once for the process lifetime
-            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-            for style in [FontStyle::Normal, FontStyle::Bold] {
-                plotters::style::register_font("sans-serif", style, bytes).map_err(|_| "invalid font file".to_string())?;
-            }
-            Ok(())
-        })
-        .clone()
-}
-
 /// One curve: a label and (episode, reward) points.
 #[derive(Debug, Clone)]
 pub struct Curve {
@@ -50,7 +27,7 @@ pub struct Curve {
 /// Draw `curves` into `path` (PNG, 1000×600) with a moving average of `window` episodes.
 pub fn reward_curves(path: &Path, title: &str, curves: &[Curve], window: usize) -> Result<()> {
     let err = |e: &dyn std::fmt::Display| io_err(path, "draw the reward curve", e);
-    ensure_font().map_err(|e| err(&e))?;
+    uv_metrics::plot::ensure_font().map_err(|e| err(&e))?;
     let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let xmax = curves
