@@ -1,31 +1,39 @@
-# Printing-MDP recipe (paper §4.2, §5.4). Keys: uv_rl::params::RlParams.
+# Default printing-MDP recipe of `uv_print train --env print` (paper §4.2, §5.4): the same
+# settings as params/rl/windshield_gail_sac.yaml, the recipe of the shipped policies (see
+# there and docs/rl.md). Keys: uv_rl::params::RlParams; every key optional, unknown keys are
+# errors.
 sac:
   hidden: [256, 256]
-  lr_actor: 4.0e-4
+  lr_actor: 4.0e-4      # paper §5.1
   lr_critic: 4.0e-4
   lr_alpha: 4.0e-4
   gamma: 0.95
   tau: 0.005
-  batch_size: 256
+  batch_size: 256       # the paper's "replay buffer 256", read as the mini-batch
   buffer_size: 200000
   learning_starts: 1000
   train_every: 1
   gradient_steps: 1
   init_alpha: 0.01
 gail:
-  n_gail: 1000
+  # Eq. 27: ω = 1/(1 + exp(0.05(i − N_GAIL/2))). With N_GAIL far above the episodes a run
+  # reaches, ω stays ≈ 1: the actor follows L_GAIL for the whole run and the critic learns
+  # Eq. 25 alongside (see docs/rl.md, "what the shipped policy is").
+  n_gail: 1000000
   lr_disc: 4.0e-4
   disc_steps: 1
   reward_coef: 0.0
+  negatives: replay          # (expert_states was tried: worse, docs/rl.md)
 bc:
-  n_bc: 1000
+  n_bc: 1000000
   weight: 10.0
 print:
-  w_position_per_mm: 1.0   # ∂ (Eq. 25), per mm
-  w_orientation_per_deg: 1.0  # ε, per degree
-  w_completion: 0.1        # η, on the remaining fraction 1 − C
-  horizon: 32
-  corr_rad_per_m: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+  w_position_per_mm: 1.0     # ∂ (Eq. 25), per mm
+  w_orientation_per_deg: 1.0 # ε, per degree
+  w_completion: 0.1          # η, on the remaining fraction 1 − C
+  horizon: 64
+  corr_rad_per_m: [1.5, 1.5, 1.5, 1.5, 1.5, 1.5]
+  rot_length_m: 2.0
   min_step_m: 0.001
   max_error_mm: 20.0
   max_error_deg: 10.0
@@ -34,6 +42,12 @@ print:
 expert:
   augment_copies: 4
   augment_noise_rad: 3.0e-4
+dagger:
+  every_env_steps: 2000
+  rollouts: 2
+  horizon: 512
+  stop_error_mm: 50.0
+  max_pairs: 200000
 train:
   n_envs: 2
   env_threads: 1
