@@ -14,7 +14,7 @@ use tch::{Device, Kind, Tensor};
 use uv_kinematics::{Joints, N_JOINTS};
 use uv_metrics::JointTrajectory;
 
-use crate::env::print::{PrintMdp, TrackState};
+use crate::env::print::PrintMdp;
 use crate::env::reacher::ReacherEnv;
 use crate::env::Env;
 use crate::error::{Result, RlError};
@@ -154,22 +154,8 @@ pub fn print_demos(
     let mut rng = Rng::new(seed);
     let mut buf = ExpertBuffer::new(crate::env::print::OBS_DIM, N_JOINTS);
     for i in 0..n - 1 {
-        let moving = if i > 0 {
-            Some(TrackState {
-                i,
-                q: expert_q[i],
-                dq_last: std::array::from_fn(|j| expert_q[i][j] - expert_q[i - 1][j]),
-                ds_last: mdp.step_len(i),
-            })
-        } else {
-            None
-        };
-        let rest = TrackState {
-            i,
-            q: expert_q[i],
-            dq_last: [0.0; N_JOINTS],
-            ds_last: 0.0,
-        };
+        let moving = (i > 0).then(|| mdp.expert_state(expert_q, i, true));
+        let rest = mdp.expert_state(expert_q, i, false);
         let base = moving.unwrap_or(rest);
         buf.push(
             &mdp.observe(&base),
@@ -226,23 +212,10 @@ impl PrintDagger {
             return out;
         }
         for _ in 0..self.params.rollouts {
-            let h = if self.params.horizon == 0 {
-                n - 1
-            } else {
-                self.params.horizon.min(n - 1)
-            };
+            let h = self.mdp.window_len(self.params.horizon);
             let i0 = self.mdp.window_start(h, rng);
             let moving = i0 > 0 && rng.uniform() >= self.mdp.params.p_start_at_rest;
-            let mut st = TrackState {
-                i: i0,
-                q: task.expert_q[i0],
-                dq_last: if moving {
-                    std::array::from_fn(|j| task.expert_q[i0][j] - task.expert_q[i0 - 1][j])
-                } else {
-                    [0.0; N_JOINTS]
-                },
-                ds_last: if moving { self.mdp.step_len(i0) } else { 0.0 },
-            };
+            let mut st = self.mdp.expert_state(&task.expert_q, i0, moving);
             for _ in 0..h {
                 let obs = self.mdp.observe(&st);
                 let label = self.mdp.action_towards(&st, &task.expert_q[st.i + 1]);

@@ -375,6 +375,33 @@ pub struct PrintEnv {
 }
 
 impl PrintMdp {
+    /// The expert's state at point `i` of `expert_q`: its joints, moving with its last step
+    /// (when `moving` and i > 0), else at rest. Training starts, demonstrations and DAgger
+    /// rollouts all begin from it.
+    pub fn expert_state(&self, expert_q: &[Joints], i: usize, moving: bool) -> TrackState {
+        let moving = moving && i > 0;
+        TrackState {
+            i,
+            q: expert_q[i],
+            dq_last: if moving {
+                std::array::from_fn(|j| expert_q[i][j] - expert_q[i - 1][j])
+            } else {
+                [0.0; N_JOINTS]
+            },
+            ds_last: if moving { self.step_len(i) } else { 0.0 },
+        }
+    }
+
+    /// Steps of a window for a `horizon` parameter (0 = the whole path) on this task.
+    pub fn window_len(&self, horizon: usize) -> usize {
+        let n = self.task.len();
+        if horizon == 0 {
+            n - 1
+        } else {
+            horizon.min(n - 1)
+        }
+    }
+
     /// First index of a `h`-step window: uniform over the path, or — with probability
     /// `p_start_in_turns` — one that contains a turn (see [`PrintParams::p_start_in_turns`]).
     /// Draws nothing extra from `rng` when that probability is 0.
@@ -443,35 +470,18 @@ impl Env for PrintEnv {
         if let Some(s) = seed {
             self.rng = Rng::new(s);
         }
-        let task = &self.mdp.task;
-        let n = task.len();
-        let h = if self.mdp.params.horizon == 0 {
-            n - 1
-        } else {
-            self.mdp.params.horizon.min(n - 1)
-        };
+        let h = self.mdp.window_len(self.mdp.params.horizon);
         let i0 = self.mdp.window_start(h, &mut self.rng);
         self.i0 = i0;
         self.i_end = i0 + h;
-        let mut q = task.expert_q[i0];
-        for v in q.iter_mut() {
-            *v += self.mdp.params.start_noise_rad * self.rng.normal();
-        }
+        let noise: Joints =
+            std::array::from_fn(|_| self.mdp.params.start_noise_rad * self.rng.normal());
         let at_rest = i0 == 0 || self.rng.uniform() < self.mdp.params.p_start_at_rest;
-        let (dq_last, ds_last) = if at_rest {
-            ([0.0; N_JOINTS], 0.0)
-        } else {
-            (
-                std::array::from_fn(|j| task.expert_q[i0][j] - task.expert_q[i0 - 1][j]),
-                self.mdp.step_len(i0),
-            )
-        };
-        self.st = TrackState {
-            i: i0,
-            q,
-            dq_last,
-            ds_last,
-        };
+        let mut st = self.mdp.expert_state(&self.mdp.task.expert_q, i0, !at_rest);
+        for (v, e) in st.q.iter_mut().zip(noise) {
+            *v += e;
+        }
+        self.st = st;
         self.mdp.observe(&self.st)
     }
 
