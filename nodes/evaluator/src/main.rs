@@ -8,7 +8,6 @@
 //! Parameters: `robot_params` (robot YAML, default params/robot.yaml), `tcp_frame` (tcp),
 //! plus `service_mapping`.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context as _;
@@ -115,14 +114,8 @@ fn run(mut node: RosNode, scorer: Scorer) -> anyhow::Result<()> {
 fn main_inner() -> anyhow::Result<()> {
     let (spec, mut params) = NodeSpec::from_args("evaluator", std::env::args().skip(1))?;
     let common = CommonParams::take(&mut params)?;
-    let robot_params: PathBuf =
-        params.get("robot_params", uv_kinematics::default_robot_params_path())?;
-    let tcp_frame: String = params.get("tcp_frame", "tcp".to_owned())?;
-    let robot = uv_kinematics::load_robot(&robot_params)
-        .map_err(|e| params.invalid("robot_params", e.to_string()))?;
-    let tcp = robot
-        .frame(&tcp_frame)
-        .map_err(|e| params.invalid("tcp_frame", e.to_string()))?;
+    let robot = params.robot_model()?;
+    let tcp = params.tcp_frame(&robot)?;
     params.finish()?;
     let node = RosNode::start(spec, common).context("start the node")?;
     run(node, Scorer { robot, tcp })

@@ -226,10 +226,7 @@ fn main_inner() -> anyhow::Result<()> {
             Err("expected 0 < rate ≤ 1000 Hz".into())
         }
     })?;
-    let robot_params: PathBuf =
-        params.get("robot_params", uv_kinematics::default_robot_params_path())?;
-    let robot = uv_kinematics::load_robot(&robot_params)
-        .map_err(|e| params.invalid("robot_params", e.to_string()))?;
+    let robot = params.robot_model()?;
     // "" (the default): the robot model's limits, the same ones the planners use
     let limits_file: PathBuf = params.get("limits_file", PathBuf::new())?;
     let limits: JointLimits = if limits_file.as_os_str().is_empty() {

@@ -193,14 +193,8 @@ fn main_inner() -> anyhow::Result<()> {
         PlannerConfig::from_yaml_file(&planner_file)
             .map_err(|e| params.invalid("planner_params_file", e.to_string()))?
     };
-    let robot_params: PathBuf =
-        params.get("robot_params", uv_kinematics::default_robot_params_path())?;
-    let tcp_frame: String = params.get("tcp_frame", "tcp".to_owned())?;
-    let robot = uv_kinematics::load_robot(&robot_params)
-        .map_err(|e| params.invalid("robot_params", e.to_string()))?;
-    let tcp = robot
-        .frame(&tcp_frame)
-        .map_err(|e| params.invalid("tcp_frame", e.to_string()))?;
+    let robot = params.robot_model()?;
+    let tcp = params.tcp_frame(&robot)?;
     // batch-1 inference beside DDS threads: one libtorch thread
     uv_rl::set_torch_threads(1);
     // a policy file that exists but does not load is a bad parameter: refuse to start

@@ -124,6 +124,25 @@ impl Params {
         }
     }
 
+    /// The robot model from `robot_params` (default: the repository's params/robot.yaml);
+    /// a file that does not load is an invalid `robot_params`.
+    pub fn robot_model(&mut self) -> Result<uv_kinematics::Robot, RosError> {
+        let path: std::path::PathBuf =
+            self.get("robot_params", uv_kinematics::default_robot_params_path())?;
+        uv_kinematics::load_robot(&path).map_err(|e| self.invalid("robot_params", e.to_string()))
+    }
+
+    /// The frame the node works in, `tcp_frame` (default `tcp`), checked against `robot`.
+    pub fn tcp_frame(
+        &mut self,
+        robot: &uv_kinematics::Robot,
+    ) -> Result<uv_kinematics::FrameId, RosError> {
+        let name: String = self.get("tcp_frame", "tcp".to_owned())?;
+        robot
+            .frame(&name)
+            .map_err(|e| self.invalid("tcp_frame", e.to_string()))
+    }
+
     /// An [`RosError::InvalidParameter`] for a given parameter (for checks made later).
     pub fn invalid(&self, name: &str, why: String) -> RosError {
         let (value, source) = self
