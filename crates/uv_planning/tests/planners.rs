@@ -180,3 +180,20 @@ fn unreachable_points_are_reported_not_fatal() {
         assert_eq!(p.trajectory.points.len(), reference.points.len());
     }
 }
+
+#[test]
+fn bad_planner_params_name_the_field_and_the_limit() {
+    let dir = std::env::temp_dir().join(format!("uv_planning_params_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("planner.yaml");
+    std::fs::write(&file, "link_rotation_speed_deg_s: 0\n").unwrap();
+    let e = uv_planning::PlannerParams::from_yaml_file(&file)
+        .unwrap_err()
+        .to_string();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(
+        e.contains("planner.yaml")
+            && e.contains("link_rotation_speed_deg_s = 0 must be a positive number of °/s"),
+        "{e}"
+    );
+}

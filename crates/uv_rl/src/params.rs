@@ -434,5 +434,16 @@ mod tests {
         );
         let e = RlParams::from_yaml_str("x.yaml", "sac:\n  tau: 2\n").unwrap_err();
         assert_eq!(e.to_string(), "x.yaml: sac.tau = 2 must be in (0, 1]");
+        let e = RlParams::from_yaml_str("x.yaml", "print:\n  p_start_in_turns: 1.5\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "x.yaml: print.p_start_in_turns = 1.5 must be in [0, 1]"
+        );
+        let e = RlParams::from_yaml_str("x.yaml", "print:\n  rot_length_m: -1\n").unwrap_err();
+        assert_eq!(e.to_string(), "x.yaml: print.rot_length_m = -1 must be ≥ 0");
+        let e =
+            RlParams::from_yaml_str("x.yaml", "dagger:\n  every_env_steps: 10\n  rollouts: 0\n")
+                .unwrap_err();
+        assert!(e.to_string().contains("dagger.rollouts must be ≥ 1"), "{e}");
     }
 }

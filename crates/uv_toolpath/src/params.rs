@@ -309,6 +309,14 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(msg.starts_with("p.yaml:1:1: `standoff_mm`"), "{msg}");
+        let msg = ImportParams::from_yaml_str("p.yaml", "max_rotation_step_deg: -2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with("p.yaml:1:1: `max_rotation_step_deg`")
+                && msg.contains("0 (off) or at least 0.01°, got -2"),
+            "{msg}"
+        );
     }
 
     #[test]
