@@ -6,8 +6,10 @@ Every cycle it sends
 to the PC over UDP on a loopback address, waits for the reply
     <Sen Type="ImFree"><AK A1..A6/><IPOC>n</IPOC></Sen>
 until the next cycle is due, and counts a cycle as late when no reply carrying that
-packet's IPOC arrived before then (replies with another IPOC are counted as stale and
-ignored). Accepted corrections are absolute offsets from the start pose in degrees; the
+packet's IPOC reached its socket before then, by the kernel's receive timestamp (replies
+with another IPOC, or later, are counted as stale and ignored). Should this process itself be
+descheduled past a send time by more than a tenth of a cycle, it re-anchors its schedule and
+counts a clock overrun instead of sending the missed cycles back to back. Accepted corrections are absolute offsets from the start pose in degrees; the
 simulated axes follow them ideally, so the next AIPos is start + correction. It stops after
 --cycles cycles or once --late-limit cycles were late, and prints one JSON object.
 
@@ -19,6 +21,7 @@ import ipaddress
 import json
 import select
 import socket
+import struct
 import sys
 import time
 import xml.etree.ElementTree as ET
@@ -36,6 +39,9 @@ def parse_args(argv):
     p.add_argument("--late-limit", type=int, default=100)
     p.add_argument("--ipoc-start", type=int, default=5000)
     p.add_argument("--range-deg", type=float, default=90.0, help="controller correction range")
+    p.add_argument("--stall-after", type=int, default=-1,
+                   help="fault injection: after sending this cycle, sleep --stall-ms")
+    p.add_argument("--stall-ms", type=float, default=0.0)
     return p.parse_args(argv)
 
 
@@ -84,6 +90,22 @@ def main(argv):
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", 0))
     sock.setblocking(False)
+    # kernel receive timestamps: a reply is judged by when it reached this socket, not by
+    # when this (possibly descheduled) process read it
+    so_timestampns = getattr(socket, "SO_TIMESTAMPNS", 35)  # 35 on Linux
+    sock.setsockopt(socket.SOL_SOCKET, so_timestampns, 1)
+    ts_space = socket.CMSG_SPACE(struct.calcsize("qq"))
+
+    def receive():
+        data, ancillary, _flags, _addr = sock.recvmsg(4096, ts_space)
+        for level, kind, payload in ancillary:
+            if level == socket.SOL_SOCKET and kind == so_timestampns:
+                sec, nsec = struct.unpack("qq", payload[: struct.calcsize("qq")])
+                return data, sec + nsec * 1e-9
+        return data, time.time()
+
+    def wall_time_of(t_perf):
+        return time.time() - (time.perf_counter() - t_perf)
 
     correction = [0.0] * 6
     q = list(start)
@@ -95,17 +117,27 @@ def main(argv):
         "range_violations": 0,
         "max_step_deg": [0.0] * 6,
         "max_send_lag_us": 0,
+        "clock_overruns": 0,
         "stopped_by_late_limit": False,
     }
+    # The schedule: cycle k is due at t0 + (k - k0) * cycle. A real controller never falls
+    # behind; this process can be descheduled. When its own send is more than a tenth of a
+    # cycle late it re-anchors the schedule (a "clock overrun") instead of sending the missed
+    # cycles back to back, so the PC always gets (almost) a full cycle to answer.
     t0 = time.perf_counter()
+    k0 = 0
     for k in range(args.cycles):
-        send_at = t0 + k * cycle
-        next_at = send_at + cycle
+        send_at = t0 + (k - k0) * cycle
         now = time.perf_counter()
         if send_at > now:
             time.sleep(send_at - now)
-        lag = time.perf_counter() - send_at
+        woke = time.perf_counter()
+        lag = woke - send_at
         stats["max_send_lag_us"] = max(stats["max_send_lag_us"], int(lag * 1e6))
+        if lag > 0.1 * cycle and k > 0:
+            stats["clock_overruns"] += 1
+            t0, k0, send_at = woke, k, woke
+        next_at = send_at + cycle
         ipoc = args.ipoc_start + k * int(round(args.cycle_ms))
         commanded = [s + c for s, c in zip(start, correction)]
         try:
@@ -113,22 +145,25 @@ def main(argv):
         except ConnectionRefusedError:
             pass
         stats["cycles"] += 1
+        if k == args.stall_after:
+            time.sleep(args.stall_ms / 1000.0)
         answer = None
         while True:
-            remaining = next_at - time.perf_counter()
-            if remaining <= 0:
-                break
+            # past the deadline, still read what is already queued: after a stall of this
+            # process the reply may have reached the socket before the deadline (its kernel
+            # timestamp decides)
+            remaining = max(0.0, next_at - time.perf_counter())
             readable, _, _ = select.select([sock], [], [], remaining)
             if not readable:
                 break
             try:
-                data, _ = sock.recvfrom(4096)
+                data, arrived = receive()
             except (BlockingIOError, ConnectionRefusedError):
                 continue
             reply = parse_reply(data, args.correction)
             if reply is None:
                 stats["malformed_replies"] += 1
-            elif reply[0] == ipoc and answer is None:
+            elif reply[0] == ipoc and answer is None and arrived <= wall_time_of(next_at):
                 answer = reply[1]
             else:
                 stats["stale_replies"] += 1

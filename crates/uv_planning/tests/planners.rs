@@ -197,3 +197,23 @@ fn bad_planner_params_name_the_field_and_the_limit() {
         "{e}"
     );
 }
+
+#[test]
+fn a_robot_without_acceleration_limits_is_refused_by_the_print_grade_planner() {
+    // the bare URDF: position and speed limits, but no acceleration limits
+    let urdf =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../urdf/kr210_r2700_2_uv.urdf");
+    let robot = Robot::from_urdf_file(urdf).unwrap();
+    let cfg = PlannerConfig::from_yaml_file(&PlannerConfig::default_path()).unwrap();
+    let tcp = robot.frame("tcp").unwrap();
+    let err = plan(&robot, tcp, &synthetic_reference(), Method::Optimal, &cfg).unwrap_err();
+    assert!(
+        matches!(&err, uv_planning::PlanError::MissingAccelLimit { joint } if joint == "joint_1"),
+        "{err}"
+    );
+    let msg = err.to_string();
+    assert!(
+        msg.contains("joint_1") && msg.contains("acceleration limit"),
+        "{msg}"
+    );
+}

@@ -42,11 +42,19 @@ fn run() -> Result<(), String> {
         .iter()
         .filter(|&&ns| ns > 1_000_000)
         .count();
-    // answers that took the PC longer than a cycle: the late cycles the bridge caused (the
-    // rest of `late_replies` are cycles the simulated controller itself was late to close)
+    // answers that took the PC longer than a cycle: late cycles the bridge caused; the
+    // simulator's own stalls are `sim_clock_overruns`, not late replies (uv_rsi::sim docs)
     let cycle_ns = (cycle_s * 1e9) as u32;
     let over_cycle = report
         .latency_ns
+        .iter()
+        .filter(|&&ns| ns > cycle_ns)
+        .count();
+    // the same from the packet's arrival at the PC's socket (kernel timestamp): includes the
+    // time the packet waited for the bridge thread to be scheduled
+    let (a50, a99, a999, amax) = latency_percentiles_us(&report.arrival_to_send_ns);
+    let arrival_over_cycle = report
+        .arrival_to_send_ns
         .iter()
         .filter(|&&ns| ns > cycle_ns)
         .count();
@@ -61,6 +69,8 @@ fn run() -> Result<(), String> {
         "latency_us": { "p50": p50, "p99": p99, "p99_9": p999, "max": max },
         "answers_over_1ms": over_1ms,
         "answers_over_cycle": over_cycle,
+        "from_arrival_us": { "p50": a50, "p99": a99, "p99_9": a999, "max": amax },
+        "answers_over_cycle_from_arrival": arrival_over_cycle,
         "robot_round_trip_us": {
             "p50": report.sim.rtt_p50_us,
             "p99": report.sim.rtt_p99_us,
@@ -68,6 +78,9 @@ fn run() -> Result<(), String> {
             "max": report.sim.rtt_max_us,
         },
         "sim_max_send_lag_us": report.sim.max_send_lag_us,
+        "sim_clock_overruns": report.sim.clock_overruns,
+        "late_at_sim_clock_overruns": report.sim.late_at_clock_overruns,
+        "late_while_sim_kept_time": report.sim.late_replies - report.sim.late_at_clock_overruns,
         "max_step_deg": report.summary.max_step_deg,
         "final_error_deg": report.summary.final_error_deg,
         "final_state": report.final_state.name(),

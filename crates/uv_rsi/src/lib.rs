@@ -78,13 +78,21 @@
 //!
 //! [`sim::run_simulator`] (Rust) and `tests/rsi_sim.py` (Python, written separately, stdlib
 //! only) play the controller: a packet every cycle on a real clock, a cycle counted late when
-//! the reply with its IPOC has not arrived by the next send, replies with another IPOC
-//! ignored (counted as stale), stop after the late limit. Their axes are ideal (the next
-//! `AIPos` is start + last accepted correction): no dynamics, no following error, no
-//! controller-side filtering. Both refuse non-loopback addresses. On a busy host (2 shared
-//! cores) the simulators themselves can be starved; they report their own worst send lag so
-//! that a late count caused by the host can be told from one caused by the session (the
-//! tests retry such runs and only fail on late replies while the simulator kept time).
+//! the reply with its IPOC has not arrived by the next send, replies with another IPOC (or
+//! after the deadline) ignored and counted as stale, stop after the late limit. Their axes are
+//! ideal (the next `AIPos` is start + last accepted correction): no dynamics, no following
+//! error, no controller-side filtering. Both refuse non-loopback addresses.
+//!
+//! A controller's clock and receive path are real-time; a simulator on a shared VM is not, and
+//! its own stalls (tens of milliseconds when the hypervisor deschedules the vCPU) used to be
+//! booked as the PC's late replies: after a stall it sent the missed packets back to back
+//! and judged each one microseconds later (≈ 15 "late" cycles per 60 ms stall, now a test).
+//! Both simulators now (1) re-anchor their schedule when their own send is more than
+//! [`sim::OVERRUN_FRACTION`] of a cycle late, counting a `clock_overrun` instead of bursting,
+//! so the PC always has ≥ 0.9 cycle, and (2) judge a reply by when it reached the robot's
+//! socket, not by when the simulator got round to reading it: by the kernel's receive
+//! timestamp (`SO_TIMESTAMPNS`; `recvmsg` in both). A late count is then the PC's: its
+//! answer had not reached the robot's socket within the cycle.
 //!
 //! ## Timing
 //!

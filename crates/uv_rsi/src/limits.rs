@@ -95,6 +95,20 @@ mod tests {
     }
 
     #[test]
+    fn a_robot_model_without_acceleration_limits_is_refused_naming_the_joint() {
+        // the bare URDF: position and speed limits, but no acceleration limits
+        let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../urdf/kr210_r2700_2_uv.urdf");
+        let robot = uv_kinematics::Robot::from_urdf_file(urdf).unwrap();
+        let err = JointLimits::from_robot(&robot).unwrap_err();
+        assert!(
+            matches!(err, RsiError::InvalidLimits { joint: "A1", .. }),
+            "{err}"
+        );
+        assert!(err.to_string().contains("acceleration limit"), "{err}");
+    }
+
+    #[test]
     fn sample_config_loads_and_validates() {
         let l: JointLimits =
             serde_json::from_str(include_str!("../config/kr210_r2700_2_limits.json")).unwrap();

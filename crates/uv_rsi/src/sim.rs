@@ -4,19 +4,35 @@
 //!
 //! The simulator behaves like the controller as far as timing goes: it sends `<Rob>` every
 //! cycle on a real clock, expects the reply carrying that packet's IPOC before it sends the
-//! next one, and counts a cycle as late when that reply does not arrive in time. Replies with
-//! another IPOC are counted as stale and ignored. It stops, as the controller does, once
+//! next one, and counts a cycle as late when that reply does not arrive in time — judged by
+//! the kernel's receive timestamp of the reply, not by when this process got round to
+//! reading it (see [`run_simulator`]). Replies with another IPOC, or that came after the
+//! deadline, are counted as stale and ignored. It stops, as the controller does, once
 //! `late_limit` cycles were late. Motion is ideal: the next packet's `AIPos` is the start
 //! pose plus the last accepted correction.
+//!
+//! A real controller's clock never falls behind; this one runs as an ordinary process and can
+//! be descheduled (a virtual machine's vCPU stalls for tens of milliseconds at times). When
+//! its own send is more than [`OVERRUN_FRACTION`] of a cycle behind schedule, it does not
+//! burst the missed packets back to back — each would be judged "late" microseconds after it
+//! went out, which is the simulator's failure, not the PC's — but re-anchors its schedule so
+//! that the PC again has a full cycle from the actual send, and counts a `clock_overrun`.
+//! `late_replies` therefore counts only cycles in which the PC had at least
+//! (1 − [`OVERRUN_FRACTION`]) of a cycle and its answer did not reach the robot's socket.
 
 use crate::protocol::{write_robot_packet, Reply, ReplyFrame};
 use crate::session::{LoadReport, Session, SessionState, Trajectory};
 use crate::RsiError;
+use nix::errno::Errno;
+use nix::sys::socket::{recvmsg, setsockopt, sockopt, ControlMessageOwned, MsgFlags, SockaddrIn};
+use nix::sys::time::TimeSpec;
 use serde::Serialize;
+use std::io::IoSliceMut;
 use std::net::{SocketAddr, UdpSocket};
+use std::os::fd::AsRawFd;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// Simulator parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,7 +56,14 @@ pub struct SimConfig {
     pub malformed_every: Option<u64>,
     /// The first IPOC.
     pub ipoc_start: u64,
+    /// Fault injection for tests: after sending packet `n` (0-based), the clock thread
+    /// sleeps this many extra seconds, as a descheduled simulator would.
+    pub inject_clock_stall: Option<(u64, f64)>,
 }
+
+/// Fraction of a cycle the simulator's own send may lag its schedule before it counts a
+/// clock overrun and re-anchors (module docs).
+pub const OVERRUN_FRACTION: f64 = 0.1;
 
 impl SimConfig {
     /// Defaults: 4 ms, 1000 cycles, late limit 100, `AK`, ±90°.
@@ -55,6 +78,7 @@ impl SimConfig {
             correction_range_deg: [90.0; 6],
             malformed_every: None,
             ipoc_start: 1_000,
+            inject_clock_stall: None,
         }
     }
 }
@@ -82,12 +106,20 @@ pub struct SimStats {
     pub stopped_by_late_limit: bool,
     /// Largest lateness of the simulator's own sends behind the clock, microseconds.
     pub max_send_lag_us: u64,
-    /// Round trip seen by the robot (send → matching reply received), microseconds:
+    /// Round trip seen by the robot (send → kernel arrival of the matching reply), µs:
     /// median, 99th, 99.9th percentile and maximum over the answered cycles.
     pub rtt_p50_us: f64,
     pub rtt_p99_us: f64,
     pub rtt_p999_us: f64,
     pub rtt_max_us: f64,
+    /// Cycles the simulator itself sent more than [`OVERRUN_FRACTION`] of a cycle behind
+    /// its schedule (it was descheduled); each re-anchored the schedule (module docs).
+    pub clock_overruns: u64,
+    /// Late cycles closed at one of those overruns: the simulator itself was descheduled
+    /// through the deadline, so the whole host most likely was (on a VM, a vCPU stall) and
+    /// the PC could not have answered either. `late_replies − late_at_clock_overruns` are
+    /// the late cycles during which the simulator kept time.
+    pub late_at_clock_overruns: u64,
 }
 
 fn check_loopback(addr: &SocketAddr) -> Result<(), RsiError> {
@@ -108,34 +140,90 @@ fn sleep_until(deadline: Instant) {
     }
 }
 
-/// Replies as the receiver thread hands them to the clock thread.
-#[derive(Debug, Default)]
-struct Inbox {
-    /// The IPOC of the packet whose reply is awaited now.
-    current_ipoc: u64,
-    /// The correction of the reply to `current_ipoc`, once it arrived.
-    answer_deg: Option<[f64; 6]>,
-    stale_replies: u64,
-    malformed_replies: u64,
-    /// When the packet with `current_ipoc` was sent.
-    sent_at: Option<Instant>,
-    /// Round trips of the accepted replies, nanoseconds.
-    rtt_ns: Vec<u32>,
+/// The wall-clock time of the monotonic instant `t` (kernel receive timestamps are
+/// wall-clock).
+fn wall_time_of(t: Instant) -> SystemTime {
+    let (now, wall) = (Instant::now(), SystemTime::now());
+    if t <= now {
+        wall - (now - t)
+    } else {
+        wall + (t - now)
+    }
 }
 
-fn lock(inbox: &Mutex<Inbox>) -> std::sync::MutexGuard<'_, Inbox> {
-    // A poisoned lock only means the other simulator thread panicked; the data is plain.
-    inbox
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
+/// Ask the kernel to stamp every datagram `socket` receives with its arrival time.
+fn enable_receive_timestamps(socket: &UdpSocket) -> Result<(), RsiError> {
+    setsockopt(socket, sockopt::ReceiveTimestampns, &true).map_err(|e| RsiError::Io {
+        context: "SO_TIMESTAMPNS",
+        kind: std::io::Error::from(e).kind(),
+    })
+}
+
+/// One datagram as the kernel received it.
+#[derive(Debug, Clone, Copy)]
+struct Received {
+    len: usize,
+    /// The sender (IPv4; `None` for anything else).
+    from: Option<SocketAddr>,
+    /// The kernel's arrival time (the time of the read, should the stamp be missing).
+    at: SystemTime,
+}
+
+/// Read one datagram with its kernel receive timestamp (`enable_receive_timestamps` first).
+/// `flags` = `MSG_DONTWAIT` takes only what is queued; without it the socket's read timeout
+/// applies. `None` when nothing came (queue empty or timeout).
+fn receive_stamped(
+    socket: &UdpSocket,
+    rx: &mut [u8],
+    cmsg: &mut [u8],
+    flags: MsgFlags,
+    context: &'static str,
+) -> Result<Option<Received>, RsiError> {
+    loop {
+        let mut iov = [IoSliceMut::new(rx)];
+        let msg = match recvmsg::<SockaddrIn>(socket.as_raw_fd(), &mut iov, Some(&mut *cmsg), flags)
+        {
+            Ok(m) => m,
+            Err(Errno::EAGAIN) => return Ok(None),
+            Err(Errno::EINTR) => continue,
+            // Linux reports an earlier ICMP port-unreachable here; the peer is not up yet.
+            Err(Errno::ECONNREFUSED) => continue,
+            Err(e) => {
+                return Err(RsiError::Io {
+                    context,
+                    kind: std::io::Error::from(e).kind(),
+                })
+            }
+        };
+        let mut at = None;
+        if let Ok(cmsgs) = msg.cmsgs() {
+            for c in cmsgs {
+                if let ControlMessageOwned::ScmTimestampns(ts) = c {
+                    let secs = u64::try_from(ts.tv_sec()).unwrap_or(0);
+                    let nanos = u32::try_from(ts.tv_nsec()).unwrap_or(0);
+                    at = Some(UNIX_EPOCH + Duration::new(secs, nanos));
+                }
+            }
+        }
+        return Ok(Some(Received {
+            len: msg.bytes,
+            from: msg
+                .address
+                .map(|a| SocketAddr::V4(std::net::SocketAddrV4::from(a))),
+            at: at.unwrap_or_else(SystemTime::now),
+        }));
+    }
 }
 
 /// Run the robot side on `socket` (already bound to a loopback address) until `max_cycles`,
 /// the late limit, or `done` is set.
 ///
-/// Two threads: this one keeps the clock (it sleeps until each send time, decides whether
-/// the previous packet was answered, applies the correction and sends), a second one blocks
-/// in `recv` and files each reply. Socket read timeouts are not used for timing: on Linux
+/// One thread keeps the clock: it sleeps until each send time, then takes every reply
+/// queued on the socket and judges each by the *kernel's* arrival timestamp
+/// (`SO_TIMESTAMPNS`) against that send time, applies the accepted correction and sends the
+/// next packet. So a reply that reached the robot's socket in time counts as in time even
+/// when this process was descheduled and read it late, as a controller with its own
+/// real-time receive path would. Socket read timeouts are not used for timing: on Linux
 /// they round up to the scheduler tick (4 ms at HZ=250), a whole RSI cycle.
 pub fn run_simulator(
     config: &SimConfig,
@@ -147,108 +235,69 @@ pub fn run_simulator(
         .local_addr()
         .map_err(|e| RsiError::io("simulator local_addr", &e))?;
     check_loopback(&local)?;
-    let rx_socket = socket
-        .try_clone()
-        .map_err(|e| RsiError::io("simulator socket clone", &e))?;
-    rx_socket
-        .set_read_timeout(Some(Duration::from_millis(20)))
-        .map_err(|e| RsiError::io("simulator set_read_timeout", &e))?;
-    let inbox = Mutex::new(Inbox {
-        current_ipoc: u64::MAX,
-        ..Inbox::default()
-    });
-    let finished = AtomicBool::new(false);
-    let correction_element = config.correction_element.as_str();
-    std::thread::scope(|scope| {
-        let receiver = scope.spawn(|| receive(&rx_socket, &inbox, &finished, correction_element));
-        let result = clock(config, socket, &inbox, done);
-        finished.store(true, Ordering::Release);
-        let received = receiver.join().map_err(|_| RsiError::SimulatorThread)?;
-        let mut stats = result?;
-        received?;
-        let inbox = lock(&inbox);
-        stats.stale_replies = inbox.stale_replies;
-        stats.malformed_replies = inbox.malformed_replies;
-        (
-            stats.rtt_p50_us,
-            stats.rtt_p99_us,
-            stats.rtt_p999_us,
-            stats.rtt_max_us,
-        ) = latency_percentiles_us(&inbox.rtt_ns);
-        Ok(stats)
-    })
-}
-
-fn receive(
-    socket: &UdpSocket,
-    inbox: &Mutex<Inbox>,
-    finished: &AtomicBool,
-    correction_element: &str,
-) -> Result<(), RsiError> {
-    let mut rx = [0u8; 4096];
-    while !finished.load(Ordering::Acquire) {
-        let n = match socket.recv_from(&mut rx) {
-            Ok((n, _)) => n,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                ) =>
-            {
-                continue
-            }
-            // Linux reports an earlier ICMP port-unreachable here; the PC is not up yet.
-            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => continue,
-            Err(e) => return Err(RsiError::io("simulator recv", &e)),
-        };
-        let parsed = rx
-            .get(..n)
-            .map(|b| ReplyFrame::parse(b, correction_element, None));
-        let mut inbox = lock(inbox);
-        match parsed {
-            Some(Ok(r)) if r.ipoc == inbox.current_ipoc && inbox.answer_deg.is_none() => {
-                inbox.answer_deg = Some(r.correction_deg);
-                if let Some(sent) = inbox.sent_at {
-                    let ns = u32::try_from(sent.elapsed().as_nanos()).unwrap_or(u32::MAX);
-                    inbox.rtt_ns.push(ns);
-                }
-            }
-            Some(Ok(_)) => inbox.stale_replies += 1,
-            _ => inbox.malformed_replies += 1,
-        }
-    }
-    Ok(())
-}
-
-fn clock(
-    config: &SimConfig,
-    socket: &UdpSocket,
-    inbox: &Mutex<Inbox>,
-    done: &AtomicBool,
-) -> Result<SimStats, RsiError> {
+    enable_receive_timestamps(socket)?;
     let cycle = Duration::from_secs_f64(config.cycle_s);
     let cycle_ms = (config.cycle_s * 1000.0).round().max(1.0) as u64;
+    let overrun = cycle.mul_f64(OVERRUN_FRACTION);
     let mut stats = SimStats {
         final_q_deg: config.start_q_deg,
         ..SimStats::default()
     };
     let mut correction_deg = [0.0; 6];
     let mut packet = Vec::with_capacity(1024);
-    let t0 = Instant::now();
+    let mut rx = [0u8; 4096];
+    let mut cmsg = nix::cmsg_space!(TimeSpec);
+    let mut rtt_ns: Vec<u32> =
+        Vec::with_capacity(usize::try_from(config.max_cycles).unwrap_or(0).min(1 << 24));
+    // The packet in flight: its IPOC and when it went out (wall clock).
+    let mut in_flight: Option<(u64, SystemTime)> = None;
+    // The schedule: packet k goes out at anchor + (k − anchor_k) cycles.
+    let mut anchor = Instant::now();
+    let mut anchor_k: u64 = 0;
     let mut k: u64 = 0;
     loop {
-        let send_at = t0 + cycle * u32::try_from(k).unwrap_or(u32::MAX);
+        let mut send_at = anchor + cycle * u32::try_from(k - anchor_k).unwrap_or(u32::MAX);
         sleep_until(send_at);
-        let lag = Instant::now().saturating_duration_since(send_at);
+        let woke = Instant::now();
+        let lag = woke.saturating_duration_since(send_at);
         stats.max_send_lag_us = stats.max_send_lag_us.max(lag.as_micros() as u64);
-        let ipoc = config.ipoc_start + k * cycle_ms;
-        // Close the previous cycle: was its reply in?
-        let answer = {
-            let mut inbox = lock(inbox);
-            let a = inbox.answer_deg.take();
-            inbox.current_ipoc = ipoc;
-            a
-        };
+        let overran = lag > overrun && k > 0;
+        if overran {
+            // Descheduled: the packet in flight had more than a cycle; judge it now, and
+            // give the next packets their full cycles again instead of bursting them.
+            stats.clock_overruns += 1;
+            anchor = woke;
+            anchor_k = k;
+            send_at = woke;
+        }
+        // Close the previous cycle: which replies reached the socket before this send time?
+        let deadline = wall_time_of(send_at);
+        let mut answer = None;
+        while let Some(Received { len, at, .. }) = receive_stamped(
+            socket,
+            &mut rx,
+            &mut cmsg,
+            MsgFlags::MSG_DONTWAIT,
+            "simulator recv",
+        )? {
+            let parsed = rx
+                .get(..len)
+                .map(|b| ReplyFrame::parse(b, &config.correction_element, None));
+            match (parsed, in_flight) {
+                (Some(Ok(r)), Some((ipoc, sent)))
+                    if r.ipoc == ipoc && answer.is_none() && at <= deadline =>
+                {
+                    answer = Some(r.correction_deg);
+                    let ns = at.duration_since(sent).unwrap_or_default().as_nanos();
+                    if rtt_ns.len() < rtt_ns.capacity() {
+                        rtt_ns.push(u32::try_from(ns).unwrap_or(u32::MAX));
+                    }
+                }
+                // another IPOC, a second answer, or one that came after the deadline
+                (Some(Ok(_)), _) => stats.stale_replies += 1,
+                _ => stats.malformed_replies += 1,
+            }
+        }
         if k > 0 {
             match answer {
                 Some(mut c) => {
@@ -268,6 +317,9 @@ fn clock(
                 }
                 None => {
                     stats.late_replies += 1;
+                    if overran {
+                        stats.late_at_clock_overruns += 1;
+                    }
                     if stats.late_replies >= config.late_limit {
                         stats.stopped_by_late_limit = true;
                         break;
@@ -278,6 +330,7 @@ fn clock(
         if k >= config.max_cycles || done.load(Ordering::Acquire) {
             break;
         }
+        let ipoc = config.ipoc_start + k * cycle_ms;
         let commanded: [f64; 6] =
             std::array::from_fn(|i| config.start_q_deg[i] + correction_deg[i]);
         write_robot_packet(
@@ -294,13 +347,25 @@ fn clock(
             corrupt(&mut packet);
             stats.injected_malformed += 1;
         }
-        lock(inbox).sent_at = Some(Instant::now());
+        let sent = SystemTime::now();
         socket
             .send_to(&packet, config.pc_addr)
             .map_err(|e| RsiError::io("simulator send", &e))?;
+        in_flight = Some((ipoc, sent));
         stats.cycles += 1;
+        if let Some((n, stall_s)) = config.inject_clock_stall {
+            if n == k {
+                std::thread::sleep(Duration::from_secs_f64(stall_s.max(0.0)));
+            }
+        }
         k += 1;
     }
+    (
+        stats.rtt_p50_us,
+        stats.rtt_p99_us,
+        stats.rtt_p999_us,
+        stats.rtt_max_us,
+    ) = latency_percentiles_us(&rtt_ns);
     Ok(stats)
 }
 
@@ -331,6 +396,8 @@ pub struct LoopbackConfig {
     pub malformed_every: Option<u64>,
     /// The controller's late limit.
     pub late_limit: u64,
+    /// Fault injection for tests: [`SimConfig::inject_clock_stall`].
+    pub inject_clock_stall: Option<(u64, f64)>,
 }
 
 impl LoopbackConfig {
@@ -344,6 +411,7 @@ impl LoopbackConfig {
             stop_after_cycles: None,
             malformed_every: None,
             late_limit: 100,
+            inject_clock_stall: None,
         }
     }
 }
@@ -371,6 +439,9 @@ pub struct LoopbackReport {
     pub sim: SimStats,
     /// Per answered cycle: nanoseconds from `recv` returning to `send` returning.
     pub latency_ns: Vec<u32>,
+    /// Per answered cycle: from the packet's kernel arrival to `send` returning
+    /// ([`ServeReport::arrival_to_send_ns`]).
+    pub arrival_to_send_ns: Vec<u32>,
     pub load: Option<LoadReport>,
     /// The session's final state.
     pub final_state: SessionState,
@@ -396,6 +467,7 @@ pub fn run_loopback(
         correction_element: session.config().reply.correction_element.clone(),
         correction_range_deg: session.config().correction_range_deg,
         malformed_every: config.malformed_every,
+        inject_clock_stall: config.inject_clock_stall,
         ..SimConfig::new(pc_addr, config.start_q_deg)
     };
     let done = Arc::new(AtomicBool::new(false));
@@ -411,7 +483,10 @@ pub fn run_loopback(
     done.store(true, Ordering::Release);
     let sim_stats = sim.join().map_err(|_| RsiError::SimulatorThread)??;
     let ServeReport {
-        latency_ns, load, ..
+        latency_ns,
+        arrival_to_send_ns,
+        load,
+        ..
     } = result?;
 
     let target_deg = match trajectory.and_then(|t| t.points.last()) {
@@ -429,6 +504,7 @@ pub fn run_loopback(
         summary,
         sim: sim_stats,
         latency_ns,
+        arrival_to_send_ns,
         load,
         final_state: session.state(),
     })
@@ -439,6 +515,10 @@ pub fn run_loopback(
 pub struct ServeReport {
     /// Per answered cycle: nanoseconds from `recv` returning to `send` returning.
     pub latency_ns: Vec<u32>,
+    /// Per answered cycle: nanoseconds from the packet's arrival at the PC's socket (kernel
+    /// timestamp) to `send` returning — `latency_ns` plus the time the packet waited for
+    /// the PC thread to be scheduled.
+    pub arrival_to_send_ns: Vec<u32>,
     /// The trajectory load, when one was loaded.
     pub load: Option<LoadReport>,
     /// Packets received.
@@ -468,6 +548,9 @@ pub fn serve_session(
         .map_err(|e| RsiError::io("PC set_read_timeout", &e))?;
     let mut latency_ns =
         Vec::with_capacity(usize::try_from(config.max_cycles).unwrap_or(0).min(1 << 24));
+    let mut arrival_to_send_ns = Vec::with_capacity(latency_ns.capacity());
+    enable_receive_timestamps(pc)?;
+    let mut cmsg = nix::cmsg_space!(TimeSpec);
     let mut reply = Reply::default();
     let mut rx = [0u8; 4096];
     let mut answered: u64 = 0;
@@ -475,26 +558,19 @@ pub fn serve_session(
     let mut pending = trajectory;
     let mut load = None;
     loop {
-        let (n, from) = match pc.recv_from(&mut rx) {
-            Ok(v) => v,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                ) =>
-            {
-                if peer_finished() {
-                    break;
-                }
-                continue;
+        let Some(Received { len, from, at }) =
+            receive_stamped(pc, &mut rx, &mut cmsg, MsgFlags::empty(), "PC recv")?
+        else {
+            if peer_finished() {
+                break;
             }
-            Err(e) => return Err(RsiError::io("PC recv", &e)),
+            continue;
         };
         let t_rx = Instant::now();
-        if !from.ip().is_loopback() {
+        let Some(from) = from.filter(|a| a.ip().is_loopback()) else {
             continue;
-        }
-        let packet = rx.get(..n).unwrap_or(&[]);
+        };
+        let packet = rx.get(..len).unwrap_or(&[]);
         // A malformed frame is answered by holding inside update_packet; an unanswerable one
         // is just counted there.
         let _status = session.update_packet(packet, &mut reply);
@@ -502,8 +578,13 @@ pub fn serve_session(
             pc.send_to(reply.as_bytes(), from)
                 .map_err(|e| RsiError::io("PC send", &e))?;
             let ns = t_rx.elapsed().as_nanos();
+            let queued_ns = SystemTime::now()
+                .duration_since(at)
+                .unwrap_or_default()
+                .as_nanos();
             if latency_ns.len() < latency_ns.capacity() {
                 latency_ns.push(u32::try_from(ns).unwrap_or(u32::MAX));
+                arrival_to_send_ns.push(u32::try_from(queued_ns).unwrap_or(u32::MAX));
             }
         }
         answered += 1;
@@ -530,6 +611,7 @@ pub fn serve_session(
     }
     Ok(ServeReport {
         latency_ns,
+        arrival_to_send_ns,
         load,
         received: answered,
     })

@@ -120,3 +120,98 @@ fn summary_json_keys_are_the_cli_contract() {
     assert_eq!(v["max_step_deg"].as_array().unwrap().len(), 6);
     assert_eq!(v["final_error_deg"].as_array().unwrap().len(), 6);
 }
+
+/// A descheduled simulator (its clock thread stalls for 15 cycles after packet 50) must not
+/// blame the PC: before the fix it burst the missed packets back to back and counted each
+/// one late microseconds after sending it (≈ 15 late replies per such stall).
+#[test]
+fn a_stalled_simulator_clock_is_an_overrun_not_late_replies() {
+    let _serial = serial();
+    let mut last = String::new();
+    // Up to three tries: a host can still starve the receiver or the session thread itself,
+    // which would be genuine lateness; a simulator that bursts fails all three.
+    for _ in 0..3 {
+        let mut session = Session::new(SessionConfig::new(kr210(), 0.004)).unwrap();
+        let mut config = LoopbackConfig::new(HOME_DEG);
+        config.settle_cycles = 150;
+        config.inject_clock_stall = Some((50, 0.060));
+        let report = run_loopback(&mut session, None, &config).unwrap();
+        assert!(report.sim.clock_overruns >= 1, "{:?}", report.sim);
+        assert!(report.sim.max_send_lag_us >= 55_000, "{:?}", report.sim);
+        if report.sim.late_replies == 0 && report.sim.stale_replies == 0 {
+            return;
+        }
+        last = format!("{:?}", report.sim);
+    }
+    panic!("late replies after a simulator stall: {last}");
+}
+
+/// A PC that answers packets 0..`n` except those in `silent`, and answers packet
+/// `delayed.0` only after `delayed.1` seconds. Returns the simulator's statistics.
+#[allow(clippy::unwrap_used)] // a test helper
+fn against_a_faulty_pc(
+    silent: std::ops::Range<u64>,
+    delayed: (u64, f64),
+    cycles: u64,
+    late_limit: u64,
+) -> uv_rsi::SimStats {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let pc = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let robot = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut cfg = uv_rsi::SimConfig::new(pc.local_addr().unwrap(), HOME_DEG);
+    cfg.max_cycles = cycles;
+    cfg.late_limit = late_limit;
+    let done = AtomicBool::new(false);
+    let finished = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let sim = s.spawn(|| {
+            let r = uv_rsi::sim::run_simulator(&cfg, &robot, &done);
+            finished.store(true, Ordering::Release);
+            r
+        });
+        pc.set_read_timeout(Some(std::time::Duration::from_millis(50)))
+            .unwrap();
+        let mut session = Session::new(SessionConfig::new(kr210(), 0.004)).unwrap();
+        let mut reply = uv_rsi::Reply::default();
+        let mut rx = [0u8; 4096];
+        let mut k = 0u64;
+        while !finished.load(Ordering::Acquire) {
+            let Ok((n, from)) = pc.recv_from(&mut rx) else {
+                continue;
+            };
+            session.update_packet(&rx[..n], &mut reply).unwrap();
+            if k == delayed.0 {
+                std::thread::sleep(std::time::Duration::from_secs_f64(delayed.1));
+            }
+            if !silent.contains(&k) {
+                pc.send_to(reply.as_bytes(), from).unwrap();
+            }
+            k += 1;
+        }
+        sim.join().unwrap().unwrap()
+    })
+}
+
+/// The controller's count: a missing answer and one that comes after the next cycle are
+/// both late, and the late limit stops the robot.
+#[test]
+fn missing_and_slow_answers_are_counted_late_and_the_limit_stops() {
+    let _serial = serial();
+    let mut last = None;
+    for _ in 0..3 {
+        // 10 unanswered packets, one answered 6 ms late (a 4 ms cycle)
+        let stats = against_a_faulty_pc(20..30, (50, 0.006), 100, 1000);
+        if stats.clock_overruns > 0 {
+            last = Some(stats); // the host starved the simulator: not a clean measurement
+            continue;
+        }
+        assert_eq!(stats.late_replies, 11, "{stats:?}");
+        assert!(stats.stale_replies >= 1, "{stats:?}"); // the slow answer, ignored
+        assert!(!stats.stopped_by_late_limit);
+        let stats = against_a_faulty_pc(0..1000, (u64::MAX, 0.0), 100, 5);
+        assert!(stats.stopped_by_late_limit, "{stats:?}");
+        assert_eq!(stats.late_replies, 5, "{stats:?}");
+        return;
+    }
+    eprintln!("warning: every attempt was starved by the host; last: {last:?}");
+}

@@ -85,3 +85,45 @@ fn streams_against_the_python_simulator() {
         (verdict, stats.to_string())
     });
 }
+
+/// The Python simulator, stalled for 60 ms after cycle 100, re-anchors its clock and still
+/// reads the reply that was waiting: no late replies, one clock overrun. Without either fix
+/// it counts ≈ 15 late cycles per stall.
+#[test]
+fn a_stalled_python_simulator_counts_an_overrun_not_late_replies() {
+    let Some(python) = python3() else {
+        eprintln!("python3 not found: skipping the Python simulator test");
+        return;
+    };
+    let mut last = String::new();
+    // Up to three tries: the host can still starve the session thread (genuinely late).
+    for _ in 0..3 {
+        let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/rsi_sim.py");
+        let pc = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let port = pc.local_addr().unwrap().port();
+        let mut child = Command::new(python)
+            .arg(script)
+            .args(["--pc", &format!("127.0.0.1:{port}"), "--cycles", "300"])
+            .args(["--stall-after", "100", "--stall-ms", "60"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap();
+        let mut session = Session::new(SessionConfig::new(kr210(), 0.004)).unwrap();
+        let config = LoopbackConfig::new(HOME_DEG);
+        let done = AtomicBool::new(false);
+        serve_session(&mut session, &pc, None, &config, &done, || {
+            child.try_wait().ok().flatten().is_some()
+        })
+        .unwrap();
+        let output = child.wait_with_output().unwrap();
+        assert!(output.status.success());
+        let stats: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+        assert!(stats["clock_overruns"].as_u64().unwrap() >= 1, "{stats}");
+        if stats["late_replies"] == 0 {
+            return;
+        }
+        last = stats.to_string();
+    }
+    panic!("late replies after a simulator stall: {last}");
+}
