@@ -100,12 +100,19 @@
 //! so read them as upper bounds: parsing one 361-byte `<Rob>` packet ≈ 1.4–2 µs, `update` +
 //! writing the reply ≈ 0.2–0.3 µs, `update_packet` (parse + update + build) ≈ 1.9 µs
 //! (`cargo bench -p uv_rsi --bench cycle`). Over UDP on 127.0.0.1 (`cargo run --release -p
-//! uv_rsi --example rsi_latency -- --cycles 100000`, 400 s at 4 ms) the PC side took
-//! p50 14 µs, p99 25 µs, p99.9 134 µs, max 3.8 ms from `recv` returning to `send` returning;
-//! the simulator counted 505 late cycles (0.5 %), all while its own clock thread was being
-//! starved by the host (worst send lag 35 ms). A real controller would have stopped after
-//! ~100. A stock kernel on a shared VM is not a real-time host: run the bridge on an isolated
-//! core with a real-time scheduling policy.
+//! uv_rsi --example rsi_latency -- --cycles 100000`, 400 s at 4 ms, under `chrt -f 50`, nothing
+//! else running; 2026-12-14) the PC side took p50 8.3 µs, p99 34 µs, **p99.9 122 µs**, max
+//! 406 µs from `recv` returning to `send` returning: no answer took over 1 ms once the bridge
+//! had the packet. Counted from the packet's kernel arrival at the PC's socket the figures are
+//! p50 60 µs, p99 198 µs, p99.9 776 µs, max 55.9 ms: 26 packets waited longer than a cycle for
+//! the bridge thread to be scheduled at all, at real-time priority on an otherwise idle
+//! machine — most likely the VM's vCPU was not running (the simulator's own clock stalled 153
+//! times, by up to 71 ms, in the same run). The simulated controller counted **18 late cycles** (0.018 %),
+//! 14 of them closed at one of its own clock stalls and 4 while it kept time. Before the
+//! simulator fix the same benchmark counted 199 (each stall booked ≈ 15 times). A stock kernel on
+//! a shared VM is not a real-time host: run the bridge on an isolated core of a PREEMPT_RT
+//! host with a real-time scheduling policy; the figures above bound what the bridge itself
+//! costs.
 
 //! ## Testing
 //!
