@@ -218,14 +218,10 @@ pub struct Optimised {
     pub history: Vec<f64>,
 }
 
-/// Real-coded GA: tournament selection, blend (BLX-0.5) crossover, Gaussian mutation,
-/// elitism. Individual 0 of the first population is the unmodified IK path.
-pub fn run_ga(f: &Fitness<'_>, p: &GaParams) -> Optimised {
-    let mut rng = SplitMix64::new(p.seed);
-    let d = f.dim();
-    let b = f.bound_rad();
-    let np = p.population.max(2);
-    let mut pop: Vec<Vec<f64>> = (0..np)
+/// The first GA population / PSO swarm: member 0 is the unmodified IK path (all offsets
+/// zero), the others uniform offsets within ±0.2 of the bound `b` in each of `d` dimensions.
+fn initial_population(rng: &mut SplitMix64, n: usize, d: usize, b: f64) -> Vec<Vec<f64>> {
+    (0..n)
         .map(|i| {
             if i == 0 {
                 vec![0.0; d]
@@ -233,7 +229,17 @@ pub fn run_ga(f: &Fitness<'_>, p: &GaParams) -> Optimised {
                 (0..d).map(|_| rng.range(-b, b) * 0.2).collect()
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Real-coded GA: tournament selection, blend (BLX-0.5) crossover, Gaussian mutation,
+/// elitism. Individual 0 of the first population is the unmodified IK path.
+pub fn run_ga(f: &Fitness<'_>, p: &GaParams) -> Optimised {
+    let mut rng = SplitMix64::new(p.seed);
+    let d = f.dim();
+    let b = f.bound_rad();
+    let np = p.population.max(2);
+    let mut pop = initial_population(&mut rng, np, d, b);
     let mut fit: Vec<f64> = pop.iter().map(|x| f.eval(x)).collect();
     let seed_fitness = fit[0];
     let mut evaluations = np;
@@ -301,15 +307,7 @@ pub fn run_pso(f: &Fitness<'_>, p: &PsoParams) -> Optimised {
     let d = f.dim();
     let b = f.bound_rad();
     let np = p.particles.max(1);
-    let mut x: Vec<Vec<f64>> = (0..np)
-        .map(|i| {
-            if i == 0 {
-                vec![0.0; d]
-            } else {
-                (0..d).map(|_| rng.range(-b, b) * 0.2).collect()
-            }
-        })
-        .collect();
+    let mut x = initial_population(&mut rng, np, d, b);
     let mut v: Vec<Vec<f64>> = (0..np)
         .map(|_| (0..d).map(|_| rng.range(-b, b) * 0.05).collect())
         .collect();
