@@ -2,12 +2,16 @@
 """Copy a finished `uv_print train` run into policies/: the policy (printing runs), its
 metadata with a repository-relative reference, and the reward log as block means.
 
-    python3 scripts/ship_run.py RUN_DIR NAME [--block N]
+    python3 scripts/ship_run.py RUN_DIR NAME [--block N] [--recipe TEXT] [--policy FILE]
 
 writes policies/NAME.safetensors + NAME.json (when RUN_DIR has a policy) and
 policies/training/NAME.csv: the run's rewards.csv averaged over blocks of N episodes
 (default: 1 for runs of at most 2,000 episodes, else so that about 1,000 rows remain), with
 the same columns (episode = last episode of the block; success = the block's success rate).
+--recipe replaces the metadata's `recipe` (a staged recipe: say which files, in which order);
+--policy ships FILE (with FILE's .json beside it) instead of RUN_DIR/policy.safetensors, e.g. a
+checkpoint's actor, and then keeps only the log rows up to that checkpoint's episode. A resumed
+run's log can repeat episodes after its resume point: the later rows win.
 """
 import csv
 import json
@@ -21,25 +25,40 @@ REFERENCE = ("crates/uv_toolpath/tests/fixtures/windshield/windshield.nc "
 
 def main():
     args = sys.argv[1:]
-    block = None
-    if "--block" in args:
-        k = args.index("--block")
-        block = int(args[k + 1])
+    def option(name, convert=str):
+        if name not in args:
+            return None
+        k = args.index(name)
+        value = convert(args[k + 1])
         del args[k:k + 2]
+        return value
+
+    block = option("--block", int)
+    recipe = option("--recipe")
+    policy_file = option("--policy", Path)
     if len(args) != 2:
         sys.exit(__doc__)
     run, name = Path(args[0]), args[1]
     repo = Path(__file__).resolve().parent.parent
     out = repo / "policies"
     (out / "training").mkdir(parents=True, exist_ok=True)
-    policy = run / "policy.safetensors"
+    policy = policy_file or run / "policy.safetensors"
+    last_episode = None
     if policy.exists():
         shutil.copyfile(policy, out / f"{name}.safetensors")
-        meta = json.loads((run / "policy.json").read_text())
+        meta = json.loads(policy.with_suffix(".json").read_text())
         meta["reference"] = REFERENCE
+        if recipe:
+            meta["recipe"] = recipe
+        if policy_file:
+            last_episode = int(meta["episodes"])
         (out / f"{name}.json").write_text(json.dumps(meta, indent=2) + "\n")
     with open(run / "rewards.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
+        by_episode = {}
+        for r in csv.DictReader(f):
+            by_episode[int(r["episode"])] = r  # later rows (after a resume) win
+    rows = [by_episode[e] for e in sorted(by_episode)
+            if last_episode is None or e <= last_episode]
     if not rows:
         sys.exit(f"{run}/rewards.csv has no episodes")
     if block is None:

@@ -42,19 +42,23 @@ class ServiceClient:
         self.reader = DataReader(dp, Topic(dp, f"rr{name}Reply", resp_type), qos=SERVICES)
 
     def call(self, request, timeout_s=10.0, retry_s=1.0):
-        """Sends `request` until its reply arrives; returns (reply, seconds of the last try)."""
+        """Sends `request` until a reply arrives, resending every `retry_s` (the first request
+        after discovery can be lost); a reply to any of this call's sends counts, so a server
+        slower than `retry_s` is not chased forever. Returns (reply, seconds from the answered
+        send to its reply)."""
         deadline = time.monotonic() + timeout_s
+        sent = {}
         while time.monotonic() < deadline:
             self.seq += 1
             request.client_guid = self.guid
             request.sequence_number = self.seq
-            t0 = time.monotonic()
+            sent[self.seq] = time.monotonic()
             self.writer.write(request)
-            try_deadline = min(deadline, t0 + retry_s)
+            try_deadline = min(deadline, sent[self.seq] + retry_s)
             while time.monotonic() < try_deadline:
                 for reply in self.reader.take(N=16):
-                    if reply.client_guid == self.guid and reply.sequence_number == self.seq:
-                        return reply, time.monotonic() - t0
+                    if reply.client_guid == self.guid and reply.sequence_number in sent:
+                        return reply, time.monotonic() - sent[reply.sequence_number]
                 time.sleep(0.0005)
         raise TimeoutError("no reply")
 

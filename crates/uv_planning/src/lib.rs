@@ -54,6 +54,67 @@ pub struct PlannerParams {
     pub seed_joints_deg: [f64; N_JOINTS],
     /// Weights of |Δq| per joint when choosing the nearest IK solution.
     pub joint_weights: [f64; N_JOINTS],
+    /// How MOVE, GA, PSO and the policies' joint paths are timed ([`Timing`]). The
+    /// print-grade planner always times its path within the limits.
+    pub timing: Timing,
+}
+
+/// Timing of a joint path that is not the print-grade planner's own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Timing {
+    /// Each reference step at the print / link speed from the first point on
+    /// ([`arc_length_times`]): the paper's comparison, but it starts at speed and changes
+    /// speed in one step, so its joint accelerations exceed the limits many times over and
+    /// `kuka_bridge` refuses it.
+    #[default]
+    Nominal,
+    /// The print-grade planner's time parameterization ([`optimal::time_within_limits`]):
+    /// from rest to rest, every joint within its speed and acceleration limits as that
+    /// planner checks them (velocities by central differences, accelerations as their
+    /// differences), swaths slowed where the path demands it.
+    ///
+    /// Known gap: `kuka_bridge` checks the motion it resamples at 4 ms, which is stricter,
+    /// and on the windshield it still refuses these trajectories — and the print-grade
+    /// planner's own — by a few % to 20 % on A5/A6 during the first half second
+    /// (`uv_print stream --check` shows it); the three-point second differences of the joint
+    /// paths are higher still on A4. Timing against the resampled motion is a follow-up.
+    WithinLimits,
+}
+
+impl Timing {
+    /// Parse `nominal` / `within_limits`.
+    pub fn parse(s: &str) -> Option<Timing> {
+        match s {
+            "nominal" => Some(Timing::Nominal),
+            "within_limits" => Some(Timing::WithinLimits),
+            _ => None,
+        }
+    }
+}
+
+/// Time `q_path` (one joint vector per reference point) as `cfg.common.timing` says.
+pub fn time_joint_path(
+    robot: &Robot,
+    reference: &ReferencePath,
+    q_path: &[Joints],
+    cfg: &PlannerConfig,
+) -> Result<(JointTrajectory, Vec<String>), PlanError> {
+    match cfg.common.timing {
+        Timing::Nominal => {
+            let times = arc_length_times(reference, &cfg.common);
+            Ok((timed_trajectory(robot, q_path, &times), Vec::new()))
+        }
+        Timing::WithinLimits => {
+            let (traj, mut notes) =
+                optimal::time_within_limits(robot, reference, q_path, &cfg.common, &cfg.optimal)?;
+            notes.insert(
+                0,
+                "timing: within_limits (the print-grade planner's time parameterization)".into(),
+            );
+            Ok((traj, notes))
+        }
+    }
 }
 
 impl Default for PlannerParams {
@@ -64,6 +125,7 @@ impl Default for PlannerParams {
             link_rotation_speed_deg_s: 45.0,
             seed_joints_deg: [0.0, -90.0, 90.0, 0.0, 45.0, 0.0],
             joint_weights: [1.0; N_JOINTS],
+            timing: Timing::Nominal,
         }
     }
 }
@@ -409,7 +471,21 @@ pub fn plan(
     cfg: &PlannerConfig,
 ) -> Result<Plan, PlanError> {
     match method {
-        Method::Move => plan_move(robot, tcp, reference, &cfg.common),
+        Method::Move => {
+            let mut p = plan_move(robot, tcp, reference, &cfg.common)?;
+            if cfg.common.timing != Timing::Nominal {
+                let q: Vec<Joints> = p
+                    .trajectory
+                    .points
+                    .iter()
+                    .map(|x| x.positions_rad)
+                    .collect();
+                let (trajectory, notes) = time_joint_path(robot, reference, &q, cfg)?;
+                p.trajectory = trajectory;
+                p.notes.extend(notes);
+            }
+            Ok(p)
+        }
         Method::Optimal => optimal::plan_optimal(robot, tcp, reference, &cfg.common, &cfg.optimal),
         Method::Ga | Method::Pso => {
             let seed = plan_move(robot, tcp, reference, &cfg.common)?;
@@ -438,7 +514,7 @@ pub fn plan(
                     ),
                 )
             };
-            let times = arc_length_times(reference, &cfg.common);
+            let (trajectory, timing_notes) = time_joint_path(robot, reference, &res.path, cfg)?;
             let mut notes = vec![format!(
                 "{}: {budget}; {} fitness evaluations; Eq. 28 fitness {:.4} (IK seed {:.4})",
                 method.name(),
@@ -447,8 +523,9 @@ pub fn plan(
                 res.seed_fitness
             )];
             notes.extend(seed.notes);
+            notes.extend(timing_notes);
             Ok(Plan {
-                trajectory: timed_trajectory(robot, &res.path, &times),
+                trajectory,
                 diagnostics: seed.diagnostics,
                 notes,
             })

@@ -281,49 +281,7 @@ pub fn plan_optimal(
     }
 
     // --- 3. time parameterization
-    let s_mm: Vec<f64> = pts.iter().map(|p| p.s_m * 1000.0).collect();
-    // enforce strictly increasing s for the derivatives (duplicate points)
-    let print: Vec<bool> = pts.iter().map(|p| p.print).collect();
-    let limits = TimingLimits {
-        max_velocity_rad_s: vmax,
-        max_acceleration_rad_s2: amax,
-    };
-    let tparams = TimingParams {
-        print_speed_mm_s: params.print_speed_mm_s,
-        link_speed_mm_s: params.link_speed_mm_s,
-        velocity_factor: opt.velocity_factor,
-        acceleration_factor: opt.acceleration_factor,
-        hold_tolerance: opt.speed_hold_tolerance,
-    };
-    let mut timing = parameterize(&q_path, &s_mm, &print, &limits, &tparams);
-    let mut uniform_note = None;
-    if opt.uniform_print_speed && !timing.lowered_swaths.is_empty() {
-        let slowest = timing
-            .lowered_swaths
-            .iter()
-            .map(|sw| sw.speed_mm_s)
-            .fold(params.print_speed_mm_s, f64::min);
-        let uniform = TimingParams {
-            print_speed_mm_s: slowest,
-            ..tparams
-        };
-        timing = parameterize(&q_path, &s_mm, &print, &limits, &uniform);
-        uniform_note = Some(format!(
-            "uniform_print_speed: every swath printed at {slowest:.1} mm/s (requested {:.1})",
-            params.print_speed_mm_s
-        ));
-    }
-    // The profile is exact for the continuous path; the samples are what the robot gets:
-    // check them as sampled and slow the link moves down where they are over a limit.
-    let (velocities, over) =
-        enforce_discrete_limits(&q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
-    timing.velocities_rad_s = velocities;
-    let mut extra_notes: Vec<String> = uniform_note.into_iter().collect();
-    if over > 0 {
-        extra_notes.push(format!(
-            "{over} print segments exceed a joint limit as sampled (by the finite-difference estimate)"
-        ));
-    }
+    let (timing, extra_notes) = time_path(&q_path, pts, vmax, amax, params, opt);
     for sw in &timing.lowered_swaths {
         diag[sw.first].push(PointIssue::SpeedLowered {
             swath_first: sw.first,
@@ -366,18 +324,131 @@ pub fn plan_optimal(
             points,
         },
         diagnostics,
-        notes: timing
+        notes: extra_notes,
+    })
+}
+
+/// The print-grade planner's time parameterization of `q_path` (one joint vector per point of
+/// `pts`): from rest to rest, each swath at one print speed (lowered where a joint limit
+/// requires it), link moves at up to the link speed, every joint within `velocity_factor` /
+/// `acceleration_factor` of its limits as sampled. Returns the timing and its notes (lowered
+/// swaths, segments still over a limit).
+fn time_path(
+    q_path: &[Joints],
+    pts: &[uv_toolpath::reference::ReferencePoint],
+    vmax: Joints,
+    amax: Joints,
+    params: &PlannerParams,
+    opt: &OptimalParams,
+) -> (crate::timing::Timing, Vec<String>) {
+    let s_mm: Vec<f64> = pts.iter().map(|p| p.s_m * 1000.0).collect();
+    let print: Vec<bool> = pts.iter().map(|p| p.print).collect();
+    let limits = TimingLimits {
+        max_velocity_rad_s: vmax,
+        max_acceleration_rad_s2: amax,
+    };
+    let tparams = TimingParams {
+        print_speed_mm_s: params.print_speed_mm_s,
+        link_speed_mm_s: params.link_speed_mm_s,
+        velocity_factor: opt.velocity_factor,
+        acceleration_factor: opt.acceleration_factor,
+        hold_tolerance: opt.speed_hold_tolerance,
+    };
+    let mut timing = parameterize(q_path, &s_mm, &print, &limits, &tparams);
+    let mut uniform_note = None;
+    if opt.uniform_print_speed && !timing.lowered_swaths.is_empty() {
+        let slowest = timing
             .lowered_swaths
             .iter()
-            .map(|sw| {
-                format!(
-                    "swath at points {}..{}: print speed lowered to {:.1} mm/s (requested {:.1})",
-                    sw.first, sw.last, sw.speed_mm_s, sw.requested_mm_s
-                )
-            })
-            .chain(extra_notes)
-            .collect(),
-    })
+            .map(|sw| sw.speed_mm_s)
+            .fold(params.print_speed_mm_s, f64::min);
+        let uniform = TimingParams {
+            print_speed_mm_s: slowest,
+            ..tparams
+        };
+        timing = parameterize(q_path, &s_mm, &print, &limits, &uniform);
+        uniform_note = Some(format!(
+            "uniform_print_speed: every swath printed at {slowest:.1} mm/s (requested {:.1})",
+            params.print_speed_mm_s
+        ));
+    }
+    // The profile is exact for the continuous path; the samples are what the robot gets:
+    // check them as sampled and slow the link moves down where they are over a limit.
+    let (velocities, over) =
+        enforce_discrete_limits(q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
+    timing.velocities_rad_s = velocities;
+    let mut notes: Vec<String> = timing
+        .lowered_swaths
+        .iter()
+        .map(|sw| {
+            format!(
+                "swath at points {}..{}: print speed lowered to {:.1} mm/s (requested {:.1})",
+                sw.first, sw.last, sw.speed_mm_s, sw.requested_mm_s
+            )
+        })
+        .collect();
+    notes.extend(uniform_note);
+    if over > 0 {
+        notes.push(format!(
+            "{over} print segments exceed a joint limit as sampled (by the finite-difference estimate)"
+        ));
+    }
+    (timing, notes)
+}
+
+/// Time any planner's joint path (one vector per reference point: MOVE, GA, PSO, a policy's
+/// rollout) the way the print-grade planner times its own, so that it starts and ends at rest
+/// and keeps every joint within the speed and acceleration limits as that planner checks them
+/// (see [`crate::Timing::WithinLimits`] for the known gap to `kuka_bridge`'s check). A jittery
+/// path is slowed down where its joint accelerations demand it (the notes say which swaths). The nominal timing ([`crate::arc_length_times`]) instead moves at the
+/// print/link speeds from the first point on, as the paper's comparisons do.
+pub fn time_within_limits(
+    robot: &Robot,
+    reference: &ReferencePath,
+    q_path: &[Joints],
+    params: &PlannerParams,
+    opt: &OptimalParams,
+) -> Result<(JointTrajectory, Vec<String>), PlanError> {
+    let pts = &reference.points;
+    if pts.is_empty() {
+        return Err(PlanError::EmptyReference);
+    }
+    if q_path.len() != pts.len() {
+        return Err(PlanError::Params {
+            path: "trajectory".into(),
+            reason: format!(
+                "{} joint vectors for {} reference points",
+                q_path.len(),
+                pts.len()
+            ),
+        });
+    }
+    let vmax: Joints = std::array::from_fn(|j| robot.joints()[j].max_velocity_rad_s);
+    let mut amax: Joints = [0.0; N_JOINTS];
+    for (j, a) in amax.iter_mut().enumerate() {
+        let spec = &robot.joints()[j];
+        *a = spec
+            .max_acceleration_rad_s2
+            .ok_or_else(|| PlanError::MissingAccelLimit {
+                joint: spec.name.clone(),
+            })?;
+    }
+    let (timing, notes) = time_path(q_path, pts, vmax, amax, params, opt);
+    let points = (0..pts.len())
+        .map(|k| TrajectoryPoint {
+            t_s: timing.t_s[k],
+            positions_rad: q_path[k],
+            velocities_rad_s: Some(timing.velocities_rad_s[k]),
+            ref_index: Some(k),
+        })
+        .collect();
+    Ok((
+        JointTrajectory {
+            joint_names: robot.joint_names(),
+            points,
+        },
+        notes,
+    ))
 }
 
 /// Low-pass filter the free head rotation δ inside each swath (5-point moving average,

@@ -217,3 +217,117 @@ fn a_robot_without_acceleration_limits_is_refused_by_the_print_grade_planner() {
         "{msg}"
     );
 }
+
+/// `common.timing: within_limits` gives MOVE / GA / PSO paths the print-grade planner's
+/// timing: from rest to rest (the step from rest into the first sample and out of the last one
+/// within the acceleration limits), every sampled joint speed and acceleration within the
+/// limits times the planner's factors; the nominal timing starts at speed and does not.
+#[test]
+fn within_limits_timing_starts_and_ends_at_rest_inside_the_limits() {
+    let (robot, reference, mut cfg) = setup();
+    let tcp = robot.frame("tcp").unwrap();
+    let nominal = plan(&robot, tcp, &reference, Method::Move, &cfg).unwrap();
+    let v0 = nominal.trajectory.points[0].velocities_rad_s.unwrap();
+    assert!(v0.iter().any(|v| v.abs() > 1e-3), "nominal starts at speed");
+    cfg.common.timing = uv_planning::Timing::WithinLimits;
+    cfg.ga.generations = 3;
+    for method in [Method::Move, Method::Ga] {
+        let p = plan(&robot, tcp, &reference, method, &cfg).unwrap();
+        let pts = &p.trajectory.points;
+        assert_eq!(pts.len(), reference.points.len());
+        // from rest into the first sample and from the last one to rest within the limits
+        let n = pts.len();
+        let ends = [
+            (pts[0].velocities_rad_s.unwrap(), pts[1].t_s - pts[0].t_s),
+            (
+                pts[n - 1].velocities_rad_s.unwrap(),
+                pts[n - 1].t_s - pts[n - 2].t_s,
+            ),
+        ];
+        for (v, dt) in ends {
+            for (j, spec) in robot.joints().iter().enumerate() {
+                let amax = spec.max_acceleration_rad_s2.unwrap() * cfg.optimal.acceleration_factor;
+                assert!(
+                    v[j].abs() / dt <= amax * 1.01,
+                    "{method:?} joint {j} from/to rest: {} rad/s²",
+                    v[j].abs() / dt
+                );
+            }
+        }
+        assert!(p
+            .notes
+            .iter()
+            .any(|n| n.starts_with("timing: within_limits")));
+        // print segments keep one speed (they are never stretched alone): a print segment
+        // still over a limit is reported in the notes; link segments are always within
+        let mut print_over = 0;
+        for (k, w) in pts.windows(2).enumerate() {
+            let on_print = reference.points[k].print || reference.points[k + 1].print;
+            let dt = w[1].t_s - w[0].t_s;
+            assert!(dt > 0.0);
+            let (va, vb) = (
+                w[0].velocities_rad_s.unwrap(),
+                w[1].velocities_rad_s.unwrap(),
+            );
+            for (j, spec) in robot.joints().iter().enumerate() {
+                let vmax = spec.max_velocity_rad_s * cfg.optimal.velocity_factor;
+                let amax = spec.max_acceleration_rad_s2.unwrap() * cfg.optimal.acceleration_factor;
+                assert!(vb[j].abs() <= vmax * 1.0001, "{method:?} joint {j} speed");
+                let a = (vb[j] - va[j]) / dt;
+                if on_print && a.abs() > amax * 1.01 {
+                    print_over += 1;
+                    continue;
+                }
+                assert!(
+                    a.abs() <= amax * 1.01,
+                    "{method:?} joint {j}: {a} rad/s² at t = {} s (limit {amax})",
+                    w[1].t_s
+                );
+            }
+        }
+        if print_over > 0 {
+            assert!(
+                p.notes.iter().any(|n| n.contains("exceed a joint limit")),
+                "{method:?}: {print_over} print-segment violations, not reported: {:?}",
+                p.notes
+            );
+        }
+        // the joint path itself is the method's: only the times changed
+        let same = plan(
+            &robot,
+            tcp,
+            &reference,
+            method,
+            &PlannerConfig {
+                common: uv_planning::PlannerParams {
+                    timing: uv_planning::Timing::Nominal,
+                    ..cfg.common.clone()
+                },
+                ..cfg.clone()
+            },
+        )
+        .unwrap();
+        for (a, b) in pts.iter().zip(&same.trajectory.points) {
+            assert_eq!(a.positions_rad, b.positions_rad);
+        }
+    }
+}
+
+#[test]
+fn the_timing_key_parses_and_rejects_unknown_values() {
+    let dir = std::env::temp_dir().join(format!("uv_planning_timing_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let shipped = std::fs::read_to_string(PlannerConfig::default_path()).unwrap();
+    let file = dir.join("planner.yaml");
+    let with =
+        |value: &str| shipped.replacen("common:\n", &format!("common:\n  timing: {value}\n"), 1);
+    std::fs::write(&file, with("within_limits")).unwrap();
+    let cfg = PlannerConfig::from_yaml_file(&file).unwrap();
+    assert_eq!(cfg.common.timing, uv_planning::Timing::WithinLimits);
+    std::fs::write(&file, with("fast")).unwrap();
+    let err = PlannerConfig::from_yaml_file(&file)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("timing") || err.contains("fast"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

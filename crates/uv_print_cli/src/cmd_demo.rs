@@ -187,7 +187,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         };
         eprintln!("[demo] planning with {label} ({}) …", policy.display());
         let t0 = Instant::now();
-        let p = plan_rl(&robot, tcp, &reference, m, Some(&policy), None, &cfg.common)?;
+        let p = plan_rl(&robot, tcp, &reference, m, Some(&policy), None, &cfg)?;
         let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
         let traj_path = a.out.join(format!("traj_{}.json", m.name()));
         p.trajectory.save(&traj_path)?;

@@ -63,6 +63,21 @@ impl PlanMethodArg {
     }
 }
 
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimingArg {
+    Nominal,
+    WithinLimits,
+}
+
+impl From<TimingArg> for uv_planning::Timing {
+    fn from(t: TimingArg) -> Self {
+        match t {
+            TimingArg::Nominal => uv_planning::Timing::Nominal,
+            TimingArg::WithinLimits => uv_planning::Timing::WithinLimits,
+        }
+    }
+}
+
 #[derive(clap::Args, Debug)]
 pub struct PlanArgs {
     /// Reference path (`ref.json` from `uv_print import`).
@@ -90,6 +105,14 @@ pub struct PlanArgs {
     /// Also write the per-point diagnostics (what stands in the way) as JSON.
     #[arg(long, value_name = "FILE")]
     pub diagnostics: Option<PathBuf>,
+    /// Timing of MOVE / GA / PSO / policy paths (overrides `common.timing` of the params):
+    /// `nominal` = at the print / link speeds from the first point on (the paper's
+    /// comparison; it starts at speed, far over the joint acceleration limits),
+    /// `within-limits` = the print-grade planner's parameterization, from rest to rest within
+    /// the joint limits as that planner samples them. The print-grade planner is always timed
+    /// that way. Check a trajectory against the RSI bridge with `uv_print stream --check`.
+    #[arg(long, value_enum)]
+    pub timing: Option<TimingArg>,
     #[command(flatten)]
     pub robot: RobotArgs,
 }
@@ -98,7 +121,10 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     let robot = a.robot.load()?;
     let tcp = robot.frame("tcp")?;
     let cfg_path = a.params.clone().unwrap_or_else(PlannerConfig::default_path);
-    let cfg = PlannerConfig::from_yaml_file(&cfg_path)?;
+    let mut cfg = PlannerConfig::from_yaml_file(&cfg_path)?;
+    if let Some(t) = a.timing {
+        cfg.common.timing = t.into();
+    }
     let reference = ReferencePath::load(&a.reference)?;
     let t0 = Instant::now();
     let name = a
@@ -118,7 +144,7 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
             m,
             a.policy.as_deref(),
             a.refine,
-            &cfg.common,
+            &cfg,
         )?;
         if let Some(r) = &p.refined {
             let path = a

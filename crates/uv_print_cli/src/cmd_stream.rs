@@ -31,6 +31,11 @@ pub struct StreamArgs {
     /// Seconds to wait for the robot's first packet.
     #[arg(long, default_value_t = 30.0)]
     pub wait_s: f64,
+    /// Only check the trajectory, without a robot: load it into a session whose robot stands
+    /// at the trajectory's first point, print `{"accepted": true, "cycles": …,
+    /// "duration_s": …}` or the refusal (exit status 1), and exit.
+    #[arg(long)]
+    pub check: bool,
     #[command(flatten)]
     pub robot_model: RobotArgs,
 }
@@ -118,6 +123,9 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
     };
 
     let mut session = Session::new(cfg)?;
+    if a.check {
+        return check_only(&mut session, &rsi_traj, &a.trajectory);
+    }
     let sock = UdpSocket::bind(a.bind).with_context(|| format!("binding {}", a.bind))?;
     sock.set_read_timeout(Some(Duration::from_secs_f64(a.wait_s.max(0.01))))?;
     let mut rx = [0u8; 4096];
@@ -199,4 +207,42 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
     };
     println!("{}", serde_json::to_string(&summary)?);
     Ok(())
+}
+
+/// `--check`: the session's load checks with the robot standing at the first point.
+fn check_only(
+    session: &mut Session,
+    trajectory: &uv_rsi::Trajectory,
+    file: &std::path::Path,
+) -> anyhow::Result<()> {
+    let first_deg = match trajectory.points.first() {
+        Some(pt) => pt.q_rad.map(f64::to_degrees),
+        None => bail!("{}: the trajectory has no points", file.display()),
+    };
+    let mut packet = Vec::with_capacity(1024);
+    uv_rsi::protocol::write_robot_packet(&mut packet, &first_deg, &first_deg, 0, 1)?;
+    let mut reply = Reply::default();
+    session
+        .update_packet(&packet, &mut reply)
+        .context("the session refused the start frame")?;
+    match session.load_trajectory(trajectory) {
+        Ok(report) => {
+            println!(
+                "{}",
+                serde_json::json!({
+                    "accepted": true,
+                    "cycles": report.approach_cycles + report.trajectory_cycles,
+                    "duration_s": report.duration_s,
+                })
+            );
+            Ok(())
+        }
+        Err(e) => {
+            println!(
+                "{}",
+                serde_json::json!({ "accepted": false, "reason": e.to_string() })
+            );
+            bail!("{}: refused: {e}", file.display())
+        }
+    }
 }

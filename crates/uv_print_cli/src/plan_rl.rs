@@ -8,7 +8,7 @@ use std::sync::Arc;
 use anyhow::Context;
 use uv_kinematics::{FrameId, Robot};
 use uv_metrics::JointTrajectory;
-use uv_planning::PlannerParams;
+use uv_planning::PlannerConfig;
 use uv_rl::plan::{plan_timed, PrintPolicy};
 use uv_toolpath::reference::ReferencePath;
 
@@ -63,7 +63,7 @@ pub fn plan_rl(
     method: RlMethod,
     policy: Option<&Path>,
     refine_max_deg: Option<f64>,
-    params: &PlannerParams,
+    cfg: &PlannerConfig,
 ) -> anyhow::Result<RlPlan> {
     let path = policy
         .map(Path::to_path_buf)
@@ -86,7 +86,7 @@ pub fn plan_rl(
         &policy,
         &path.display().to_string(),
         refine_max_deg.map(f64::to_radians),
-        params,
+        cfg,
     )?;
     Ok(RlPlan {
         trajectory: plan.trajectory,

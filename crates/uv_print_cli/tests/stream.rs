@@ -100,3 +100,53 @@ fn stream_reaches_the_last_point_and_reports() {
         .unwrap();
     assert!(step <= 116.8 * 0.004 + 1e-9, "{step}");
 }
+
+/// `--check` loads the trajectory into a session with the robot at its first point and
+/// says whether the bridge would stream it, without a robot.
+#[test]
+fn check_accepts_a_smooth_move_and_refuses_a_jump_naming_the_joint() {
+    let dir = std::env::temp_dir().join(format!("uv_print_check_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let start = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
+    let smooth = dir.join("smooth.json");
+    write_traj(&smooth, start);
+    let out = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+        .args([
+            "stream",
+            "--check",
+            "--trajectory",
+            smooth.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["accepted"], true, "{v}");
+    assert!(v["cycles"].as_u64().unwrap() >= 375, "{v}"); // 1.5 s at 4 ms
+                                                          // the same move in 0.15 s: far over A1's acceleration limit
+    let fast = dir.join("fast.json");
+    let text = std::fs::read_to_string(&smooth).unwrap();
+    let mut t: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for p in t["points"].as_array_mut().unwrap() {
+        let ts = p["t_s"].as_f64().unwrap();
+        p["t_s"] = serde_json::json!(ts / 10.0);
+    }
+    std::fs::write(&fast, t.to_string()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+        .args(["stream", "--check", "--trajectory", fast.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["accepted"], false, "{v}");
+    let reason = v["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("joint A") && reason.contains("exceeds"),
+        "{reason}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -20,6 +20,8 @@ pub enum RlError {
     Expert { reason: String },
     #[error("reference path: {reason}")]
     Reference { reason: String },
+    #[error("timing the policy's joint path: {reason}")]
+    Plan { reason: String },
     #[error("{what}: expected {expected} values, got {got}")]
     Shape {
         what: String,

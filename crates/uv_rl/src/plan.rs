@@ -233,9 +233,10 @@ pub struct TimedPlan {
     pub notes: Vec<String>,
 }
 
-/// Roll `policy` out over `reference` and time the joint path with the planner's
-/// arc-length timing (`uv_planning::arc_length_times`: print / link speeds, link rotation
-/// rate). `refine_max_rad`: also apply the bounded [`refine`] correction, kept apart.
+/// Roll `policy` out over `reference` and time the joint path as the planner's
+/// `common.timing` says (`uv_planning::time_joint_path`: the nominal arc-length timing at the
+/// print / link speeds, or within the joint limits, from rest to rest). `refine_max_rad`: also
+/// apply the bounded [`refine`] correction, kept apart.
 pub fn plan_timed(
     robot: &Arc<Robot>,
     tcp: FrameId,
@@ -243,11 +244,15 @@ pub fn plan_timed(
     policy: &PrintPolicy,
     policy_name: &str,
     refine_max_rad: Option<f64>,
-    params: &uv_planning::PlannerParams,
+    cfg: &uv_planning::PlannerConfig,
 ) -> Result<TimedPlan> {
-    let seed = params.seed_joints_deg.map(f64::to_radians);
+    let seed = cfg.common.seed_joints_deg.map(f64::to_radians);
     let (mdp, roll) = plan_with_policy(robot.clone(), tcp, reference, policy, &seed)?;
-    let times = uv_planning::arc_length_times(reference, params);
+    let time = |q: &[Joints]| -> Result<(JointTrajectory, Vec<String>)> {
+        uv_planning::time_joint_path(robot, reference, q, cfg).map_err(|e| RlError::Plan {
+            reason: e.to_string(),
+        })
+    };
     let mut notes = vec![
         format!("policy {policy_name} ({})", describe(&policy.meta)),
         format!(
@@ -256,16 +261,21 @@ pub fn plan_timed(
             roll.max_orientation_error_deg()
         ),
     ];
-    let refined = refine_max_rad.map(|max| {
-        let q = refine(robot, tcp, &mdp.task, &roll.q, max, 3);
-        notes.push(format!(
-            "--refine: bounded correction (≤ {:.3}° per joint) applied after the policy; its figures are separate",
-            max.to_degrees()
-        ));
-        uv_planning::timed_trajectory(robot, &q, &times)
-    });
+    let (trajectory, timing_notes) = time(&roll.q)?;
+    notes.extend(timing_notes);
+    let refined = match refine_max_rad {
+        Some(max) => {
+            let q = refine(robot, tcp, &mdp.task, &roll.q, max, 3);
+            notes.push(format!(
+                "--refine: bounded correction (≤ {:.3}° per joint) applied after the policy; its figures are separate",
+                max.to_degrees()
+            ));
+            Some(time(&q)?.0)
+        }
+        None => None,
+    };
     Ok(TimedPlan {
-        trajectory: uv_planning::timed_trajectory(robot, &roll.q, &times),
+        trajectory,
         refined,
         max_position_error_mm: roll.max_position_error_mm(),
         max_orientation_error_deg: roll.max_orientation_error_deg(),

@@ -153,12 +153,7 @@ fn run(mut node: RosNode, settings: Settings) -> anyhow::Result<()> {
     waiter.register(&mut server)?;
     while !node.shutting_down() {
         waiter.wait();
-        while let Some((to, req)) = server.receive() {
-            let resp = importer.handle(&req);
-            if let Err(e) = server.reply(to, resp) {
-                log::warn!("import_cnc: reply failed: {e}");
-            }
-        }
+        server.answer_pending("import_cnc", |req| importer.handle(&req));
     }
     log::info!("shutting down");
     Ok(())

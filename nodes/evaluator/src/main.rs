@@ -80,11 +80,11 @@ fn run(mut node: RosNode, scorer: Scorer) -> anyhow::Result<()> {
                 Err(e) => log::warn!("planned_trajectory not scored: {e}"),
             }
         }
-        while let Some((to, req)) = server.receive() {
+        server.answer_pending("evaluate_path", |req| {
             let result = latest
                 .for_request(&req.reference, &req.print)
                 .and_then(|r| scorer.score(&r, &req.trajectory, ""));
-            let resp = match result {
+            match result {
                 Ok(metrics) => EvaluatePathResponse {
                     success: true,
                     message: format!(
@@ -101,11 +101,8 @@ fn run(mut node: RosNode, scorer: Scorer) -> anyhow::Result<()> {
                         ..Default::default()
                     }
                 }
-            };
-            if let Err(e) = server.reply(to, resp) {
-                log::warn!("evaluate_path: reply failed: {e}");
             }
-        }
+        });
     }
     log::info!("shutting down");
     Ok(())

@@ -7,12 +7,15 @@
 //! Methods: `move` (the paper's baseline) and `optimal` (the print-grade planner), both
 //! from `uv_planning`, and `gail-sac`: the trained policy (`policy_file`, loaded once at
 //! start-up) rolled out over the reference by `uv_rl::plan` — the pure policy, timed like
-//! the other planners; its max position/orientation error is in the reply's `message`.
+//! the other planners (`timing`); its max position/orientation error is in the reply's `message`.
 //! Without a policy file, gail-sac requests get `success = false` and the reason.
 //!
 //! Parameters: `default_method` (gail-sac), `policy_file`, `planner_params_file`
-//! (uv_planning YAML; empty = the shipped params/planner.yaml), `robot_params`, `tcp_frame`, plus
-//! `service_mapping`.
+//! (uv_planning YAML; empty = the shipped params/planner.yaml), `timing` (default: the planner
+//! params' `common.timing`, `nominal` as shipped: the paper's timing at the print / link
+//! speeds, which starts at speed; `within_limits`: every method's path timed by the print-grade
+//! planner's parameterization, from rest to rest — see uv_planning::Timing for what that does
+//! and does not guarantee), `robot_params`, `tcp_frame`, plus `service_mapping`.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -93,7 +96,7 @@ impl Planner {
                     policy,
                     &self.policy_file.display().to_string(),
                     None,
-                    &self.params.common,
+                    &self.params,
                 )
                 .map_err(|e| format!("gail-sac: {e}"))?;
                 let traj = &plan.trajectory;
@@ -128,11 +131,11 @@ fn run(mut node: RosNode, planner: Planner) -> anyhow::Result<()> {
     while !node.shutting_down() {
         waiter.wait();
         latest.poll(&paths, &flags);
-        while let Some((to, req)) = server.receive() {
+        server.answer_pending("plan_path", |req| {
             let result = latest
                 .for_request(&req.reference, &req.print)
                 .and_then(|r| planner.plan(&req.method, &r));
-            let resp = match result {
+            match result {
                 Ok((trajectory, message)) => {
                     log::info!("plan_path: {message}");
                     if let Err(e) = traj_pub.publish(trajectory.clone()) {
@@ -152,11 +155,8 @@ fn run(mut node: RosNode, planner: Planner) -> anyhow::Result<()> {
                         ..Default::default()
                     }
                 }
-            };
-            if let Err(e) = server.reply(to, resp) {
-                log::warn!("plan_path: reply failed: {e}");
             }
-        }
+        });
     }
     log::info!("shutting down");
     Ok(())
@@ -193,6 +193,21 @@ fn main_inner() -> anyhow::Result<()> {
         PlannerConfig::from_yaml_file(&planner_file)
             .map_err(|e| params.invalid("planner_params_file", e.to_string()))?
     };
+    // `timing` overrides the planner params' common.timing (uv_planning::Timing)
+    let default_timing = match planner_params.common.timing {
+        uv_planning::Timing::Nominal => "nominal",
+        uv_planning::Timing::WithinLimits => "within_limits",
+    };
+    let timing: String =
+        params.get_checked("timing", default_timing.to_owned(), |t: &String| {
+            uv_planning::Timing::parse(t)
+                .map(|_| ())
+                .ok_or_else(|| "expected nominal or within_limits".to_owned())
+        })?;
+    let mut planner_params = planner_params;
+    if let Some(t) = uv_planning::Timing::parse(&timing) {
+        planner_params.common.timing = t;
+    }
     let robot = params.robot_model()?;
     let tcp = params.tcp_frame(&robot)?;
     // batch-1 inference beside DDS threads: one libtorch thread

@@ -164,6 +164,17 @@ where
         }
     }
 
+    /// Answers every request waiting now with `handle`. A reply that cannot be sent is
+    /// logged under `service` and does not stop the others.
+    pub fn answer_pending(&self, service: &str, mut handle: impl FnMut(Req) -> Resp) {
+        while let Some((to, req)) = self.receive() {
+            let response = handle(req);
+            if let Err(e) = self.reply(to, response) {
+                log::warn!("{service}: reply failed: {e}");
+            }
+        }
+    }
+
     /// Sends the reply to a request.
     pub fn reply(&self, to: ReplyTo, response: Resp) -> Result<(), String> {
         match (self, to) {
