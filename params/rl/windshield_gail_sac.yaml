@@ -2,9 +2,14 @@
 #   uv_print import crates/uv_toolpath/tests/fixtures/windshield/windshield.nc --out ws/ref.json
 #   uv_print train --env print --algo gail-sac --episodes 7976 --seed 1 \
 #     --params params/rl/windshield_gail_sac.yaml --reference ws/ref.json --out runs/gail_sac
+# That is stage 1 of the shipped GAIL-SAC policy; stages 2 and 3 resume it with
+# windshield_gail_sac_turns.yaml (to episode 9,800) and windshield_gail_sac_fullpath.yaml (to
+# 13,200; the commands are in those files, the figures in docs/rl.md). BC-SAC and SAC are
+# this file alone:
 #   uv_print train --env print --algo bc-sac --episodes 100000 --seed 1 ... --out runs/bc_sac
 #   uv_print train --env print --algo sac --episodes 16722 --seed 1 ... --out runs/sac
-#   python3 scripts/ship_run.py runs/gail_sac windshield_gail_sac   # (and the others)
+#   python3 scripts/ship_run.py runs/bc_sac windshield_bc_sac   # (and the others; GAIL-SAC's
+#   stage-3 checkpoint was shipped with --policy and --recipe, see docs/rl.md)
 # The expert is planned by the print-grade planner (--expert-method optimal, the default,
 # params/planner.yaml). The GAIL-SAC and SAC runs were stopped by SIGINT after 2,400 s and
 # 900 s, at episode 7,976 / 295,982 env steps and 16,722 / 143,988; `--episodes N` stops at

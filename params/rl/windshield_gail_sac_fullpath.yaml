@@ -2,10 +2,11 @@
 # rolling the policy out over the *whole* part (3,811 steps, from the first point) instead of
 # two 512-step windows, so that the relabelled states are the ones the deployed rollout visits.
 # Resumed from stage 2's checkpoint (episode 9,800):
-#   uv_print train --env print --algo gail-sac --episodes N --seed 1 \
+#   uv_print train --env print --algo gail-sac --episodes 13200 --seed 1 \
 #     --params params/rl/windshield_gail_sac_fullpath.yaml --reference ws/ref.json \
 #     --resume runs/gail_sac/checkpoint --out runs/gail_sac
-# N and how the shipped checkpoint was chosen: docs/rl.md, "The shipped GAIL-SAC".
+# The shipped policy is the checkpoint at episode 13,200 (how it was chosen: docs/rl.md,
+# "The shipped GAIL-SAC").
 sac:
   hidden: [256, 256]
   lr_actor: 4.0e-4      # paper §5.1
