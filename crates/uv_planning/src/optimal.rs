@@ -107,17 +107,7 @@ pub fn plan_optimal(
     let ik_opts = IkOptions::default();
     let targets = reference_in_base(reference);
     let n = targets.len();
-    let vmax: Joints = std::array::from_fn(|j| robot.joints()[j].max_velocity_rad_s);
-    // the time parameterization needs a real acceleration limit per joint, never a guess
-    let mut amax: Joints = [0.0; N_JOINTS];
-    for (j, a) in amax.iter_mut().enumerate() {
-        let spec = &robot.joints()[j];
-        *a = spec
-            .max_acceleration_rad_s2
-            .ok_or_else(|| PlanError::MissingAccelLimit {
-                joint: spec.name.clone(),
-            })?;
-    }
+    let (vmax, amax) = joint_limits(robot)?;
 
     // --- 1. candidates per layer
     let ns = opt.rotation_samples.max(1) | 1;
@@ -328,6 +318,22 @@ pub fn plan_optimal(
     })
 }
 
+/// Joint speed and acceleration limits of `robot`. The time parameterization needs a real
+/// acceleration limit per joint, never a guess: a joint without one is an error naming it.
+fn joint_limits(robot: &Robot) -> Result<(Joints, Joints), PlanError> {
+    let vmax: Joints = std::array::from_fn(|j| robot.joints()[j].max_velocity_rad_s);
+    let mut amax: Joints = [0.0; N_JOINTS];
+    for (j, a) in amax.iter_mut().enumerate() {
+        let spec = &robot.joints()[j];
+        *a = spec
+            .max_acceleration_rad_s2
+            .ok_or_else(|| PlanError::MissingAccelLimit {
+                joint: spec.name.clone(),
+            })?;
+    }
+    Ok((vmax, amax))
+}
+
 /// The print-grade planner's time parameterization of `q_path` (one joint vector per point of
 /// `pts`): from rest to rest, each swath at one print speed (lowered where a joint limit
 /// requires it), link moves at up to the link speed, every joint within `velocity_factor` /
@@ -423,16 +429,7 @@ pub fn time_within_limits(
             ),
         });
     }
-    let vmax: Joints = std::array::from_fn(|j| robot.joints()[j].max_velocity_rad_s);
-    let mut amax: Joints = [0.0; N_JOINTS];
-    for (j, a) in amax.iter_mut().enumerate() {
-        let spec = &robot.joints()[j];
-        *a = spec
-            .max_acceleration_rad_s2
-            .ok_or_else(|| PlanError::MissingAccelLimit {
-                joint: spec.name.clone(),
-            })?;
-    }
+    let (vmax, amax) = joint_limits(robot)?;
     let (timing, notes) = time_path(q_path, pts, vmax, amax, params, opt);
     let points = (0..pts.len())
         .map(|k| TrajectoryPoint {
