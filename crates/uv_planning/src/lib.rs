@@ -70,15 +70,10 @@ pub enum Timing {
     #[default]
     Nominal,
     /// The print-grade planner's time parameterization ([`optimal::time_within_limits`]):
-    /// from rest to rest, every joint within its speed and acceleration limits as that
-    /// planner checks them (velocities by central differences, accelerations as their
-    /// differences), swaths slowed where the path demands it.
-    ///
-    /// Known gap: `kuka_bridge` checks the motion it resamples at 4 ms, which is stricter,
-    /// and on the windshield it still refuses these trajectories — and the print-grade
-    /// planner's own — by a few % to 20 % on A5/A6 during the first half second
-    /// (`uv_print stream --check` shows it); the three-point second differences of the joint
-    /// paths are higher still on A4. Timing against the resampled motion is a follow-up.
+    /// from rest to rest, every joint within its speed limit as sampled and within its
+    /// acceleration limit as the RSI bridge interpolates the samples (cubic, parabola
+    /// tangents), swaths slowed where the path demands it. `uv_print stream --check` accepts
+    /// the windshield's trajectories timed this way (MOVE, BC-SAC, GAIL-SAC, print-grade).
     WithinLimits,
 }
 

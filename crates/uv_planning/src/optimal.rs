@@ -362,27 +362,47 @@ fn time_path(
     };
     let mut timing = parameterize(q_path, &s_mm, &print, &limits, &tparams);
     let mut uniform_note = None;
+    let mut print_speed = params.print_speed_mm_s;
     if opt.uniform_print_speed && !timing.lowered_swaths.is_empty() {
-        let slowest = timing
+        print_speed = timing
             .lowered_swaths
             .iter()
             .map(|sw| sw.speed_mm_s)
             .fold(params.print_speed_mm_s, f64::min);
         let uniform = TimingParams {
-            print_speed_mm_s: slowest,
+            print_speed_mm_s: print_speed,
             ..tparams
         };
         timing = parameterize(q_path, &s_mm, &print, &limits, &uniform);
+    }
+    // The profile is exact for the continuous path; the samples are what the robot gets:
+    // check them as a bridge interpolates them (before: differences of central-difference
+    // velocities, which the bridge's cubic exceeded by up to 3× on the windshield, so it
+    // refused every plan) and slow the link moves down where they are over a limit. Print segments still over one lower the (uniform) print speed, by the
+    // square root of the worst ratio (accelerations scale with the speed squared), and the
+    // whole profile is redone; a few rounds settle it.
+    let mut over = 0;
+    for round in 0..6 {
+        let (velocities, n_over, worst) =
+            enforce_discrete_limits(q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
+        timing.velocities_rad_s = velocities;
+        over = n_over;
+        if over == 0 || !opt.uniform_print_speed || round == 5 {
+            break;
+        }
+        print_speed *= 0.98 / worst.sqrt();
+        let slower = TimingParams {
+            print_speed_mm_s: print_speed,
+            ..tparams
+        };
+        timing = parameterize(q_path, &s_mm, &print, &limits, &slower);
+    }
+    if opt.uniform_print_speed && print_speed < params.print_speed_mm_s {
         uniform_note = Some(format!(
-            "uniform_print_speed: every swath printed at {slowest:.1} mm/s (requested {:.1})",
+            "uniform_print_speed: every swath printed at {print_speed:.1} mm/s (requested {:.1})",
             params.print_speed_mm_s
         ));
     }
-    // The profile is exact for the continuous path; the samples are what the robot gets:
-    // check them as sampled and slow the link moves down where they are over a limit.
-    let (velocities, over) =
-        enforce_discrete_limits(q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
-    timing.velocities_rad_s = velocities;
     let mut notes: Vec<String> = timing
         .lowered_swaths
         .iter()
@@ -396,7 +416,7 @@ fn time_path(
     notes.extend(uniform_note);
     if over > 0 {
         notes.push(format!(
-            "{over} print segments exceed a joint limit as sampled (by the finite-difference estimate)"
+            "{over} print segments exceed a joint limit as sampled (as a bridge interpolates them)"
         ));
     }
     (timing, notes)
@@ -404,9 +424,9 @@ fn time_path(
 
 /// Time any planner's joint path (one vector per reference point: MOVE, GA, PSO, a policy's
 /// rollout) the way the print-grade planner times its own, so that it starts and ends at rest
-/// and keeps every joint within the speed and acceleration limits as that planner checks them
-/// (see [`crate::Timing::WithinLimits`] for the known gap to `kuka_bridge`'s check). A jittery
-/// path is slowed down where its joint accelerations demand it (the notes say which swaths). The nominal timing ([`crate::arc_length_times`]) instead moves at the
+/// and keeps every joint within the speed and acceleration limits as the RSI bridge will
+/// interpolate it ([`crate::Timing::WithinLimits`]). A jittery path is slowed down where its
+/// joint accelerations demand it (the notes say by how much). The nominal timing ([`crate::arc_length_times`]) instead moves at the
 /// print/link speeds from the first point on, as the paper's comparisons do.
 pub fn time_within_limits(
     robot: &Robot,

@@ -290,11 +290,41 @@ pub fn central_velocities(q: &[Joints], t_s: &[f64]) -> Vec<Joints> {
         .collect()
 }
 
+/// Largest acceleration per joint on segment k → k+1 of the cubic that interpolates the
+/// samples with parabola tangents and zero velocity at both ends — the motion an RSI bridge
+/// resampling the trajectory (`uv_rsi`'s session) commands. A cubic's acceleration is linear
+/// on the segment, so its largest magnitude is at one of the two ends.
+fn segment_accel(q: &[Joints], t_s: &[f64], k: usize) -> Joints {
+    let n = q.len();
+    let tangent = |i: usize| -> Joints {
+        if i == 0 || i + 1 >= n {
+            return [0.0; N_JOINTS];
+        }
+        let (h0, h1) = (t_s[i] - t_s[i - 1], t_s[i + 1] - t_s[i]);
+        std::array::from_fn(|j| {
+            let d0 = (q[i][j] - q[i - 1][j]) / h0;
+            let d1 = (q[i + 1][j] - q[i][j]) / h1;
+            (d0 * h1 + d1 * h0) / (h0 + h1)
+        })
+    };
+    let (m0, m1) = (tangent(k), tangent(k + 1));
+    let h = t_s[k + 1] - t_s[k];
+    std::array::from_fn(|j| {
+        let dq = q[k + 1][j] - q[k][j];
+        let a0 = (6.0 * dq - 4.0 * m0[j] * h - 2.0 * m1[j] * h) / (h * h);
+        let a1 = (-6.0 * dq + 2.0 * m0[j] * h + 4.0 * m1[j] * h) / (h * h);
+        a0.abs().max(a1.abs())
+    })
+}
+
 /// Make the discrete trajectory (samples at `t_s`, velocities by central differences)
-/// respect the joint speed and acceleration limits, `a_k = (v_k − v_{k−1}) / Δt_k`, by
-/// stretching link segments where they are exceeded (print segments keep their
-/// timing: the swath speed was already chosen for them). Returns the velocities and the
-/// number of segments still over a limit (on print segments) after `max_iter` passes.
+/// respect the joint speed and acceleration limits by stretching link segments where they
+/// are exceeded (print segments keep their timing: the swath speed was already chosen for
+/// them). Accelerations are those of the cubic a bridge interpolates through the samples
+/// ([`segment_accel`]), which on a joint path from IK is stricter than differences of
+/// central-difference velocities. Returns the velocities, the number of segments still
+/// over a limit (on print segments) after `max_iter` passes, and the largest ratio of
+/// speed or acceleration to its limit among those (1 when there are none).
 pub fn enforce_discrete_limits(
     q: &[Joints],
     t_s: &mut [f64],
@@ -302,7 +332,7 @@ pub fn enforce_discrete_limits(
     lim: &TimingLimits,
     p: &TimingParams,
     max_iter: usize,
-) -> (Vec<Joints>, usize) {
+) -> (Vec<Joints>, usize, f64) {
     let n = q.len();
     let vmax: Joints = std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor);
     let amax: Joints =
@@ -315,22 +345,26 @@ pub fn enforce_discrete_limits(
     };
     let mut v = central_velocities(q, t_s);
     let mut remaining = 0;
+    let mut worst_print: f64 = 1.0;
     for _ in 0..max_iter {
         let mut stretch = vec![1.0f64; dt.len()];
         let mut any = false;
         remaining = 0;
+        worst_print = 1.0;
         for k in 1..n {
             let mut r: f64 = 0.0;
+            let acc = segment_accel(q, t_s, k - 1);
             for j in 0..N_JOINTS {
-                r = r.max(((v[k][j] - v[k - 1][j]) / dt[k - 1]).abs() / amax[j]);
+                r = r.max(acc[j] / amax[j]);
                 r = r.max(v[k][j].abs() / vmax[j]);
             }
             if r > 1.0 + 1e-9 {
-                // only pure link segments are stretched: one touching a print point
-                // would change that point's speed and break the swath's constant speed
-                let pure_link = |m: usize| m < dt.len() && !print[m] && !print[m + 1];
+                // only segments that are not print segments (both ends printing) are
+                // stretched: a print segment's time is the swath's constant speed
+                let pure_link = |m: usize| m < dt.len() && !(print[m] && print[m + 1]);
                 if !pure_link(k - 1) {
                     remaining += 1;
+                    worst_print = worst_print.max(r);
                     continue;
                 }
                 any = true;
@@ -353,7 +387,7 @@ pub fn enforce_discrete_limits(
         rebuild(&dt, t_s);
         v = central_velocities(q, t_s);
     }
-    (v, remaining)
+    (v, remaining, worst_print)
 }
 
 #[cfg(test)]

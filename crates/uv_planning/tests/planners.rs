@@ -220,8 +220,8 @@ fn a_robot_without_acceleration_limits_is_refused_by_the_print_grade_planner() {
 
 /// `common.timing: within_limits` gives MOVE / GA / PSO paths the print-grade planner's
 /// timing: from rest to rest (the step from rest into the first sample and out of the last one
-/// within the acceleration limits), every sampled joint speed and acceleration within the
-/// limits times the planner's factors; the nominal timing starts at speed and does not.
+/// within the acceleration limits), every sampled joint speed within the limits, and the RSI
+/// session accepts it; the nominal timing starts at speed and does not.
 #[test]
 fn within_limits_timing_starts_and_ends_at_rest_inside_the_limits() {
     let (robot, reference, mut cfg) = setup();
@@ -258,39 +258,40 @@ fn within_limits_timing_starts_and_ends_at_rest_inside_the_limits() {
             .notes
             .iter()
             .any(|n| n.starts_with("timing: within_limits")));
-        // print segments keep one speed (they are never stretched alone): a print segment
-        // still over a limit is reported in the notes; link segments are always within
-        let mut print_over = 0;
-        for (k, w) in pts.windows(2).enumerate() {
-            let on_print = reference.points[k].print || reference.points[k + 1].print;
-            let dt = w[1].t_s - w[0].t_s;
-            assert!(dt > 0.0);
-            let (va, vb) = (
-                w[0].velocities_rad_s.unwrap(),
-                w[1].velocities_rad_s.unwrap(),
-            );
+        // every sample within the speed limits; and the RSI bridge (uv_rsi's session, the
+        // limits of the same robot model) streams it: its resampled motion is within the
+        // speed and acceleration limits, from rest to rest
+        for w in pts.windows(2) {
+            assert!(w[1].t_s > w[0].t_s);
+            let vb = w[1].velocities_rad_s.unwrap();
             for (j, spec) in robot.joints().iter().enumerate() {
                 let vmax = spec.max_velocity_rad_s * cfg.optimal.velocity_factor;
-                let amax = spec.max_acceleration_rad_s2.unwrap() * cfg.optimal.acceleration_factor;
                 assert!(vb[j].abs() <= vmax * 1.0001, "{method:?} joint {j} speed");
-                let a = (vb[j] - va[j]) / dt;
-                if on_print && a.abs() > amax * 1.01 {
-                    print_over += 1;
-                    continue;
-                }
-                assert!(
-                    a.abs() <= amax * 1.01,
-                    "{method:?} joint {j}: {a} rad/s² at t = {} s (limit {amax})",
-                    w[1].t_s
-                );
             }
         }
-        if print_over > 0 {
-            assert!(
-                p.notes.iter().any(|n| n.contains("exceed a joint limit")),
-                "{method:?}: {print_over} print-segment violations, not reported: {:?}",
-                p.notes
-            );
+        assert!(
+            !p.notes.iter().any(|n| n.contains("exceed a joint limit")),
+            "{method:?}: {:?}",
+            p.notes
+        );
+        let limits = uv_rsi::JointLimits::from_robot(&robot).unwrap();
+        let mut session = uv_rsi::Session::new(uv_rsi::SessionConfig::new(limits, 0.004)).unwrap();
+        let first_deg = pts[0].positions_rad.map(f64::to_degrees);
+        let mut packet = Vec::new();
+        uv_rsi::protocol::write_robot_packet(&mut packet, &first_deg, &first_deg, 0, 1).unwrap();
+        let mut reply = uv_rsi::Reply::default();
+        session.update_packet(&packet, &mut reply).unwrap();
+        let rsi = uv_rsi::Trajectory {
+            points: pts
+                .iter()
+                .map(|pt| uv_rsi::TrajectoryPoint {
+                    t_s: pt.t_s,
+                    q_rad: pt.positions_rad,
+                })
+                .collect(),
+        };
+        if let Err(e) = session.load_trajectory(&rsi) {
+            panic!("{method:?}: the RSI session refuses it: {e}");
         }
         // the joint path itself is the method's: only the times changed
         let same = plan(

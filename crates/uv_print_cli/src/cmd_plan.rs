@@ -109,8 +109,8 @@ pub struct PlanArgs {
     /// `nominal` = at the print / link speeds from the first point on (the paper's
     /// comparison; it starts at speed, far over the joint acceleration limits),
     /// `within-limits` = the print-grade planner's parameterization, from rest to rest within
-    /// the joint limits as that planner samples them. The print-grade planner is always timed
-    /// that way. Check a trajectory against the RSI bridge with `uv_print stream --check`.
+    /// the joint limits as the RSI bridge interpolates the samples. The print-grade planner is
+    /// always timed that way. Check a trajectory against the bridge: `uv_print stream --check`.
     #[arg(long, value_enum)]
     pub timing: Option<TimingArg>,
     #[command(flatten)]

@@ -136,6 +136,12 @@ fn windshield_import_plan_and_evaluate_match_the_golden_files() {
         let traj = out.join(format!("{method}.json"));
         let t = traj.to_str().unwrap();
         uv_print(&["plan", "--method", method, "--reference", r, "--out", t]);
+        if method == "optimal" {
+            // the print-grade plan is one the RSI bridge streams as it is
+            let check: Value =
+                serde_json::from_str(&uv_print(&["stream", "--check", "--trajectory", t])).unwrap();
+            assert_eq!(check["accepted"], true, "{check}");
+        }
         let traj_json: Value =
             serde_json::from_str(&std::fs::read_to_string(&traj).unwrap()).unwrap();
         let points = traj_json["points"].as_array().unwrap();

@@ -13,9 +13,10 @@
 //! Parameters: `default_method` (gail-sac), `policy_file`, `planner_params_file`
 //! (uv_planning YAML; empty = the shipped params/planner.yaml), `timing` (default: the planner
 //! params' `common.timing`, `nominal` as shipped: the paper's timing at the print / link
-//! speeds, which starts at speed; `within_limits`: every method's path timed by the print-grade
-//! planner's parameterization, from rest to rest — see uv_planning::Timing for what that does
-//! and does not guarantee), `robot_params`, `tcp_frame`, plus `service_mapping`.
+//! speeds, which starts at speed and which kuka_bridge refuses; `within_limits`: every
+//! method's path timed by the print-grade planner's parameterization, from rest to rest, which
+//! kuka_bridge streams — `optimal` is always timed so), `robot_params`, `tcp_frame`, plus
+//! `service_mapping`.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
