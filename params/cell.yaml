@@ -12,6 +12,7 @@ planner:
     default_method: gail-sac               # move | optimal | gail-sac
     policy_file: policies/windshield_gail_sac.safetensors
     planner_params_file: ""                # uv_planning YAML; "" = the shipped params/planner.yaml
+    timing: within_limits                  # plans kuka_bridge streams; nominal = the paper's timing (refused)
     tcp_frame: tcp
 evaluator:
   ros__parameters:
