@@ -22,5 +22,8 @@ kuka_bridge:
     simulator: true                        # false: a real KR C4/C5 sends RSI to rsi_address
     rsi_address: 127.0.0.1:49152
     cycle_s: 0.004                         # 0.004 (IPO_FAST) | 0.012 (IPO)
-    start_joints_deg: [0.0, -90.0, 90.0, 0.0, 45.0, 0.0]
+    # the simulated robot stands at the windshield plan's first pose (the seed-nearest IK
+    # solution of its first point): RSI corrections are offsets from the start pose, and from
+    # the home pose the plan's A6 would leave the standard ±90° correction range
+    start_joints_deg: [14.62, -60.0, 81.29, -22.06, 95.32, -68.33]
     publish_rate_hz: 50.0
