@@ -78,13 +78,20 @@ pub enum Timing {
 }
 
 impl Timing {
-    /// Parse `nominal` / `within_limits`.
-    pub fn parse(s: &str) -> Option<Timing> {
-        match s {
-            "nominal" => Some(Timing::Nominal),
-            "within_limits" => Some(Timing::WithinLimits),
-            _ => None,
+    /// Every variant, for parsing and messages.
+    pub const ALL: [Timing; 2] = [Timing::Nominal, Timing::WithinLimits];
+
+    /// The name in params files and ROS parameters (`nominal`, `within_limits`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Timing::Nominal => "nominal",
+            Timing::WithinLimits => "within_limits",
         }
+    }
+
+    /// Parse a [`Timing::name`].
+    pub fn parse(s: &str) -> Option<Timing> {
+        Timing::ALL.into_iter().find(|t| t.name() == s)
     }
 }
 

@@ -294,14 +294,7 @@ pub fn plan_optimal(
             });
         }
     }
-    let points = (0..n)
-        .map(|k| TrajectoryPoint {
-            t_s: timing.t_s[k],
-            positions_rad: q_path[k],
-            velocities_rad_s: Some(timing.velocities_rad_s[k]),
-            ref_index: Some(k),
-        })
-        .collect();
+    let points = trajectory_points(&q_path, &timing);
     let diagnostics = diag
         .into_iter()
         .enumerate()
@@ -361,7 +354,6 @@ fn time_path(
         hold_tolerance: opt.speed_hold_tolerance,
     };
     let mut timing = parameterize(q_path, &s_mm, &print, &limits, &tparams);
-    let mut uniform_note = None;
     let mut print_speed = params.print_speed_mm_s;
     if opt.uniform_print_speed && !timing.lowered_swaths.is_empty() {
         print_speed = timing
@@ -378,9 +370,10 @@ fn time_path(
     // The profile is exact for the continuous path; the samples are what the robot gets:
     // check them as a bridge interpolates them (before: differences of central-difference
     // velocities, which the bridge's cubic exceeded by up to 3× on the windshield, so it
-    // refused every plan) and slow the link moves down where they are over a limit. Print segments still over one lower the (uniform) print speed, by the
-    // square root of the worst ratio (accelerations scale with the speed squared), and the
-    // whole profile is redone; a few rounds settle it.
+    // refused every plan) and slow the link moves down where they are over a limit. Print
+    // segments still over one lower the (uniform) print speed by the square root of the
+    // worst ratio (accelerations scale with the speed squared), and the whole profile is
+    // redone; a few rounds settle it.
     let mut over = 0;
     for round in 0..6 {
         let (velocities, n_over, worst) =
@@ -397,12 +390,13 @@ fn time_path(
         };
         timing = parameterize(q_path, &s_mm, &print, &limits, &slower);
     }
-    if opt.uniform_print_speed && print_speed < params.print_speed_mm_s {
-        uniform_note = Some(format!(
+    let uniform_note =
+        (opt.uniform_print_speed && print_speed < params.print_speed_mm_s).then(|| {
+            format!(
             "uniform_print_speed: every swath printed at {print_speed:.1} mm/s (requested {:.1})",
             params.print_speed_mm_s
-        ));
-    }
+        )
+        });
     let mut notes: Vec<String> = timing
         .lowered_swaths
         .iter()
@@ -422,12 +416,28 @@ fn time_path(
     (timing, notes)
 }
 
+/// The samples of `q_path` at `timing`'s times and velocities, point k carrying
+/// `ref_index = k`.
+fn trajectory_points(q_path: &[Joints], timing: &crate::timing::Timing) -> Vec<TrajectoryPoint> {
+    q_path
+        .iter()
+        .enumerate()
+        .map(|(k, q)| TrajectoryPoint {
+            t_s: timing.t_s[k],
+            positions_rad: *q,
+            velocities_rad_s: Some(timing.velocities_rad_s[k]),
+            ref_index: Some(k),
+        })
+        .collect()
+}
+
 /// Time any planner's joint path (one vector per reference point: MOVE, GA, PSO, a policy's
 /// rollout) the way the print-grade planner times its own, so that it starts and ends at rest
 /// and keeps every joint within the speed and acceleration limits as the RSI bridge will
 /// interpolate it ([`crate::Timing::WithinLimits`]). A jittery path is slowed down where its
-/// joint accelerations demand it (the notes say by how much). The nominal timing ([`crate::arc_length_times`]) instead moves at the
-/// print/link speeds from the first point on, as the paper's comparisons do.
+/// joint accelerations demand it (the notes say by how much). The nominal timing
+/// ([`crate::arc_length_times`]) instead moves at the print/link speeds from the first point
+/// on, as the paper's comparisons do.
 pub fn time_within_limits(
     robot: &Robot,
     reference: &ReferencePath,
@@ -451,14 +461,7 @@ pub fn time_within_limits(
     }
     let (vmax, amax) = joint_limits(robot)?;
     let (timing, notes) = time_path(q_path, pts, vmax, amax, params, opt);
-    let points = (0..pts.len())
-        .map(|k| TrajectoryPoint {
-            t_s: timing.t_s[k],
-            positions_rad: q_path[k],
-            velocities_rad_s: Some(timing.velocities_rad_s[k]),
-            ref_index: Some(k),
-        })
-        .collect();
+    let points = trajectory_points(q_path, &timing);
     Ok((
         JointTrajectory {
             joint_names: robot.joint_names(),

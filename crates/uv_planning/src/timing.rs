@@ -318,8 +318,8 @@ fn segment_accel(q: &[Joints], t_s: &[f64], k: usize) -> Joints {
 }
 
 /// Make the discrete trajectory (samples at `t_s`, velocities by central differences)
-/// respect the joint speed and acceleration limits by stretching link segments where they
-/// are exceeded (print segments keep their timing: the swath speed was already chosen for
+/// respect the joint speed and acceleration limits by stretching every segment that is not a
+/// print segment (both ends printing) where they are exceeded (print segments keep their timing: the swath speed was already chosen for
 /// them). Accelerations are those of the cubic a bridge interpolates through the samples
 /// ([`segment_accel`]), which on a joint path from IK is stricter than differences of
 /// central-difference velocities. Returns the velocities, the number of segments still
@@ -361,8 +361,8 @@ pub fn enforce_discrete_limits(
             if r > 1.0 + 1e-9 {
                 // only segments that are not print segments (both ends printing) are
                 // stretched: a print segment's time is the swath's constant speed
-                let pure_link = |m: usize| m < dt.len() && !(print[m] && print[m + 1]);
-                if !pure_link(k - 1) {
+                let stretchable = |m: usize| m < dt.len() && !(print[m] && print[m + 1]);
+                if !stretchable(k - 1) {
                     remaining += 1;
                     worst_print = worst_print.max(r);
                     continue;
@@ -372,7 +372,7 @@ pub fn enforce_discrete_limits(
                 stretch[k - 1] = stretch[k - 1].max(f);
                 // v_k and v_{k-1} also depend on the neighbouring segments
                 for m in [k.wrapping_sub(2), k] {
-                    if pure_link(m) {
+                    if stretchable(m) {
                         stretch[m] = stretch[m].max(f.sqrt());
                     }
                 }

@@ -195,17 +195,17 @@ fn main_inner() -> anyhow::Result<()> {
             .map_err(|e| params.invalid("planner_params_file", e.to_string()))?
     };
     // `timing` overrides the planner params' common.timing (uv_planning::Timing)
-    let default_timing = match planner_params.common.timing {
-        uv_planning::Timing::Nominal => "nominal",
-        uv_planning::Timing::WithinLimits => "within_limits",
-    };
-    let timing: String =
-        params.get_checked("timing", default_timing.to_owned(), |t: &String| {
-            uv_planning::Timing::parse(t)
-                .map(|_| ())
-                .ok_or_else(|| "expected nominal or within_limits".to_owned())
-        })?;
     let mut planner_params = planner_params;
+    let timing: String = params.get_checked(
+        "timing",
+        planner_params.common.timing.name().to_owned(),
+        |t: &String| {
+            uv_planning::Timing::parse(t).map(|_| ()).ok_or_else(|| {
+                let names: Vec<&str> = uv_planning::Timing::ALL.iter().map(|t| t.name()).collect();
+                format!("expected one of {}", names.join(", "))
+            })
+        },
+    )?;
     if let Some(t) = uv_planning::Timing::parse(&timing) {
         planner_params.common.timing = t;
     }

@@ -79,6 +79,13 @@ fn invalid_values_are_named_with_the_reason() {
         err.contains("`default_method` = magic") && err.contains("move, optimal, gail-sac"),
         "{err}"
     );
+    let Some((ok, err)) = run("planner", &["--ros-args", "-p", "timing:=fast"]) else {
+        return;
+    };
+    assert!(
+        !ok && err.contains("`timing` = fast") && err.contains("nominal, within_limits"),
+        "{err}"
+    );
     let Some((ok, err)) = run("kuka_bridge", &["--ros-args", "-p", "cycle_s:=0.01"]) else {
         return;
     };
