@@ -165,6 +165,40 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
     if let Some(f) = &job.init_actor {
         trainer.agent.load_actor(f)?;
     }
+    let env_name = job.env.name();
+    let meta = PolicyMeta {
+        spec: trainer.agent.spec.clone(),
+        env: env_name.into(),
+        algo: job.algo.name().into(),
+        print: job.params.print.clone(),
+        recipe: match &job.init_actor {
+            Some(f) => format!("{}; actor warm start {}", job.params_name, f.display()),
+            None => job.params_name.clone(),
+        },
+        seed: job.seed,
+        episodes: 0,
+        reference: job
+            .print
+            .as_ref()
+            .map(|p| p.reference_name.clone())
+            .unwrap_or_default(),
+    };
+    let best_policy = job.out.join("best").join("policy.safetensors");
+    let eval_csv = job.out.join("eval.csv");
+    if let (EnvKind::Print, Some(t), true) =
+        (job.env, &task, job.params.train.eval_every_env_steps > 0)
+    {
+        trainer.eval = Some(crate::train::PathEval {
+            mdp: PrintMdp {
+                task: t.clone(),
+                params: job.params.print.clone(),
+            },
+            every_env_steps: job.params.train.eval_every_env_steps,
+            csv: eval_csv.clone(),
+            best_policy: best_policy.clone(),
+            meta: meta.clone(),
+        });
+    }
     let csv = job.out.join("rewards.csv");
     let ckpt = job.out.join("checkpoint");
     if let Some(dir) = &job.resume {
@@ -175,8 +209,27 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
                 reason: format!("was trained on {}, not {}", st.env, job.env.name()),
             });
         }
-    } else if csv.exists() {
-        std::fs::remove_file(&csv).map_err(|e| io_err(&csv, "replace", e))?;
+        // the best policy so far stays the one to beat
+        let ej = best_policy.with_file_name("eval.json");
+        if trainer.eval.is_some() && ej.exists() {
+            let text = std::fs::read_to_string(&ej).map_err(|e| io_err(&ej, "read", e))?;
+            trainer.best_eval =
+                Some(
+                    serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
+                        file: ej.display().to_string(),
+                        reason: e.to_string(),
+                    })?,
+                );
+        }
+    } else {
+        for f in [&csv, &eval_csv] {
+            if f.exists() {
+                std::fs::remove_file(f).map_err(|e| io_err(f, "replace", e))?;
+            }
+        }
+        if let Some(dir) = best_policy.parent().filter(|d| d.exists()) {
+            std::fs::remove_dir_all(dir).map_err(|e| io_err(dir, "replace", e))?;
+        }
     }
     let yaml =
         serde_yaml::to_string(&job.params).map_err(|e| io_err(&job.out, "write params.yaml", e))?;
@@ -184,7 +237,6 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
         .map_err(|e| io_err(&job.out, "write params.yaml", e))?;
     let mut recent: Vec<(f64, bool)> = Vec::new();
     let every = job.params.train.checkpoint_every.max(1);
-    let env_name = job.env.name();
     let mut on_episode = |log: &EpisodeLog, t: &Trainer| -> Result<()> {
         append_csv(&csv, log)?;
         recent.push((log.reward, log.success));
@@ -214,6 +266,13 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
                         d.max_error_mm
                     ))
                     .unwrap_or_default()
+                    + &t.last_eval
+                        .zip(t.best_eval)
+                        .map(|(l, b)| format!(
+                            " eval {:.2} mm (best {:.2} at ep {})",
+                            l.max_error_mm, b.max_error_mm, b.episode
+                        ))
+                        .unwrap_or_default()
             );
             let _ = std::io::stderr().flush();
         }
@@ -231,21 +290,8 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
         let policy = job.out.join("policy.safetensors");
         trainer.agent.save_policy(&policy)?;
         let meta = PolicyMeta {
-            spec: trainer.agent.spec.clone(),
-            env: env_name.into(),
-            algo: job.algo.name().into(),
-            print: job.params.print.clone(),
-            recipe: match &job.init_actor {
-                Some(f) => format!("{}; actor warm start {}", job.params_name, f.display()),
-                None => job.params_name.clone(),
-            },
-            seed: job.seed,
             episodes: trainer.episode,
-            reference: job
-                .print
-                .as_ref()
-                .map(|p| p.reference_name.clone())
-                .unwrap_or_default(),
+            ..meta
         };
         write_meta(&meta, &policy)?;
     }

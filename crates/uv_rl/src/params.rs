@@ -34,6 +34,17 @@ pub struct SacParams {
     /// Initial temperature α; the target entropy is −dim(A) unless given.
     pub init_alpha: f64,
     pub target_entropy: Option<f64>,
+    /// Decay of an exponential moving average of the actor's weights, updated after every
+    /// actor step (0 = off). When on, the average is the *deployed* policy (policy files,
+    /// whole-path evaluation); the actor itself keeps exploring and learning. Checkpoint-to-
+    /// checkpoint noise of the deterministic policy was most of the spread of the GAIL-SAC
+    /// figures (docs/rl.md), which an average of the weights smooths.
+    pub actor_ema: f64,
+    /// Gradient steps, counted from the start of this process (a fresh run, a resume or an
+    /// `--init-actor` warm start), in which only the critics and the discriminator learn:
+    /// the actor and the temperature stay as loaded. A warm-started actor is then steered by
+    /// a discriminator that has seen it, not by a random one (docs/rl.md).
+    pub actor_warmup_steps: usize,
 }
 
 impl Default for SacParams {
@@ -52,6 +63,8 @@ impl Default for SacParams {
             gradient_steps: 1,
             init_alpha: 0.2,
             target_entropy: None,
+            actor_ema: 0.0,
+            actor_warmup_steps: 0,
         }
     }
 }
@@ -292,6 +305,12 @@ pub struct TrainParams {
     pub torch_threads: i32,
     /// Checkpoint every this many episodes (and at the end / on Ctrl-C).
     pub checkpoint_every: usize,
+    /// Printing MDP: every this many environment steps, roll the deployed deterministic
+    /// policy out over the whole reference from the expert's first joints at rest (as
+    /// `uv_print plan` does) and log its errors to `OUT/eval.csv`; the policy with the lowest
+    /// maximum position error over all points so far is kept as `OUT/best/policy.safetensors`
+    /// (+ `.json`). 0 = off.
+    pub eval_every_env_steps: usize,
 }
 
 impl Default for TrainParams {
@@ -301,6 +320,7 @@ impl Default for TrainParams {
             env_threads: 1,
             torch_threads: 1,
             checkpoint_every: 100,
+            eval_every_env_steps: 0,
         }
     }
 }
@@ -369,6 +389,9 @@ impl RlParams {
                 "sac.batch_size = {} must be ≥ 1 and ≤ sac.buffer_size = {}",
                 s.batch_size, s.buffer_size
             ));
+        }
+        if !(0.0..1.0).contains(&s.actor_ema) {
+            return Err(format!("sac.actor_ema = {} must be in [0, 1)", s.actor_ema));
         }
         if s.train_every == 0 {
             return Err("sac.train_every must be ≥ 1".into());

@@ -83,6 +83,10 @@ pub struct Sac {
     opt_critic: nn::Optimizer,
     opt_alpha: nn::Optimizer,
     disc: Option<Disc>,
+    /// Moving average of the actor's weights (`actor_ema` > 0): the deployed policy.
+    actor_ema_vs: Option<nn::VarStore>,
+    /// Gradient steps taken by this process (for `actor_warmup_steps`).
+    updates: usize,
     target_entropy: f64,
     /// Adversarial reward coefficient (0 = off).
     pub gail_reward_coef: f64,
@@ -136,6 +140,15 @@ impl Sac {
             }
         };
         let target_entropy = params.target_entropy.unwrap_or(-(spec.act_dim as f64));
+        let actor_ema_vs = if params.actor_ema > 0.0 {
+            let mut vs = nn::VarStore::new(dev);
+            Actor::new(&vs.root(), &spec)?;
+            vs.copy(&actor_vs)?;
+            vs.freeze();
+            Some(vs)
+        } else {
+            None
+        };
         Ok(Sac {
             spec,
             params,
@@ -153,6 +166,8 @@ impl Sac {
             opt_critic,
             opt_alpha,
             disc,
+            actor_ema_vs,
+            updates: 0,
             target_entropy,
             gail_reward_coef: 0.0,
             label_smoothing: 0.0,
@@ -251,6 +266,16 @@ impl Sac {
         let critic_loss =
             (&q1 - &target).square().mean(Kind::Float) + (&q2 - &target).square().mean(Kind::Float);
         self.opt_critic.backward_step(&critic_loss);
+        self.updates += 1;
+        if self.updates <= self.params.actor_warmup_steps {
+            self.polyak_targets();
+            return UpdateInfo {
+                critic_loss: critic_loss.double_value(&[]),
+                actor_loss: 0.0,
+                alpha: self.alpha(),
+                imitation_loss: 0.0,
+            };
+        }
 
         // actor (Eq. 19, minimised as α·log π − Q) mixed with the imitation term (Eq. 26)
         let (a, logp) = self.actor.sample(&batch.obs);
@@ -305,6 +330,7 @@ impl Sac {
             }
         };
         self.opt_actor.backward_step(&actor_loss);
+        self.update_actor_ema();
 
         // temperature (Eq. 20)
         let alpha_loss = (&self.log_alpha * (logp.detach() + self.target_entropy))
@@ -312,7 +338,17 @@ impl Sac {
             .neg();
         self.opt_alpha.backward_step(&alpha_loss);
 
-        // Polyak averaging of the targets (Eq. 18)
+        self.polyak_targets();
+        UpdateInfo {
+            critic_loss: critic_loss.double_value(&[]),
+            actor_loss: actor_loss.double_value(&[]),
+            alpha: self.alpha(),
+            imitation_loss: il,
+        }
+    }
+
+    /// Polyak averaging of the targets (Eq. 18).
+    fn polyak_targets(&mut self) {
         let tau = self.params.tau;
         tch::no_grad(|| {
             let src = self.critic_vs.variables();
@@ -322,12 +358,45 @@ impl Sac {
                 }
             }
         });
-        UpdateInfo {
-            critic_loss: critic_loss.double_value(&[]),
-            actor_loss: actor_loss.double_value(&[]),
-            alpha: self.alpha(),
-            imitation_loss: il,
+    }
+
+    /// ema ← d·ema + (1 − d)·actor, after an actor step.
+    fn update_actor_ema(&mut self) {
+        let d = self.params.actor_ema;
+        let Some(ema) = &self.actor_ema_vs else {
+            return;
+        };
+        tch::no_grad(|| {
+            let src = self.actor_vs.variables();
+            for (name, mut t) in ema.variables() {
+                if let Some(s) = src.get(&name) {
+                    t.copy_(&(s * (1.0 - d) + &t * d));
+                }
+            }
+        });
+    }
+
+    /// Reset the moving average to the actor's weights (after loading an actor).
+    fn reset_actor_ema(&mut self) -> Result<()> {
+        if let Some(ema) = &mut self.actor_ema_vs {
+            ema.copy(&self.actor_vs)?;
         }
+        Ok(())
+    }
+
+    /// The weights that are deployed: the moving average when `actor_ema` is on, else the
+    /// actor.
+    fn deployed_vs(&self) -> &nn::VarStore {
+        self.actor_ema_vs.as_ref().unwrap_or(&self.actor_vs)
+    }
+
+    /// The deployed policy as planning uses it ([`Policy::act`], dense inference).
+    pub fn deployed_policy(&self) -> Result<Policy> {
+        Policy::from_store(
+            self.deployed_vs(),
+            self.spec.clone(),
+            Path::new("<training actor>"),
+        )
     }
 
     /// Write a checkpoint: actor, critics, targets, temperature and discriminator as
@@ -341,6 +410,9 @@ impl Sac {
         self.alpha_vs.save(dir.join("alpha.safetensors"))?;
         if let Some(d) = &self.disc {
             d.vs.save(dir.join("disc.safetensors"))?;
+        }
+        if let Some(ema) = &self.actor_ema_vs {
+            ema.save(dir.join("actor_ema.safetensors"))?;
         }
         let spec = serde_json::to_string_pretty(&self.spec)
             .map_err(|e| io_err(dir, "write spec.json", e))?;
@@ -368,6 +440,12 @@ impl Sac {
                 d.vs.load(f)?;
             }
         }
+        // a checkpoint from a run without the average starts it at the actor
+        let f = dir.join("actor_ema.safetensors");
+        match &mut self.actor_ema_vs {
+            Some(ema) if f.exists() => ema.load(f)?,
+            _ => self.reset_actor_ema()?,
+        }
         Ok(())
     }
 
@@ -376,12 +454,14 @@ impl Sac {
         self.actor_vs.load(path).map_err(|e| RlError::Checkpoint {
             file: path.display().to_string(),
             reason: e.to_string(),
-        })
+        })?;
+        self.reset_actor_ema()
     }
 
-    /// Save only the policy (actor) as `path` (.safetensors) with its spec beside it.
+    /// Save only the deployed policy (the actor, or its moving average when `actor_ema` is
+    /// on) as `path` (.safetensors).
     pub fn save_policy(&self, path: &Path) -> Result<()> {
-        self.actor_vs.save(path)?;
+        self.deployed_vs().save(path)?;
         Ok(())
     }
 }
@@ -491,6 +571,22 @@ impl Policy {
         })
     }
 
+    /// A copy of the actor weights held in `src` (a trainer's store); `name` is what errors
+    /// call it.
+    pub fn from_store(src: &nn::VarStore, spec: NetSpec, name: &Path) -> Result<Self> {
+        let mut vs = nn::VarStore::new(Device::Cpu);
+        let actor = Actor::new(&vs.root(), &spec)?;
+        vs.copy(src)?;
+        vs.freeze();
+        let dense = dense_layers(&vs, &spec, name)?;
+        Ok(Policy {
+            spec,
+            _vs: vs,
+            actor,
+            dense,
+        })
+    }
+
     /// The deterministic action tanh μ(s) for one observation (the dense copy of the
     /// weights; agrees with [`Policy::act_torch`] to float rounding).
     pub fn act(&self, obs: &[f32]) -> Vec<f32> {
@@ -518,5 +614,142 @@ impl Policy {
         let t = Tensor::from_slice(obs).view([1, self.spec.obs_dim]);
         let a = tch::no_grad(|| self.actor.act(&t));
         a.flatten(0, -1).try_into().unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn spec() -> NetSpec {
+        NetSpec {
+            obs_dim: 5,
+            act_dim: 2,
+            hidden: vec![16, 16],
+        }
+    }
+
+    fn batch() -> Batch {
+        let n = 32;
+        Batch {
+            obs: Tensor::randn([n, 5], (Kind::Float, Device::Cpu)),
+            act: Tensor::rand([n, 2], (Kind::Float, Device::Cpu)) * 2.0 - 1.0,
+            rew: Tensor::randn([n, 1], (Kind::Float, Device::Cpu)),
+            next_obs: Tensor::randn([n, 5], (Kind::Float, Device::Cpu)),
+            done: Tensor::zeros([n, 1], (Kind::Float, Device::Cpu)),
+        }
+    }
+
+    fn weights(vs: &nn::VarStore) -> Vec<(String, Tensor)> {
+        let mut v: Vec<_> = vs
+            .variables()
+            .into_iter()
+            .map(|(k, t)| (k, t.detach().copy()))
+            .collect();
+        v.sort_by(|a, b| a.0.cmp(&b.0));
+        v
+    }
+
+    fn max_diff(a: &[(String, Tensor)], b: &[(String, Tensor)]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|((_, x), (_, y))| (x - y).abs().max().double_value(&[]))
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_deployed_weights_are_the_moving_average_of_the_actor() {
+        let params = SacParams {
+            actor_ema: 0.75,
+            ..SacParams::default()
+        };
+        let mut sac = Sac::new(spec(), params, None).unwrap();
+        let ema0 = weights(sac.actor_ema_vs.as_ref().unwrap());
+        let actor0 = weights(&sac.actor_vs);
+        assert_eq!(max_diff(&ema0, &actor0), 0.0, "starts at the actor");
+        sac.update(&batch(), Imitation::None);
+        let actor1 = weights(&sac.actor_vs);
+        let ema1 = weights(sac.actor_ema_vs.as_ref().unwrap());
+        assert!(max_diff(&actor1, &actor0) > 1e-6, "the actor learned");
+        let expected: Vec<(String, Tensor)> = actor0
+            .iter()
+            .zip(&actor1)
+            .map(|((k, a0), (_, a1))| (k.clone(), a0 * 0.75 + a1 * 0.25))
+            .collect();
+        assert!(max_diff(&ema1, &expected) < 1e-6);
+        // what is saved and what plans is the average, not the actor
+        let f = std::env::temp_dir().join(format!("uv_rl_ema_{}.safetensors", std::process::id()));
+        sac.save_policy(&f).unwrap();
+        let saved = Policy::load(&f, spec()).unwrap();
+        let deployed = sac.deployed_policy().unwrap();
+        let o = [0.1f32, -0.2, 0.3, 0.0, 0.5];
+        assert_eq!(saved.act(&o), deployed.act(&o));
+        let t = Tensor::from_slice(&o).view([1, 5]);
+        let actor_a: Vec<f32> = sac.actor.act(&t).flatten(0, -1).try_into().unwrap();
+        assert_ne!(saved.act(&o), actor_a);
+        std::fs::remove_file(&f).ok();
+    }
+
+    #[test]
+    fn during_the_warm_up_only_the_critics_learn() {
+        let params = SacParams {
+            actor_warmup_steps: 2,
+            ..SacParams::default()
+        };
+        let mut sac = Sac::new(spec(), params, Some(1e-3)).unwrap();
+        let (actor0, critic0, alpha0) =
+            (weights(&sac.actor_vs), weights(&sac.critic_vs), sac.alpha());
+        let b = batch();
+        for _ in 0..2 {
+            sac.update(
+                &b,
+                Imitation::Gail {
+                    omega: 1.0,
+                    states: None,
+                },
+            );
+        }
+        assert_eq!(max_diff(&weights(&sac.actor_vs), &actor0), 0.0);
+        assert_eq!(sac.alpha(), alpha0);
+        assert!(max_diff(&weights(&sac.critic_vs), &critic0) > 1e-6);
+        sac.update(
+            &b,
+            Imitation::Gail {
+                omega: 1.0,
+                states: None,
+            },
+        );
+        assert!(
+            max_diff(&weights(&sac.actor_vs), &actor0) > 1e-6,
+            "step 3 moves the actor"
+        );
+        assert_ne!(sac.alpha(), alpha0);
+    }
+
+    #[test]
+    fn a_checkpoint_restores_the_moving_average() {
+        let params = SacParams {
+            actor_ema: 0.5,
+            ..SacParams::default()
+        };
+        let mut sac = Sac::new(spec(), params.clone(), None).unwrap();
+        let b = batch();
+        for _ in 0..3 {
+            sac.update(&b, Imitation::None);
+        }
+        let dir = std::env::temp_dir().join(format!("uv_rl_ema_ckpt_{}", std::process::id()));
+        sac.save(&dir).unwrap();
+        let o = [0.3f32, 0.2, -0.1, 0.4, 0.0];
+        let deployed = sac.deployed_policy().unwrap().act(&o);
+        let mut fresh = Sac::new(spec(), params, None).unwrap();
+        fresh.load(&dir).unwrap();
+        assert_eq!(fresh.deployed_policy().unwrap().act(&o), deployed);
+        // a checkpoint written without the average starts it at the actor
+        std::fs::remove_file(dir.join("actor_ema.safetensors")).unwrap();
+        fresh.load(&dir).unwrap();
+        let ema = weights(fresh.actor_ema_vs.as_ref().unwrap());
+        assert_eq!(max_diff(&ema, &weights(&fresh.actor_vs)), 0.0);
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -103,6 +103,43 @@ struct HerStep {
     achieved: Vec<f32>,
 }
 
+/// Whole-path evaluation of the deployed policy during training
+/// (`train.eval_every_env_steps`, printing MDP): the rollout `uv_print plan` makes, from the
+/// expert's first joints at rest, with the dense inference of planning.
+#[derive(Debug)]
+pub struct PathEval {
+    pub mdp: crate::env::print::PrintMdp,
+    pub every_env_steps: usize,
+    /// Every evaluation, one row (`OUT/eval.csv`).
+    pub csv: PathBuf,
+    /// Where the best policy so far is kept (`OUT/best/policy.safetensors`, with its `.json`
+    /// and `eval.json`).
+    pub best_policy: PathBuf,
+    /// Metadata written beside the best policy (`episodes` set at each save).
+    pub meta: crate::plan::PolicyMeta,
+}
+
+/// One whole-path evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EvalRecord {
+    pub episode: usize,
+    pub env_steps: usize,
+    pub wall_s: f64,
+    /// Largest TCP position error over all reference points, mm.
+    pub max_error_mm: f64,
+    /// The same over the printed points only, mm.
+    pub print_max_error_mm: f64,
+    pub rms_error_mm: f64,
+    pub max_orientation_error_deg: f64,
+}
+
+impl EvalRecord {
+    /// The selection rule of `OUT/best`: the lower maximum error over all points.
+    pub fn better_than(&self, other: &EvalRecord) -> bool {
+        self.max_error_mm < other.max_error_mm
+    }
+}
+
 /// Trainer of one agent on N environments.
 pub struct Trainer {
     pub algo: Algo,
@@ -115,6 +152,11 @@ pub struct Trainer {
     pub dagger: Option<crate::expert::PrintDagger>,
     /// The last relabelling round.
     pub last_dagger: Option<crate::expert::DaggerRound>,
+    /// Whole-path evaluation, when enabled.
+    pub eval: Option<PathEval>,
+    pub last_eval: Option<EvalRecord>,
+    /// The policy kept in `eval.best_policy`.
+    pub best_eval: Option<EvalRecord>,
     rng: Rng,
     obs: Vec<Vec<f32>>,
     ep_reward: Vec<f64>,
@@ -200,6 +242,9 @@ impl Trainer {
             expert,
             dagger: None,
             last_dagger: None,
+            eval: None,
+            last_eval: None,
+            best_eval: None,
             rng: Rng::new(seed ^ 0xA5A5_A5A5),
             obs,
             ep_reward: vec![0.0; n],
@@ -304,6 +349,7 @@ impl Trainer {
         }
         self.vec_steps += 1;
         self.maybe_relabel(n);
+        self.maybe_evaluate(n)?;
         let p = &self.params.sac;
         if self.env_steps >= self.learning_starts
             && self.buffer.len() >= p.batch_size
@@ -337,6 +383,74 @@ impl Trainer {
                 .unwrap_or_default()
         };
         self.last_dagger = Some(dagger.round(&mut policy, expert, &mut self.rng));
+    }
+
+    /// A whole-path evaluation when one is due; keeps the best policy.
+    fn maybe_evaluate(&mut self, n: usize) -> Result<()> {
+        let Some(ev) = &self.eval else {
+            return Ok(());
+        };
+        let every = ev.every_env_steps;
+        if every == 0
+            || self.env_steps < self.learning_starts
+            || self.env_steps / every == (self.env_steps - n) / every
+        {
+            return Ok(());
+        }
+        let Some(q0) = ev.mdp.task.expert_q.first() else {
+            return Ok(());
+        };
+        let policy = self.agent.deployed_policy()?;
+        let r = crate::plan::rollout(&ev.mdp, Some(&policy), *q0);
+        let e = &r.position_error_mm;
+        let rec = EvalRecord {
+            episode: self.episode,
+            env_steps: self.env_steps,
+            wall_s: self.wall_s(),
+            max_error_mm: r.max_position_error_mm(),
+            print_max_error_mm: r.max_position_error_where(&ev.mdp.task.print),
+            rms_error_mm: (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt(),
+            max_orientation_error_deg: r.max_orientation_error_deg(),
+        };
+        let new = !ev.csv.exists();
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&ev.csv)
+            .map_err(|e| io_err(&ev.csv, "open", e))?;
+        let mut line = String::new();
+        if new {
+            line.push_str("episode,env_steps,wall_s,max_error_mm,print_max_error_mm,rms_error_mm,max_orientation_error_deg\n");
+        }
+        line.push_str(&format!(
+            "{},{},{:.3},{:.4},{:.4},{:.4},{:.4}\n",
+            rec.episode,
+            rec.env_steps,
+            rec.wall_s,
+            rec.max_error_mm,
+            rec.print_max_error_mm,
+            rec.rms_error_mm,
+            rec.max_orientation_error_deg
+        ));
+        f.write_all(line.as_bytes())
+            .map_err(|e| io_err(&ev.csv, "append", e))?;
+        if self.best_eval.is_none_or(|b| rec.better_than(&b)) {
+            if let Some(dir) = ev.best_policy.parent() {
+                std::fs::create_dir_all(dir).map_err(|e| io_err(dir, "create", e))?;
+            }
+            self.agent.save_policy(&ev.best_policy)?;
+            let meta = crate::plan::PolicyMeta {
+                episodes: self.episode,
+                ..ev.meta.clone()
+            };
+            crate::plan::write_meta(&meta, &ev.best_policy)?;
+            let ej = ev.best_policy.with_file_name("eval.json");
+            let text = serde_json::to_string_pretty(&rec).map_err(|e| io_err(&ej, "write", e))?;
+            std::fs::write(&ej, text).map_err(|e| io_err(&ej, "write", e))?;
+            self.best_eval = Some(rec);
+        }
+        self.last_eval = Some(rec);
+        Ok(())
     }
 
     /// Pairs in the expert buffer (demonstrations + relabelled).

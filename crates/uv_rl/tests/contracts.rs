@@ -228,3 +228,65 @@ fn omega_follows_eq_27() {
     assert!((omega(100, 200) - 0.5).abs() < 1e-12);
     assert_eq!(omega(201, 200), 0.0);
 }
+
+#[test]
+fn whole_path_evaluation_logs_every_round_and_keeps_the_best_policy() {
+    let _g = lock();
+    let mut p = RlParams::default();
+    small(&mut p);
+    p.sac.actor_ema = 0.99;
+    let task = print_task(150);
+    let mdp = PrintMdp {
+        task: task.clone(),
+        params: p.print.clone(),
+    };
+    let demos = uv_rl::expert::print_demos(&mdp, &task.expert_q, &p.expert, 1).unwrap();
+    let envs: Vec<Box<dyn Env>> = vec![Box::new(
+        PrintEnv::new(task.clone(), p.print.clone(), 0).unwrap(),
+    )];
+    let mut t = Trainer::new(Algo::BcSac, p.clone(), envs, Some(demos), 4).unwrap();
+    let dir = std::env::temp_dir().join(format!("uv_rl_eval_{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::create_dir_all(&dir).unwrap();
+    let best = dir.join("best").join("policy.safetensors");
+    t.eval = Some(uv_rl::train::PathEval {
+        mdp: mdp.clone(),
+        every_env_steps: 100,
+        csv: dir.join("eval.csv"),
+        best_policy: best.clone(),
+        meta: uv_rl::plan::PolicyMeta {
+            spec: t.agent.spec.clone(),
+            env: "print".into(),
+            algo: "bc-sac".into(),
+            print: p.print.clone(),
+            recipe: "test".into(),
+            seed: 4,
+            episodes: 0,
+            reference: "synthetic".into(),
+        },
+    });
+    while t.env_steps < 1000 {
+        t.step().unwrap();
+    }
+    // learning starts at 300 env steps: rounds at 300, 400, …, 1000
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(dir.join("eval.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 8);
+    assert_eq!(
+        rows.iter().map(|r| r[1] as usize).collect::<Vec<_>>(),
+        (3..=10).map(|k| k * 100).collect::<Vec<_>>()
+    );
+    let b = t.best_eval.unwrap();
+    let min = rows.iter().map(|r| r[3]).fold(f64::INFINITY, f64::min);
+    assert!((b.max_error_mm - min).abs() < 1e-3, "{b:?} vs {min}");
+    // the kept file is that policy: planning with it gives the logged figure again
+    let policy = uv_rl::plan::PrintPolicy::load(&best).unwrap();
+    assert_eq!(policy.meta.episodes, b.episode);
+    let r = uv_rl::plan::rollout(&mdp, Some(&policy.policy), task.expert_q[0]);
+    assert!((r.max_position_error_mm() - b.max_error_mm).abs() < 1e-9);
+    std::fs::remove_dir_all(&dir).ok();
+}

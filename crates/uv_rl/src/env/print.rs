@@ -83,6 +83,8 @@ pub struct PrintTask {
     /// empty when only planning.
     pub expert_q: Vec<Joints>,
     pub centroid_m: Vector3<f64>,
+    /// Whether reference point i is printed (a swath) rather than a link move.
+    pub print: Vec<bool>,
 }
 
 impl PrintTask {
@@ -127,6 +129,7 @@ impl PrintTask {
             rot_step_rad,
             expert_q,
             centroid_m,
+            print: reference.points.iter().map(|p| p.print).collect(),
         })
     }
 
@@ -156,9 +159,10 @@ impl PrintTask {
             expert_q: if self.expert_q.is_empty() {
                 Vec::new()
             } else {
-                self.expert_q[r].to_vec()
+                self.expert_q[r.clone()].to_vec()
             },
             centroid_m: self.centroid_m,
+            print: self.print[r].to_vec(),
         }
     }
 
