@@ -58,7 +58,10 @@ fn stream_reaches_the_last_point_and_reports() {
     std::thread::sleep(std::time::Duration::from_millis(300));
     let robot = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut cfg = uv_rsi::SimConfig::new(bind.parse().unwrap(), start);
-    cfg.max_cycles = 2_000; // 8 s at 4 ms, far more than the 1.5 s move needs
+    // 20 s at 4 ms, far more than the 1.5 s move needs: the simulator stops as soon as the
+    // bridge exits, so the margin costs nothing and a loaded machine (it once ran out of
+    // 8 s during a parallel build) still finishes
+    cfg.max_cycles = 5_000;
     let done = Arc::new(AtomicBool::new(false));
     let done_sim = Arc::clone(&done);
     let sim = std::thread::spawn(move || uv_rsi::sim::run_simulator(&cfg, &robot, &done_sim));

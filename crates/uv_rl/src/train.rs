@@ -112,8 +112,8 @@ pub struct PathEval {
     pub every_env_steps: usize,
     /// Every evaluation, one row (`OUT/eval.csv`).
     pub csv: PathBuf,
-    /// Where the best policy so far is kept (`OUT/best/policy.safetensors`, with its `.json`
-    /// and `eval.json`).
+    /// Where the best policy so far is kept (`OUT/best/policy.safetensors`, with its `.json`,
+    /// `eval.json` and the whole agent at that moment in `checkpoint/`).
     pub best_policy: PathBuf,
     /// Metadata written beside the best policy (`episodes` set at each save).
     pub meta: crate::plan::PolicyMeta,
@@ -447,6 +447,10 @@ impl Trainer {
             let ej = ev.best_policy.with_file_name("eval.json");
             let text = serde_json::to_string_pretty(&rec).map_err(|e| io_err(&ej, "write", e))?;
             std::fs::write(&ej, text).map_err(|e| io_err(&ej, "write", e))?;
+            // the whole agent too, so that training can go on from the best policy
+            // (`--resume OUT/best/checkpoint`): an actor alone does not fine-tune (docs/rl.md)
+            let ckpt = ev.best_policy.with_file_name("checkpoint");
+            self.save_checkpoint(&ckpt, "print")?;
             self.best_eval = Some(rec);
         }
         self.last_eval = Some(rec);

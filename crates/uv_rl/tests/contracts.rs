@@ -288,5 +288,16 @@ fn whole_path_evaluation_logs_every_round_and_keeps_the_best_policy() {
     assert_eq!(policy.meta.episodes, b.episode);
     let r = uv_rl::plan::rollout(&mdp, Some(&policy.policy), task.expert_q[0]);
     assert!((r.max_position_error_mm() - b.max_error_mm).abs() < 1e-9);
+    // and training can resume from it
+    let envs: Vec<Box<dyn Env>> = vec![Box::new(PrintEnv::new(task, p.print.clone(), 0).unwrap())];
+    let demos = uv_rl::expert::print_demos(&mdp, &mdp.task.expert_q, &p.expert, 1).unwrap();
+    let mut t2 = Trainer::new(Algo::BcSac, p, envs, Some(demos), 5).unwrap();
+    let st = t2
+        .load_checkpoint(&dir.join("best").join("checkpoint"))
+        .unwrap();
+    assert_eq!(st.episode, b.episode);
+    let resumed = t2.agent.deployed_policy().unwrap();
+    let o = mdp.observe(&mdp.expert_state(&mdp.task.expert_q, 10, true));
+    assert_eq!(resumed.act(&o), policy.policy.act(&o));
     std::fs::remove_dir_all(&dir).ok();
 }
