@@ -11,7 +11,10 @@ the same columns (episode = last episode of the block; success = the block's suc
 --recipe replaces the metadata's `recipe` (a staged recipe: say which files, in which order);
 --policy ships FILE (with FILE's .json beside it) instead of RUN_DIR/policy.safetensors, e.g. a
 checkpoint's actor, and then keeps only the log rows up to that checkpoint's episode. A resumed
-run's log can repeat episodes after its resume point: the later rows win.
+run's log can repeat episodes after its resume point: the later rows win. The run's whole-path
+evaluations (RUN_DIR/eval.csv, `train.eval_every_env_steps`) go to policies/training/NAME_eval.csv,
+up to the shipped episode; --checkpoint DIR also copies a training checkpoint (all networks, so
+that training can go on from the shipped policy) to policies/training/NAME_checkpoint/.
 """
 import csv
 import json
@@ -36,6 +39,7 @@ def main():
     block = option("--block", int)
     recipe = option("--recipe")
     policy_file = option("--policy", Path)
+    checkpoint = option("--checkpoint", Path)
     if len(args) != 2:
         sys.exit(__doc__)
     run, name = Path(args[0]), args[1]
@@ -81,6 +85,24 @@ def main():
                 last["omega"],
                 last["alpha"],
             ])
+    evals = run / "eval.csv"
+    if evals.exists():
+        with open(evals, newline="") as f:
+            by_steps = {}
+            for r in csv.DictReader(f):
+                if last_episode is None or int(r["episode"]) <= last_episode:
+                    by_steps[int(r["env_steps"])] = r  # later rows (after a resume) win
+        with open(out / "training" / f"{name}_eval.csv", "w", newline="") as f:
+            if by_steps:
+                w = csv.DictWriter(f, fieldnames=list(next(iter(by_steps.values())).keys()))
+                w.writeheader()
+                for k in sorted(by_steps):
+                    w.writerow(by_steps[k])
+    if checkpoint:
+        dest = out / "training" / f"{name}_checkpoint"
+        if dest.exists():
+            shutil.rmtree(dest)
+        shutil.copytree(checkpoint, dest)
     print(f"{name}: {len(rows)} episodes, blocks of {block}")
 
 

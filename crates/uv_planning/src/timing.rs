@@ -290,31 +290,16 @@ pub fn central_velocities(q: &[Joints], t_s: &[f64]) -> Vec<Joints> {
         .collect()
 }
 
-/// Largest acceleration per joint on segment k → k+1 of the cubic that interpolates the
-/// samples with parabola tangents and zero velocity at both ends — the motion an RSI bridge
-/// resampling the trajectory (`uv_rsi`'s session) commands. A cubic's acceleration is linear
-/// on the segment, so its largest magnitude is at one of the two ends.
+/// Largest acceleration per joint on segment k → k+1 of the cubic that the RSI bridge
+/// interpolates through the samples (`uv_rsi::interp`, the same functions its session
+/// resamples with). A cubic's acceleration is linear on the segment, so its largest magnitude
+/// is at one of the two ends.
 fn segment_accel(q: &[Joints], t_s: &[f64], k: usize) -> Joints {
-    let n = q.len();
-    let tangent = |i: usize| -> Joints {
-        if i == 0 || i + 1 >= n {
-            return [0.0; N_JOINTS];
-        }
-        let (h0, h1) = (t_s[i] - t_s[i - 1], t_s[i + 1] - t_s[i]);
-        std::array::from_fn(|j| {
-            let d0 = (q[i][j] - q[i - 1][j]) / h0;
-            let d1 = (q[i + 1][j] - q[i][j]) / h1;
-            (d0 * h1 + d1 * h0) / (h0 + h1)
-        })
-    };
-    let (m0, m1) = (tangent(k), tangent(k + 1));
-    let h = t_s[k + 1] - t_s[k];
-    std::array::from_fn(|j| {
-        let dq = q[k + 1][j] - q[k][j];
-        let a0 = (6.0 * dq - 4.0 * m0[j] * h - 2.0 * m1[j] * h) / (h * h);
-        let a1 = (-6.0 * dq + 2.0 * m0[j] * h + 4.0 * m1[j] * h) / (h * h);
-        a0.abs().max(a1.abs())
-    })
+    let s = uv_rsi::interp::Split { q_rad: q, t_s };
+    match uv_rsi::interp::segment_end_accels(&s, k) {
+        Some((a0, a1)) => std::array::from_fn(|j| a0[j].abs().max(a1[j].abs())),
+        None => [0.0; N_JOINTS],
+    }
 }
 
 /// Make the discrete trajectory (samples at `t_s`, velocities by central differences)

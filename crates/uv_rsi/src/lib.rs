@@ -125,6 +125,7 @@
 #![forbid(unsafe_code)]
 
 mod error;
+pub mod interp;
 mod limits;
 pub mod protocol;
 pub mod session;

@@ -321,45 +321,6 @@ fn per_axis(f: impl Fn(usize) -> f64) -> [f64; 6] {
     [f(0), f(1), f(2), f(3), f(4), f(5)]
 }
 
-/// The tangent at point `i`: zero at both ends (the session starts and ends at rest), else
-/// the slope of the parabola through points `i − 1`, `i`, `i + 1` (second-order accurate for
-/// uneven spacing).
-fn tangent(points: &[TrajectoryPoint], i: usize) -> [f64; 6] {
-    let (Some(a), Some(b), Some(c)) = (
-        i.checked_sub(1).and_then(|j| points.get(j)),
-        points.get(i),
-        points.get(i + 1),
-    ) else {
-        return [0.0; 6];
-    };
-    let h0 = b.t_s - a.t_s;
-    let h1 = c.t_s - b.t_s;
-    per_axis(|j| {
-        let d0 = (b.q_rad[j] - a.q_rad[j]) / h0;
-        let d1 = (c.q_rad[j] - b.q_rad[j]) / h1;
-        (d0 * h1 + d1 * h0) / (h0 + h1)
-    })
-}
-
-/// Cubic Hermite interpolation on segment `seg` (points `seg`, `seg + 1`) at time `t_s`:
-/// C¹ (continuous velocity, no acceleration spikes at the input points) and exact at them.
-fn hermite(points: &[TrajectoryPoint], seg: usize, t_s: f64) -> Option<[f64; 6]> {
-    let a = points.get(seg)?;
-    let b = points.get(seg + 1)?;
-    let h = b.t_s - a.t_s;
-    let u = ((t_s - a.t_s) / h).clamp(0.0, 1.0);
-    let (u2, u3) = (u * u, u * u * u);
-    let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
-    let h10 = u3 - 2.0 * u2 + u;
-    let h01 = -2.0 * u3 + 3.0 * u2;
-    let h11 = u3 - u2;
-    let m0 = tangent(points, seg);
-    let m1 = tangent(points, seg + 1);
-    Some(per_axis(|j| {
-        h00 * a.q_rad[j] + h10 * h * m0[j] + h01 * b.q_rad[j] + h11 * h * m1[j]
-    }))
-}
-
 impl Session {
     /// Validate `config` and prepare the reply template. Allocates; call outside the cycle.
     pub fn new(config: SessionConfig) -> Result<Session, RsiError> {
@@ -749,7 +710,7 @@ impl Session {
         let approach_len = samples.len();
 
         // Resample by cubic Hermite interpolation at t0 + k·cycle, ending exactly on the last
-        // point (see `hermite`).
+        // point (`crate::interp::hermite`).
         let t0 = first.t_s;
         let t_end = prev_t;
         let mut seg = 0usize;
@@ -762,7 +723,7 @@ impl Session {
             while points.get(seg + 1).is_some_and(|p| p.t_s < t) {
                 seg += 1;
             }
-            let Some(q) = hermite(points, seg, t) else {
+            let Some(q) = crate::interp::hermite(points.as_slice(), seg, t) else {
                 break;
             };
             samples.push(q.map(f64::to_degrees));
