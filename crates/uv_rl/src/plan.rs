@@ -88,6 +88,10 @@ impl Rollout {
             .copied()
             .fold(0.0, f64::max)
     }
+    pub fn rms_position_error_mm(&self) -> f64 {
+        let e = &self.position_error_mm;
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
+    }
     /// Max position error over the points flagged in `mask` (e.g. print points).
     pub fn max_position_error_where(&self, mask: &[bool]) -> f64 {
         self.position_error_mm

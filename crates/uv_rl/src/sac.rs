@@ -555,28 +555,30 @@ impl Policy {
     /// Load an actor saved by [`Sac::save`] (`dir/actor.safetensors`) or
     /// [`Sac::save_policy`], building it with the same [`Actor::new`].
     pub fn load(path: &Path, spec: NetSpec) -> Result<Self> {
-        let mut vs = nn::VarStore::new(Device::Cpu);
-        let actor = Actor::new(&vs.root(), &spec)?;
-        vs.load(path).map_err(|e| RlError::Checkpoint {
-            file: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        vs.freeze();
-        let dense = dense_layers(&vs, &spec, path)?;
-        Ok(Policy {
-            spec,
-            _vs: vs,
-            actor,
-            dense,
+        Self::build(spec, path, |vs| {
+            vs.load(path).map_err(|e| RlError::Checkpoint {
+                file: path.display().to_string(),
+                reason: e.to_string(),
+            })
         })
     }
 
     /// A copy of the actor weights held in `src` (a trainer's store); `name` is what errors
     /// call it.
     pub fn from_store(src: &nn::VarStore, spec: NetSpec, name: &Path) -> Result<Self> {
+        Self::build(spec, name, |vs| Ok(vs.copy(src)?))
+    }
+
+    /// The actor built by [`Actor::new`], its weights set by `fill`, frozen, with its dense
+    /// copy; `name` is what errors call it.
+    fn build(
+        spec: NetSpec,
+        name: &Path,
+        fill: impl FnOnce(&mut nn::VarStore) -> Result<()>,
+    ) -> Result<Self> {
         let mut vs = nn::VarStore::new(Device::Cpu);
         let actor = Actor::new(&vs.root(), &spec)?;
-        vs.copy(src)?;
+        fill(&mut vs)?;
         vs.freeze();
         let dense = dense_layers(&vs, &spec, name)?;
         Ok(Policy {

@@ -362,14 +362,18 @@ impl Trainer {
         Ok(ended)
     }
 
+    /// Whether a periodic task every `every` environment steps falls within the `n` steps
+    /// just taken (never before learning starts; `every` = 0: never).
+    fn due(&self, every: usize, n: usize) -> bool {
+        every > 0
+            && self.env_steps >= self.learning_starts
+            && self.env_steps / every != (self.env_steps - n) / every
+    }
+
     /// A DAgger round when one is due (after learning has started); `n` environment steps
     /// were just taken.
     fn maybe_relabel(&mut self, n: usize) {
-        let every = self.params.dagger.every_env_steps;
-        if every == 0
-            || self.env_steps < self.learning_starts
-            || self.env_steps / every == (self.env_steps - n) / every
-        {
+        if !self.due(self.params.dagger.every_env_steps, n) {
             return;
         }
         let (Some(dagger), Some(expert)) = (&self.dagger, &mut self.expert) else {
@@ -390,11 +394,7 @@ impl Trainer {
         let Some(ev) = &self.eval else {
             return Ok(());
         };
-        let every = ev.every_env_steps;
-        if every == 0
-            || self.env_steps < self.learning_starts
-            || self.env_steps / every == (self.env_steps - n) / every
-        {
+        if !self.due(ev.every_env_steps, n) {
             return Ok(());
         }
         let Some(q0) = ev.mdp.task.expert_q.first() else {
@@ -402,38 +402,29 @@ impl Trainer {
         };
         let policy = self.agent.deployed_policy()?;
         let r = crate::plan::rollout(&ev.mdp, Some(&policy), *q0);
-        let e = &r.position_error_mm;
         let rec = EvalRecord {
             episode: self.episode,
             env_steps: self.env_steps,
             wall_s: self.wall_s(),
             max_error_mm: r.max_position_error_mm(),
             print_max_error_mm: r.max_position_error_where(&ev.mdp.task.print),
-            rms_error_mm: (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt(),
+            rms_error_mm: r.rms_position_error_mm(),
             max_orientation_error_deg: r.max_orientation_error_deg(),
         };
-        let new = !ev.csv.exists();
-        let mut f = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&ev.csv)
-            .map_err(|e| io_err(&ev.csv, "open", e))?;
-        let mut line = String::new();
-        if new {
-            line.push_str("episode,env_steps,wall_s,max_error_mm,print_max_error_mm,rms_error_mm,max_orientation_error_deg\n");
-        }
-        line.push_str(&format!(
-            "{},{},{:.3},{:.4},{:.4},{:.4},{:.4}\n",
-            rec.episode,
-            rec.env_steps,
-            rec.wall_s,
-            rec.max_error_mm,
-            rec.print_max_error_mm,
-            rec.rms_error_mm,
-            rec.max_orientation_error_deg
-        ));
-        f.write_all(line.as_bytes())
-            .map_err(|e| io_err(&ev.csv, "append", e))?;
+        append_row(
+            &ev.csv,
+            "episode,env_steps,wall_s,max_error_mm,print_max_error_mm,rms_error_mm,max_orientation_error_deg",
+            &format!(
+                "{},{},{:.3},{:.4},{:.4},{:.4},{:.4}",
+                rec.episode,
+                rec.env_steps,
+                rec.wall_s,
+                rec.max_error_mm,
+                rec.print_max_error_mm,
+                rec.rms_error_mm,
+                rec.max_orientation_error_deg
+            ),
+        )?;
         if self.best_eval.is_none_or(|b| rec.better_than(&b)) {
             if let Some(dir) = ev.best_policy.parent() {
                 std::fs::create_dir_all(dir).map_err(|e| io_err(dir, "create", e))?;
@@ -602,6 +593,25 @@ impl Trainer {
 
 /// Append one episode to a CSV (header written when the file is new).
 pub fn append_csv(path: &Path, log: &EpisodeLog) -> Result<()> {
+    append_row(
+        path,
+        "episode,reward,length,success,env_steps,wall_s,omega,alpha",
+        &format!(
+            "{},{:.6},{},{},{},{:.3},{:.6},{:.6}",
+            log.episode,
+            log.reward,
+            log.length,
+            log.success as u8,
+            log.env_steps,
+            log.wall_s,
+            log.omega,
+            log.alpha
+        ),
+    )
+}
+
+/// Append one CSV row, writing `header` first when the file is new.
+fn append_row(path: &Path, header: &str, row: &str) -> Result<()> {
     let new = !path.exists();
     let mut f = std::fs::OpenOptions::new()
         .create(true)
@@ -609,25 +619,9 @@ pub fn append_csv(path: &Path, log: &EpisodeLog) -> Result<()> {
         .open(path)
         .map_err(|e| io_err(path, "open", e))?;
     if new {
-        writeln!(
-            f,
-            "episode,reward,length,success,env_steps,wall_s,omega,alpha"
-        )
-        .map_err(|e| io_err(path, "write", e))?;
+        writeln!(f, "{header}").map_err(|e| io_err(path, "write", e))?;
     }
-    writeln!(
-        f,
-        "{},{:.6},{},{},{},{:.3},{:.6},{:.6}",
-        log.episode,
-        log.reward,
-        log.length,
-        log.success as u8,
-        log.env_steps,
-        log.wall_s,
-        log.omega,
-        log.alpha
-    )
-    .map_err(|e| io_err(path, "write", e))
+    writeln!(f, "{row}").map_err(|e| io_err(path, "write", e))
 }
 
 /// Read the (episode, reward) columns of a run's CSV.

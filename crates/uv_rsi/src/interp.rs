@@ -47,7 +47,8 @@ impl Samples for [crate::TrajectoryPoint] {
     }
 }
 
-fn per_axis(f: impl Fn(usize) -> f64) -> [f64; 6] {
+/// `[f(0), …, f(5)]`: one value per axis.
+pub(crate) fn per_axis(f: impl Fn(usize) -> f64) -> [f64; 6] {
     [f(0), f(1), f(2), f(3), f(4), f(5)]
 }
 

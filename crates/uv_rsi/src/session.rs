@@ -1,6 +1,7 @@
 //! The cyclic streaming session: one `update` per robot packet, no allocation, no I/O, no
 //! locks. See the crate docs for the safety model.
 
+use crate::interp::per_axis;
 use crate::limits::JointLimits;
 use crate::protocol::{salvage_ipoc, Reply, ReplyConfig, ReplyTemplate, RobotFrame};
 use crate::{RsiError, JOINT_NAMES};
@@ -315,10 +316,6 @@ pub struct Session {
     /// The state before the last answered cycle, and the controller's Delay count then.
     before_last: Option<Snapshot>,
     last_delay: Option<u64>,
-}
-
-fn per_axis(f: impl Fn(usize) -> f64) -> [f64; 6] {
-    [f(0), f(1), f(2), f(3), f(4), f(5)]
 }
 
 impl Session {
