@@ -18,7 +18,7 @@ use crate::env::print::PrintMdp;
 use crate::env::reacher::ReacherEnv;
 use crate::env::Env;
 use crate::error::{Result, RlError};
-use crate::params::ExpertParams;
+use crate::params::{ExpertParams, PairReplacement};
 use crate::rng::Rng;
 
 /// State–action pairs of an expert.
@@ -30,6 +30,8 @@ pub struct ExpertBuffer {
     pub act: Vec<f32>,
     /// Labels that had to be clipped to ±1 (the expert leaves the action bound).
     pub clipped: usize,
+    /// Replacements made by [`ExpertBuffer::push_capped`] once full (its FIFO cursor).
+    pub replaced: usize,
 }
 
 impl ExpertBuffer {
@@ -58,14 +60,16 @@ impl ExpertBuffer {
         self.act.extend(act.iter().map(|a| a.clamp(-0.999, 0.999)));
     }
 
-    /// Add a pair, keeping at most `keep_first + cap` pairs: once full, a random pair at
-    /// index ≥ `keep_first` is replaced (the original demonstrations stay).
+    /// Add a pair, keeping at most `keep_first + cap` pairs: once full, a pair at index
+    /// ≥ `keep_first` is replaced — a random one, or the oldest with
+    /// [`PairReplacement::Oldest`] (the original demonstrations stay either way).
     pub fn push_capped(
         &mut self,
         obs: &[f32],
         act: &[f32],
         keep_first: usize,
         cap: usize,
+        replace: PairReplacement,
         rng: &mut Rng,
     ) {
         if self.len() < keep_first + cap {
@@ -75,7 +79,12 @@ impl ExpertBuffer {
         if cap == 0 {
             return;
         }
-        let k = keep_first + rng.below(cap);
+        let k = keep_first
+            + match replace {
+                PairReplacement::Random => rng.below(cap),
+                PairReplacement::Oldest => self.replaced % cap,
+            };
+        self.replaced += 1;
         if act.iter().any(|a| a.abs() >= 0.999) {
             self.clipped += 1;
         }
@@ -219,7 +228,14 @@ impl PrintDagger {
             for _ in 0..h {
                 let obs = self.mdp.observe(&st);
                 let label = self.mdp.action_towards(&st, &task.expert_q[st.i + 1]);
-                buf.push_capped(&obs, &label, self.base_pairs, self.params.max_pairs, rng);
+                buf.push_capped(
+                    &obs,
+                    &label,
+                    self.base_pairs,
+                    self.params.max_pairs,
+                    self.params.replace,
+                    rng,
+                );
                 out.states += 1;
                 let a = policy(&obs);
                 st = self.mdp.advance(&st, &a);
@@ -281,4 +297,54 @@ pub fn reacher_demos(env: &mut ReacherEnv, episodes: usize, seed: u64) -> Expert
         }
     }
     buf
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn filled(replace: PairReplacement) -> ExpertBuffer {
+        // 2 demonstrations kept, room for 3 relabelled pairs, then 4 more pushed
+        let mut b = ExpertBuffer::new(1, 1);
+        let mut rng = Rng::new(7);
+        for k in 0..9 {
+            let v = k as f32;
+            b.push_capped(&[v], &[0.0], 2, 3, replace, &mut rng);
+        }
+        b
+    }
+
+    #[test]
+    fn oldest_replacement_is_first_in_first_out() {
+        let b = filled(PairReplacement::Oldest);
+        assert_eq!(b.len(), 5);
+        // demonstrations 0, 1 stay; 5, 6, 7 replaced 2, 3, 4 in turn, then 8 replaced 5,
+        // the oldest left
+        assert_eq!(b.obs, vec![0.0, 1.0, 8.0, 6.0, 7.0]);
+        assert_eq!(b.replaced, 4);
+    }
+
+    #[test]
+    fn random_replacement_keeps_demonstrations_and_the_cap() {
+        let b = filled(PairReplacement::Random);
+        assert_eq!(b.len(), 5);
+        assert_eq!(&b.obs[..2], &[0.0, 1.0]);
+        assert!(
+            b.obs[2..].iter().all(|v| (2.0..=8.0).contains(v)),
+            "{:?}",
+            b.obs
+        );
+        assert!(
+            b.obs[2..].contains(&8.0),
+            "the newest pair is always in: {:?}",
+            b.obs
+        );
+        // with a cap of 0 nothing relabelled is taken once the demonstrations are in
+        let mut z = ExpertBuffer::new(1, 1);
+        let mut rng = Rng::new(7);
+        for k in 0..4 {
+            z.push_capped(&[k as f32], &[0.0], 2, 0, PairReplacement::Random, &mut rng);
+        }
+        assert_eq!(z.obs, vec![0.0, 1.0]);
+    }
 }

@@ -276,9 +276,23 @@ pub struct DaggerParams {
     /// A rollout stops once its position error exceeds this (mm): beyond it the labels
     /// saturate and teach nothing.
     pub stop_error_mm: f64,
-    /// Relabelled pairs kept (the oldest are replaced at random); the original
+    /// Relabelled pairs kept once the buffer is full (see `replace`); the original
     /// demonstrations are always kept.
     pub max_pairs: usize,
+    /// Which relabelled pair a new one replaces once `max_pairs` are held: `random` (any
+    /// of them, uniformly: a pair survives for about `max_pairs` further pairs on average,
+    /// but some for far longer) or `oldest` (first in, first out: the pairs are exactly the
+    /// last `max_pairs` states the recent policies visited).
+    pub replace: PairReplacement,
+}
+
+/// How DAgger pairs are replaced once the cap is reached ([`DaggerParams::replace`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PairReplacement {
+    #[default]
+    Random,
+    Oldest,
 }
 
 impl Default for DaggerParams {
@@ -289,6 +303,7 @@ impl Default for DaggerParams {
             horizon: 256,
             stop_error_mm: 50.0,
             max_pairs: 200_000,
+            replace: PairReplacement::Random,
         }
     }
 }
@@ -308,9 +323,23 @@ pub struct TrainParams {
     /// Printing MDP: every this many environment steps, roll the deployed deterministic
     /// policy out over the whole reference from the expert's first joints at rest (as
     /// `uv_print plan` does) and log its errors to `OUT/eval.csv`; the policy with the lowest
-    /// maximum position error over all points so far is kept as `OUT/best/policy.safetensors`
+    /// maximum position error (see `select`) so far is kept as `OUT/best/policy.safetensors`
     /// (+ `.json`). 0 = off.
     pub eval_every_env_steps: usize,
+    /// Which error of those evaluations picks `OUT/best`: `all_points` (the maximum over
+    /// every reference point, links included) or `print_points` (the maximum over the
+    /// printed swaths only, ties broken by all points: the head is off on the links, so the
+    /// print only sees the swaths).
+    pub select: EvalSelection,
+}
+
+/// The selection rule of the whole-path evaluations ([`TrainParams::select`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum EvalSelection {
+    #[default]
+    AllPoints,
+    PrintPoints,
 }
 
 impl Default for TrainParams {
@@ -321,6 +350,7 @@ impl Default for TrainParams {
             torch_threads: 1,
             checkpoint_every: 100,
             eval_every_env_steps: 0,
+            select: EvalSelection::AllPoints,
         }
     }
 }
@@ -468,5 +498,42 @@ mod tests {
             RlParams::from_yaml_str("x.yaml", "dagger:\n  every_env_steps: 10\n  rollouts: 0\n")
                 .unwrap_err();
         assert!(e.to_string().contains("dagger.rollouts must be ≥ 1"), "{e}");
+        let e = RlParams::from_yaml_str("x.yaml", "sac:\n  actor_ema: 1.0\n").unwrap_err();
+        assert_eq!(e.to_string(), "x.yaml: sac.actor_ema = 1 must be in [0, 1)");
+        let e = RlParams::from_yaml_str("x.yaml", "sac:\n  actor_ema: -0.5\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "x.yaml: sac.actor_ema = -0.5 must be in [0, 1)"
+        );
+    }
+
+    #[test]
+    fn every_shipped_recipe_parses_and_validates() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params/rl");
+        let mut n = 0;
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let path = e.unwrap().path();
+            if path.extension().is_some_and(|x| x == "yaml") {
+                RlParams::from_yaml_file(&path).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 5, "only {n} recipes in {}", dir.display());
+    }
+
+    #[test]
+    fn replacement_and_selection_rules_parse_by_name() {
+        let p = RlParams::default();
+        assert_eq!(p.dagger.replace, PairReplacement::Random);
+        assert_eq!(p.train.select, EvalSelection::AllPoints);
+        let p = RlParams::from_yaml_str(
+            "x.yaml",
+            "dagger:\n  replace: oldest\ntrain:\n  select: print_points\n",
+        )
+        .unwrap();
+        assert_eq!(p.dagger.replace, PairReplacement::Oldest);
+        assert_eq!(p.train.select, EvalSelection::PrintPoints);
+        let e = RlParams::from_yaml_str("x.yaml", "dagger:\n  replace: newest\n").unwrap_err();
+        assert!(e.to_string().contains("unknown variant `newest`"), "{e}");
     }
 }

@@ -14,8 +14,8 @@ use crate::env::{Env, VecEnv};
 use crate::error::{io_err, Result, RlError};
 use crate::expert::ExpertBuffer;
 use crate::nets::NetSpec;
-use crate::params::GailNegatives;
 use crate::params::RlParams;
+use crate::params::{EvalSelection, GailNegatives};
 use crate::rng::Rng;
 use crate::sac::{Imitation, Sac};
 
@@ -134,9 +134,16 @@ pub struct EvalRecord {
 }
 
 impl EvalRecord {
-    /// The selection rule of `OUT/best`: the lower maximum error over all points.
-    pub fn better_than(&self, other: &EvalRecord) -> bool {
-        self.max_error_mm < other.max_error_mm
+    /// The selection rule of `OUT/best` ([`EvalSelection`]): the lower maximum error over
+    /// all points, or over the printed points (all points breaking a tie).
+    pub fn better_than(&self, other: &EvalRecord, rule: EvalSelection) -> bool {
+        match rule {
+            EvalSelection::AllPoints => self.max_error_mm < other.max_error_mm,
+            EvalSelection::PrintPoints => {
+                (self.print_max_error_mm, self.max_error_mm)
+                    < (other.print_max_error_mm, other.max_error_mm)
+            }
+        }
     }
 }
 
@@ -425,7 +432,8 @@ impl Trainer {
                 rec.max_orientation_error_deg
             ),
         )?;
-        if self.best_eval.is_none_or(|b| rec.better_than(&b)) {
+        let rule = self.params.train.select;
+        if self.best_eval.is_none_or(|b| rec.better_than(&b, rule)) {
             if let Some(dir) = ev.best_policy.parent() {
                 std::fs::create_dir_all(dir).map_err(|e| io_err(dir, "create", e))?;
             }
@@ -689,4 +697,33 @@ pub fn evaluate(agent: &Sac, env: &mut dyn Env, episodes: usize, seed: u64) -> (
 /// Tensor helper for tests: the number of elements of a tensor.
 pub fn numel(t: &Tensor) -> usize {
     t.size().iter().product::<i64>() as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(max_error_mm: f64, print_max_error_mm: f64) -> EvalRecord {
+        EvalRecord {
+            episode: 0,
+            env_steps: 0,
+            wall_s: 0.0,
+            max_error_mm,
+            print_max_error_mm,
+            rms_error_mm: 0.0,
+            max_orientation_error_deg: 0.0,
+        }
+    }
+
+    #[test]
+    fn selection_rules_rank_evaluations() {
+        let (links_good, swaths_good) = (rec(2.9, 1.4), rec(5.0, 0.6));
+        assert!(links_good.better_than(&swaths_good, EvalSelection::AllPoints));
+        assert!(!swaths_good.better_than(&links_good, EvalSelection::AllPoints));
+        assert!(swaths_good.better_than(&links_good, EvalSelection::PrintPoints));
+        assert!(!links_good.better_than(&swaths_good, EvalSelection::PrintPoints));
+        // equal on the swaths: all points decide; equal in everything: not better
+        assert!(rec(3.0, 0.6).better_than(&swaths_good, EvalSelection::PrintPoints));
+        assert!(!swaths_good.better_than(&swaths_good, EvalSelection::PrintPoints));
+    }
 }

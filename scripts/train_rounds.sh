@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Training in rounds: each round resumes the previous round's last checkpoint in a new
+# process, so the replay buffer, the DAgger pairs and the Adam moments start afresh while
+# the networks (actor, its average, critics, discriminator, temperature) and the sampling
+# generator carry on; OUT/eval.csv and OUT/best/ run through all rounds (docs/rl.md,
+# "Training in rounds").
+#
+#   scripts/train_rounds.sh FROM_CHECKPOINT OUT ROUNDS EPISODES_PER_ROUND PARAMS REFERENCE [ALGO]
+#
+# e.g. scripts/train_rounds.sh policies/training/windshield_gail_sac_lineage2/checkpoint \
+#        runs/rounds 6 600 params/rl/windshield_gail_sac_rounds.yaml ref.json
+set -euo pipefail
+if [ $# -lt 6 ]; then
+    sed -n 2,12p "$0" >&2
+    exit 2
+fi
+from=$1 out=$2 rounds=$3 per_round=$4 params=$5 reference=$6 algo=${7:-gail-sac}
+bin=${UV_PRINT_BIN:-target/release/uv_print}
+mkdir -p "$out"
+ckpt=$from
+for r in $(seq 1 "$rounds"); do
+    ep=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["episode"])' "$ckpt/state.json")
+    to=$((ep + per_round))
+    echo "round $r/$rounds: episodes $ep -> $to from $ckpt" | tee -a "$out/rounds.log"
+    "$bin" train --env print --algo "$algo" --episodes "$to" --seed 1 --params "$params" \
+        --reference "$reference" --resume "$ckpt" --out "$out"
+    ckpt=$out/checkpoint
+done
