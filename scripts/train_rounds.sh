@@ -7,6 +7,7 @@
 #
 #   scripts/train_rounds.sh FROM_CHECKPOINT OUT ROUNDS EPISODES_PER_ROUND PARAMS REFERENCE [ALGO]
 #
+# The seed (and, without ALGO, the algorithm) is the checkpoint's own (its state.json).
 # e.g. scripts/train_rounds.sh policies/training/windshield_gail_sac_lineage2/checkpoint \
 #        runs/rounds 6 600 params/rl/windshield_gail_sac_rounds.yaml ref.json
 set -euo pipefail
@@ -14,15 +15,19 @@ if [ $# -lt 6 ]; then
     sed -n 2,12p "$0" >&2
     exit 2
 fi
-from=$1 out=$2 rounds=$3 per_round=$4 params=$5 reference=$6 algo=${7:-gail-sac}
+from=$1 out=$2 rounds=$3 per_round=$4 params=$5 reference=$6
 bin=${UV_PRINT_BIN:-target/release/uv_print}
 mkdir -p "$out"
 ckpt=$from
 for r in $(seq 1 "$rounds"); do
-    ep=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["episode"])' "$ckpt/state.json")
+    # episode, seed and algorithm of the checkpoint (ALGO, if given, overrides the last):
+    # a resume seeds its environments and demonstrations with --seed, so it must be the
+    # checkpoint's own
+    read -r ep seed ckpt_algo < <(python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["episode"], s["seed"], s["algo"])' "$ckpt/state.json")
+    algo=${7:-$ckpt_algo}
     to=$((ep + per_round))
     echo "round $r/$rounds: episodes $ep -> $to from $ckpt" | tee -a "$out/rounds.log"
-    "$bin" train --env print --algo "$algo" --episodes "$to" --seed 1 --params "$params" \
+    "$bin" train --env print --algo "$algo" --episodes "$to" --seed "$seed" --params "$params" \
         --reference "$reference" --resume "$ckpt" --out "$out"
     ckpt=$out/checkpoint
 done
