@@ -17,6 +17,10 @@ if [ $# -lt 6 ]; then
 fi
 from=$1 out=$2 rounds=$3 per_round=$4 params=$5 reference=$6
 bin=${UV_PRINT_BIN:-target/release/uv_print}
+if [ ! -f "$from/state.json" ]; then
+    echo "train_rounds: $from/state.json not found: FROM_CHECKPOINT must be a training checkpoint directory" >&2
+    exit 2
+fi
 mkdir -p "$out"
 ckpt=$from
 for r in $(seq 1 "$rounds"); do
