@@ -5,16 +5,22 @@
 # TCP (nozzle plate) distance from the surface along the outward normal.
 standoff_mm: 2.0
 
-# Uniform arc-length resampling of print moves; original points are kept.
+# Uniform arc-length resampling: moves longer than step_mm are cut into equal pieces;
+# original points are kept. On by default with 3 mm for print and link moves: the shipped
+# GAIL-SAC policy was trained on that spacing (the windshield's swaths are 2.6 mm apart and
+# stay as they are, its link moves are 10 mm apart and get cut; `uv_print plan` warns when
+# a reference has longer steps than the policy's training reference).
 resample:
-  enabled: false
-  step_mm: 1.0
-  include_rapid: false   # resample link (rapid) moves too
+  enabled: true
+  step_mm: 3.0
+  include_rapid: true   # resample link (rapid) moves too
 
 # Moves that turn the TCP by more than this are cut into equal pieces (orientation by
 # slerp, position linear), as the machine interpolates its rotary axes along a block. The
 # sample windshield's links reposition B/C by ≈ 57° over 12 mm in one block. 0 = off.
-max_rotation_step_deg: 1.0
+# 0.5°: what the shipped GAIL-SAC policy was trained on (`uv_print plan` warns when a
+# reference turns by more per point than the policy's training reference did).
+max_rotation_step_deg: 0.5
 
 # Workpiece frame in the robot's base_link (KR210 R2700-2 base at the origin, z up).
 # The workpiece origin is the centre of the part's bottom (paper §3.1). The part lies on a

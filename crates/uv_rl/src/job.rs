@@ -182,6 +182,8 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
             .as_ref()
             .map(|p| p.reference_name.clone())
             .unwrap_or_default(),
+        max_rotation_step_deg: task.as_ref().map(|t| t.max_rotation_step_deg()),
+        max_step_mm: task.as_ref().map(|t| t.max_step_mm()),
     };
     let best_policy = job.out.join("best").join("policy.safetensors");
     let eval_csv = job.out.join("eval.csv");

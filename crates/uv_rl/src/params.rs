@@ -212,6 +212,15 @@ pub struct PrintParams {
     /// large errors). 0 = windows uniform over the path.
     pub p_start_in_turns: f64,
     pub turn_min_deg: f64,
+    /// A reference step also counts as a turn (for `p_start_in_turns`) when the expert's
+    /// own correction into it, max_j |a_j| of the action that reaches the expert's next
+    /// joints from the expert's state, exceeds this: the corners of the link moves and the
+    /// first step of each head turn, where the nominal increment (the last joint step
+    /// repeated) points the wrong way and the policy has one step to make up for it. On a
+    /// reference subdivided to 0.5° no step turns by more than the 0.5° of `turn_min_deg`,
+    /// so this is what places windows over the hard points there. 0 = off (the default;
+    /// every run before session 6).
+    pub turn_min_correction: f64,
 }
 
 impl Default for PrintParams {
@@ -230,6 +239,7 @@ impl Default for PrintParams {
             p_start_at_rest: 0.1,
             p_start_in_turns: 0.0,
             turn_min_deg: 0.5,
+            turn_min_correction: 0.0,
         }
     }
 }
@@ -446,6 +456,12 @@ impl RlParams {
             return Err(format!(
                 "print.p_start_in_turns = {} must be in [0, 1]",
                 self.print.p_start_in_turns
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.print.turn_min_correction) {
+            return Err(format!(
+                "print.turn_min_correction = {} must be in [0, 1] (a fraction of the correction range)",
+                self.print.turn_min_correction
             ));
         }
         if !(self.print.rot_length_m.is_finite() && self.print.rot_length_m >= 0.0) {

@@ -32,6 +32,18 @@ pub struct PolicyMeta {
     pub seed: u64,
     pub episodes: usize,
     pub reference: String,
+    /// The largest head rotation between two consecutive points of the training reference,
+    /// degrees (the importer's `max_rotation_step_deg` bounds it). A step's correction range
+    /// grows with its rotation, so a reference with coarser turns than this is outside what
+    /// the policy was trained on: planning notes it. Absent in files written before it was
+    /// recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_rotation_step_deg: Option<f64>,
+    /// The largest arc-length step between two consecutive points of the training
+    /// reference, mm (the importer's `resample.step_mm` bounds it when resampling is on).
+    /// Planning notes a reference with longer steps. Absent in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_step_mm: Option<f64>,
 }
 
 /// A printing policy with its MDP parameters.
@@ -257,14 +269,13 @@ pub fn plan_timed(
             reason: e.to_string(),
         })
     };
-    let mut notes = vec![
-        format!("policy {policy_name} ({})", describe(&policy.meta)),
-        format!(
-            "pure policy: max position error {:.3} mm, max orientation error {:.4}°",
-            roll.max_position_error_mm(),
-            roll.max_orientation_error_deg()
-        ),
-    ];
+    let mut notes = vec![format!("policy {policy_name} ({})", describe(&policy.meta))];
+    notes.extend(reference_step_notes(&mdp.task, &policy.meta));
+    notes.extend([format!(
+        "pure policy: max position error {:.3} mm, max orientation error {:.4}°",
+        roll.max_position_error_mm(),
+        roll.max_orientation_error_deg()
+    )]);
     let (trajectory, timing_notes) = time(&roll.q)?;
     notes.extend(timing_notes);
     let refined = match refine_max_rad {
@@ -285,6 +296,39 @@ pub fn plan_timed(
         max_orientation_error_deg: roll.max_orientation_error_deg(),
         notes,
     })
+}
+
+/// Notes when `task` steps further between points than the policy's training reference
+/// did, in rotation or in arc length (each with a 10 % margin plus 0.01° / 0.01 mm), naming
+/// the point and both figures: the policy then has to make larger corrections per step
+/// than it learned, most of all in the link moves. Files without the training figures get
+/// no notes.
+pub fn reference_step_notes(task: &PrintTask, meta: &PolicyMeta) -> Vec<String> {
+    let largest = |v: &mut dyn Iterator<Item = f64>| {
+        v.enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((0, 0.0))
+    };
+    let mut notes = Vec::new();
+    if let Some(trained_deg) = meta.max_rotation_step_deg {
+        let (i, step_deg) = largest(&mut task.rot_step_rad.iter().map(|r| r.to_degrees()));
+        let limit_deg = trained_deg * 1.1 + 0.01;
+        if step_deg > limit_deg {
+            notes.push(format!(
+                "warning: the reference turns the head by {step_deg:.2}° into point {i}; the policy was trained on turns of at most {trained_deg:.2}° per point, so expect larger errors there (import with max_rotation_step_deg ≤ {limit_deg:.2})"
+            ));
+        }
+    }
+    if let Some(trained_mm) = meta.max_step_mm {
+        let (i, step_mm) = largest(&mut (0..task.len()).map(|i| task.step_m(i) * 1000.0));
+        let limit_mm = trained_mm * 1.1 + 0.01;
+        if step_mm > limit_mm {
+            notes.push(format!(
+                "warning: the reference steps {step_mm:.2} mm into point {i}; the policy was trained on steps of at most {trained_mm:.2} mm, so expect larger errors there (import with resample enabled, include_rapid and step_mm ≤ {limit_mm:.2})"
+            ));
+        }
+    }
+    notes
 }
 
 /// Policy parameters that do not affect the network (kept for reports).

@@ -223,6 +223,118 @@ fn discriminator_separates_expert_from_random_samples() {
 }
 
 #[test]
+fn planning_notes_a_reference_with_coarser_steps_than_the_policy_was_trained_on() {
+    let task = print_task(50);
+    let (trained_deg, trained_mm) = (task.max_rotation_step_deg(), task.max_step_mm());
+    assert!(
+        trained_deg > 0.0 && trained_mm > 0.0,
+        "the synthetic path moves and turns"
+    );
+    let mut meta = uv_rl::plan::PolicyMeta {
+        spec: NetSpec {
+            obs_dim: 34,
+            act_dim: 6,
+            hidden: vec![8],
+        },
+        env: "print".into(),
+        algo: "gail-sac".into(),
+        print: Default::default(),
+        recipe: "test".into(),
+        seed: 0,
+        episodes: 0,
+        reference: "synthetic".into(),
+        max_rotation_step_deg: Some(trained_deg),
+        max_step_mm: Some(trained_mm),
+    };
+    let notes = |m: &uv_rl::plan::PolicyMeta| uv_rl::plan::reference_step_notes(&task, m);
+    // the reference it was trained on: no note; an older file without the figures: none
+    assert!(notes(&meta).is_empty());
+    let json = serde_json::to_string(&meta).unwrap();
+    assert_eq!(
+        serde_json::from_str::<uv_rl::plan::PolicyMeta>(&json).unwrap(),
+        meta
+    );
+    let older = uv_rl::plan::PolicyMeta {
+        max_rotation_step_deg: None,
+        max_step_mm: None,
+        ..meta.clone()
+    };
+    assert!(notes(&older).is_empty());
+    let json = serde_json::to_string(&older).unwrap();
+    assert!(!json.contains("max_rotation_step_deg") && !json.contains("max_step_mm"));
+    // trained on finer steps than this reference has: one note per figure, naming the point
+    // with the largest step and both values
+    meta.max_rotation_step_deg = Some(trained_deg / 4.0);
+    meta.max_step_mm = Some(trained_mm / 4.0);
+    let n = notes(&meta);
+    assert_eq!(n.len(), 2, "{n:?}");
+    let at = |v: &[f64]| {
+        (1..task.len())
+            .max_by(|a, b| v[*a].total_cmp(&v[*b]))
+            .unwrap()
+    };
+    let i_rot = at(&task.rot_step_rad);
+    let steps: Vec<f64> = (0..task.len()).map(|i| task.step_m(i)).collect();
+    let i_step = at(&steps);
+    assert!(
+        n[0].contains(&format!("{trained_deg:.2}°"))
+            && n[0].contains(&format!("{:.2}°", trained_deg / 4.0))
+            && n[0].contains(&format!("point {i_rot}")),
+        "{}",
+        n[0]
+    );
+    assert!(
+        n[1].contains(&format!("{trained_mm:.2} mm"))
+            && n[1].contains(&format!("{:.2} mm", trained_mm / 4.0))
+            && n[1].contains(&format!("point {i_step}")),
+        "{}",
+        n[1]
+    );
+}
+
+#[test]
+fn turn_points_include_the_expert_s_large_corrections_when_asked() {
+    let task = print_task(120);
+    let label = |mdp: &PrintMdp, i: usize| {
+        mdp.action_towards(
+            &mdp.expert_state(&task.expert_q, i - 1, true),
+            &task.expert_q[i],
+        )
+        .iter()
+        .fold(0.0f64, |m, a| m.max(f64::from(a.abs())))
+    };
+    let mut mdp = PrintMdp {
+        task: task.clone(),
+        params: uv_rl::params::PrintParams {
+            turn_min_deg: 1e9,
+            ..Default::default()
+        },
+    };
+    // no step turns by 1e9°, and the correction criterion is off by default
+    assert!(mdp.turn_points().is_empty());
+    let largest = (1..task.len()).map(|i| label(&mdp, i)).fold(0.0, f64::max);
+    assert!(largest > 0.0, "the synthetic expert needs some correction");
+    mdp.params.turn_min_correction = largest / 2.0;
+    let turns = mdp.turn_points();
+    assert!(!turns.is_empty());
+    for i in 1..task.len() {
+        assert_eq!(
+            turns.contains(&i),
+            label(&mdp, i) > largest / 2.0,
+            "point {i}: label {}",
+            label(&mdp, i)
+        );
+    }
+    // out of range is a params error naming the field
+    let e = RlParams::from_yaml_str("x.yaml", "print:\n  turn_min_correction: 2\n").unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("x.yaml: print.turn_min_correction = 2 must be in [0, 1]"),
+        "{e}"
+    );
+}
+
+#[test]
 fn omega_follows_eq_27() {
     assert!((omega(0, 200) - 1.0 / (1.0 + (-5.0f64).exp())).abs() < 1e-12);
     assert!((omega(100, 200) - 0.5).abs() < 1e-12);
@@ -263,6 +375,8 @@ fn whole_path_evaluation_logs_every_round_and_keeps_the_best_policy() {
             seed: 4,
             episodes: 0,
             reference: "synthetic".into(),
+            max_rotation_step_deg: Some(task.max_rotation_step_deg()),
+            max_step_mm: Some(task.max_step_mm()),
         },
     });
     while t.env_steps < 1000 {

@@ -24,7 +24,9 @@ pub struct ImportParams {
     /// the orientation interpolated (quaternion slerp) and the position linear — what the
     /// machine's controller does when it interpolates its rotary axes along one block
     /// (e.g. a B/C reposition on a link move). 0 = off. Applies whether or not
-    /// `resample.enabled`.
+    /// `resample.enabled`. Default 0.5°: the shipped GAIL-SAC policy was trained on
+    /// link turns cut this finely (at 1° each step of a turn needs twice the joint
+    /// correction, and the policy's error there was 1.3–2× larger; docs/rl.md, session 6).
     pub max_rotation_step_deg: f64,
     /// Where the workpiece frame sits in the robot's `base_link`.
     pub base_from_workpiece: PlacementParams,
@@ -39,7 +41,7 @@ impl Default for ImportParams {
         Self {
             standoff_mm: 2.0,
             resample: ResampleParams::default(),
-            max_rotation_step_deg: 1.0,
+            max_rotation_step_deg: 0.5,
             base_from_workpiece: PlacementParams::default(),
             machine: MachineConfig::default(),
             swath: SwathParams::default(),
@@ -59,12 +61,18 @@ pub struct ResampleParams {
     pub include_rapid: bool,
 }
 
+/// Default: on, every move (print and link) cut to at most 3 mm. The swaths of the
+/// sample windshield are 2.6 mm apart already and stay as they are; its link moves are 10 mm
+/// apart, and the shipped GAIL-SAC policy was trained on them cut to 3 mm: at a link
+/// corner it has one step to turn the motion round, and its error there grows with the
+/// step (1.4 mm at 10 mm, 0.65 mm at 3 mm; docs/rl.md, session 6). At the 200 mm/s print
+/// speed 3 mm is about one 12 ms RSI cycle.
 impl Default for ResampleParams {
     fn default() -> Self {
         Self {
-            enabled: false,
-            step_mm: 1.0,
-            include_rapid: false,
+            enabled: true,
+            step_mm: 3.0,
+            include_rapid: true,
         }
     }
 }

@@ -141,6 +141,24 @@ impl PrintTask {
         self.targets.is_empty()
     }
 
+    /// The largest rotation between consecutive reference points, degrees.
+    pub fn max_rotation_step_deg(&self) -> f64 {
+        self.rot_step_rad
+            .iter()
+            .fold(0.0f64, |m, r| m.max(*r))
+            .to_degrees()
+    }
+
+    /// Arc-length step arriving at point i, m (0 for i = 0).
+    pub fn step_m(&self, i: usize) -> f64 {
+        self.ds(i)
+    }
+
+    /// The largest arc-length step between consecutive reference points, mm.
+    pub fn max_step_mm(&self) -> f64 {
+        (0..self.len()).map(|i| self.ds(i)).fold(0.0, f64::max) * 1000.0
+    }
+
     /// A task over reference points `range` only (a training window / curriculum).
     pub fn slice(&self, range: std::ops::Range<usize>) -> Self {
         let r = range.start.min(self.len())..range.end.min(self.len());
@@ -406,6 +424,27 @@ impl PrintMdp {
         }
     }
 
+    /// The reference points that count as turns for `p_start_in_turns`: a step into them
+    /// rotates the head by more than `turn_min_deg`, or (with `turn_min_correction` > 0 and
+    /// expert joints in the task) the expert's correction into them exceeds
+    /// `turn_min_correction` in some joint.
+    pub fn turn_points(&self) -> Vec<usize> {
+        let min_rad = self.params.turn_min_deg.to_radians();
+        let min_corr = self.params.turn_min_correction;
+        let expert = &self.task.expert_q;
+        let by_correction = min_corr > 0.0 && expert.len() == self.task.len();
+        (1..self.task.len())
+            .filter(|&i| {
+                self.task.rot_step_rad[i] > min_rad
+                    || (by_correction
+                        && self
+                            .action_towards(&self.expert_state(expert, i - 1, true), &expert[i])
+                            .iter()
+                            .any(|a| f64::from(a.abs()) > min_corr))
+            })
+            .collect()
+    }
+
     /// First index of a `h`-step window: uniform over the path, or — with probability
     /// `p_start_in_turns` — one that contains a turn (see [`PrintParams::p_start_in_turns`]).
     /// Draws nothing extra from `rng` when that probability is 0.
@@ -413,10 +452,7 @@ impl PrintMdp {
         let n = self.task.len();
         let p = self.params.p_start_in_turns;
         if p > 0.0 && rng.uniform() < p {
-            let min_rad = self.params.turn_min_deg.to_radians();
-            let turns: Vec<usize> = (1..n)
-                .filter(|&i| self.task.rot_step_rad[i] > min_rad)
-                .collect();
+            let turns = self.turn_points();
             if !turns.is_empty() {
                 let k = turns[rng.below(turns.len())];
                 let back = rng.below(h);
