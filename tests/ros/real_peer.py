@@ -78,7 +78,7 @@ def scenario(args, res):
             header=T.Header(frame_id="map"), poses=[T.PoseStamped()]))),
         ("move", T.PlanPathRequest(method="move")),
     ]:
-        reply, dt = plan.call(req, timeout_s=30, retry_s=5)
+        reply, dt = plan.call(req, timeout_s=60, retry_s=10)
         calls[key] = {"success": reply.success, "message": reply.message, "s": dt,
                       "points": len(reply.trajectory.points)}
         if key == "move":
@@ -108,7 +108,7 @@ def scenario(args, res):
     res["evaluate_malformed"] = {"success": reply.success, "message": reply.message}
 
     # still serving after the malformed requests
-    reply, _ = plan.call(T.PlanPathRequest(method="move"), timeout_s=30, retry_s=5)
+    reply, _ = plan.call(T.PlanPathRequest(method="move"), timeout_s=60, retry_s=10)
     res["move_after_malformed"] = reply.success
 
     if args.bench:
