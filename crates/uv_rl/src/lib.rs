@@ -13,6 +13,12 @@
 //! See `docs/rl.md` for the design choices and measured figures.
 
 pub mod buffer;
+
+/// libtorch's random generator is one per process: unit tests that seed it and build
+/// networks take this lock, or another test's draws land between their seed and their
+/// weights (`nets::tests::mlp_has_the_requested_shape_and_is_seeded` failed that way).
+#[cfg(test)]
+pub(crate) static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
 pub mod env;
 pub mod error;
 pub mod expert;

@@ -166,6 +166,7 @@ mod tests {
 
     #[test]
     fn mlp_has_the_requested_shape_and_is_seeded() {
+        let _rng = crate::TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
         tch::manual_seed(7);
         let vs = nn::VarStore::new(Device::Cpu);
         let net = mlp(&vs.root(), "actor", &[12, 32, 32, 6]).unwrap();

@@ -662,6 +662,7 @@ mod tests {
 
     #[test]
     fn the_deployed_weights_are_the_moving_average_of_the_actor() {
+        let _rng = crate::TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let params = SacParams {
             actor_ema: 0.75,
             ..SacParams::default()
@@ -695,6 +696,7 @@ mod tests {
 
     #[test]
     fn during_the_warm_up_only_the_critics_learn() {
+        let _rng = crate::TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let params = SacParams {
             actor_warmup_steps: 2,
             ..SacParams::default()
@@ -731,6 +733,7 @@ mod tests {
 
     #[test]
     fn a_checkpoint_restores_the_moving_average() {
+        let _rng = crate::TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
         let params = SacParams {
             actor_ema: 0.5,
             ..SacParams::default()
