@@ -27,3 +27,8 @@ kuka_bridge:
     # the home pose the plan's A6 would leave the standard ±90° correction range
     start_joints_deg: [14.62, -60.0, 81.29, -22.06, 95.32, -68.33]
     publish_rate_hz: 50.0
+    # the stream parameters: the keys of params/rsi_stream.yaml (defaults there); the cell
+    # plans from wherever the robot stands, so it approaches a far first point slowly
+    allow_approach: true
+    robot_address: ""                      # the robot's IP (or IP:PORT); "" = the first sender
+    on_new_trajectory: refuse              # refuse | replace_after_stop

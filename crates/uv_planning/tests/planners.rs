@@ -281,15 +281,16 @@ fn within_limits_timing_starts_and_ends_at_rest_inside_the_limits() {
         uv_rsi::protocol::write_robot_packet(&mut packet, &first_deg, &first_deg, 0, 1).unwrap();
         let mut reply = uv_rsi::Reply::default();
         session.update_packet(&packet, &mut reply).unwrap();
-        let rsi = uv_rsi::Trajectory {
-            points: pts
-                .iter()
-                .map(|pt| uv_rsi::TrajectoryPoint {
-                    t_s: pt.t_s,
-                    q_rad: pt.positions_rad,
-                })
-                .collect(),
-        };
+        // the bridge's own intake: joints by name, bounds, static checks
+        let names: [String; 6] = robot.joint_names().try_into().unwrap();
+        let intake = uv_rsi::Intake::new(names, limits, &uv_rsi::StreamConfig::default());
+        let rsi = intake
+            .check(
+                &p.trajectory.joint_names,
+                pts.len(),
+                pts.iter().map(|pt| (pt.t_s, &pt.positions_rad[..])),
+            )
+            .unwrap_or_else(|e| panic!("{method:?}: the bridge's intake refuses it: {e}"));
         if let Err(e) = session.load_trajectory(&rsi) {
             panic!("{method:?}: the RSI session refuses it: {e}");
         }

@@ -1,16 +1,25 @@
 //! `uv_print stream`: one RSI streaming session against the robot (or a simulator) that
 //! talks to the bound UDP port, without DDS. Exits when the trajectory is done and held,
 //! printing a JSON summary (`cycles`, `late_replies`, `malformed_frames`, `max_step_deg`,
-//! `final_error_deg`, plus `ignored_packets`).
+//! `final_error_deg`, `ignored_packets`, `late_reported_by_robot`, `state`, plus
+//! `robot_gap_cycles`, `missing_answers`, `robot`).
+//!
+//! Configuration and intake are the kuka_bridge node's: [`uv_rsi::StreamConfig`] (from
+//! `--params`, params/rsi_stream.yaml's keys), [`uv_rsi::Intake`] (joints by name, bounds),
+//! [`uv_rsi::Session::prepare`] (the checks as streamed) and [`uv_rsi::Bridge`] (one trusted
+//! robot, the controller's late count).
 
-use std::net::{IpAddr, SocketAddr, UdpSocket};
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::net::{SocketAddr, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use anyhow::{bail, Context};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use uv_metrics::trajectory::JointTrajectory;
-use uv_rsi::{JointLimits, Reply, Session, SessionConfig, SessionState};
+use uv_rsi::bridge::Event;
+use uv_rsi::{
+    Bridge, Intake, JointLimits, Packet, Reply, Session, SessionState, StreamConfig, Trajectory,
+};
 
 use crate::robot_args::RobotArgs;
 
@@ -19,15 +28,17 @@ pub struct StreamArgs {
     /// Trajectory to stream (`traj.json`).
     #[arg(long, value_name = "FILE")]
     pub trajectory: PathBuf,
-    /// Streaming parameters (YAML, see params/rsi_stream.yaml); defaults otherwise.
+    /// Streaming parameters (YAML, the keys of params/rsi_stream.yaml); defaults otherwise.
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// UDP address to listen on for the robot's packets.
     #[arg(long, default_value = "127.0.0.1:49152")]
     pub bind: SocketAddr,
-    /// Only accept packets from this robot address (others are ignored and counted).
-    #[arg(long, value_name = "IP")]
-    pub robot: Option<IpAddr>,
+    /// The robot, "IP" or "IP:PORT" (overrides `robot_address` of --params): packets from
+    /// any other sender are never answered and are counted (`ignored_packets`). Without
+    /// it, the first sender is the robot.
+    #[arg(long, value_name = "IP[:PORT]")]
+    pub robot: Option<String>,
     /// Seconds to wait for the robot's first packet.
     #[arg(long, default_value_t = 30.0)]
     pub wait_s: f64,
@@ -40,181 +51,178 @@ pub struct StreamArgs {
     pub robot_model: RobotArgs,
 }
 
-/// `params/rsi_stream.yaml`: everything of the RSI session but the joint limits, which
-/// come from the robot model (URDF + params/robot.yaml).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct StreamParams {
-    /// 0.004 (IPO_FAST) or 0.012 (IPO).
-    pub cycle_s: f64,
-    pub speed_factor: f64,
-    pub accel_factor: f64,
-    pub correction_range_deg: [f64; 6],
-    pub start_tolerance_deg: f64,
-    /// Cycles to hold at the last point before exiting.
-    pub settle_cycles: u64,
-    /// Allow the slow explicit approach to a far first point.
-    pub allow_approach: bool,
-}
-
-impl Default for StreamParams {
-    fn default() -> Self {
-        StreamParams {
-            cycle_s: 0.004,
-            speed_factor: 1.0,
-            accel_factor: 1.0,
-            correction_range_deg: [90.0; 6],
-            start_tolerance_deg: 0.5,
-            settle_cycles: 25,
-            allow_approach: false,
-        }
-    }
-}
-
 #[derive(Serialize)]
 struct Summary {
     cycles: u64,
+    /// What the controller counts as late: answers sent after its next packet, and packets
+    /// left unanswered.
     late_replies: u64,
     malformed_frames: u64,
     max_step_deg: [f64; 6],
     final_error_deg: [f64; 6],
+    /// Packets from senders other than the robot (never answered).
     ignored_packets: u64,
     /// Late replies the controller itself reported (its `Delay D=` counter); each was
     /// replayed from the pose the robot held, so `max_step_deg` is what the axes saw.
     late_reported_by_robot: u64,
     state: String,
+    /// Cycles the robot itself did not send in (its own timing gaps; not our lateness).
+    robot_gap_cycles: u64,
+    /// Robot packets that could not be answered (no IPOC).
+    missing_answers: u64,
+    /// The robot's address.
+    robot: Option<String>,
+}
+
+/// The stream configuration: `--params` (or the defaults), `--robot` over its robot_address.
+fn stream_config(a: &StreamArgs) -> anyhow::Result<StreamConfig> {
+    let mut config = match &a.params {
+        Some(f) => StreamConfig::load(f)?,
+        None => StreamConfig::default(),
+    };
+    if let Some(robot) = &a.robot {
+        config.robot_address = robot.clone();
+        config.validate("--robot")?;
+    }
+    Ok(config)
+}
+
+/// `traj.json` through the bridge's intake: joints by name, bounds, static checks.
+pub fn intake_file(path: &Path, intake: &Intake) -> anyhow::Result<Trajectory> {
+    let traj = JointTrajectory::load(path)?;
+    intake
+        .check(
+            &traj.joint_names,
+            traj.points.len(),
+            traj.points.iter().map(|p| (p.t_s, &p.positions_rad[..])),
+        )
+        .with_context(|| format!("{}: refused", path.display()))
+}
+
+/// The intake for the robot model's joints and limits.
+pub fn robot_intake(
+    robot: &uv_kinematics::Robot,
+    config: &StreamConfig,
+) -> anyhow::Result<(Intake, JointLimits)> {
+    let limits = JointLimits::from_robot(robot).context("joint limits of the robot model")?;
+    let names: [String; 6] = robot.joint_names().try_into().map_err(|n: Vec<String>| {
+        anyhow::anyhow!("the robot model has {} joints, not 6", n.len())
+    })?;
+    Ok((Intake::new(names, limits, config), limits))
 }
 
 pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
-    let p: StreamParams = match &a.params {
-        Some(f) => {
-            let text =
-                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-            serde_yaml::from_str(&text).with_context(|| format!("{}", f.display()))?
-        }
-        None => StreamParams::default(),
-    };
+    let config = stream_config(a)?;
     let robot = a.robot_model.load()?;
-    let limits = JointLimits::from_robot(&robot).context("joint limits of the robot model")?;
-    let mut cfg = SessionConfig::new(limits, p.cycle_s);
-    cfg.speed_factor = p.speed_factor;
-    cfg.accel_factor = p.accel_factor;
-    cfg.correction_range_deg = p.correction_range_deg;
-    cfg.start_tolerance_deg = p.start_tolerance_deg;
-    if p.allow_approach {
-        cfg.approach = Some(Default::default());
+    let (intake, limits) = robot_intake(&robot, &config)?;
+    let session = Session::new(config.session_config(limits)).context("stream parameters")?;
+    if a.check {
+        return check_only(session, &intake, &a.trajectory);
     }
-    cfg.validate().context("stream parameters")?;
-    let traj = JointTrajectory::load(&a.trajectory)?;
-    traj.check_joint_names(&a.trajectory.display().to_string(), &robot)?;
-    let rsi_traj = uv_rsi::Trajectory {
-        points: traj
-            .points
-            .iter()
-            .map(|pt| uv_rsi::TrajectoryPoint {
-                t_s: pt.t_s,
-                q_rad: pt.positions_rad,
-            })
-            .collect(),
-    };
+    let rsi_traj = intake_file(&a.trajectory, &intake)?;
     let last_deg = match rsi_traj.points.last() {
         Some(pt) => pt.q_rad.map(f64::to_degrees),
         None => bail!("{}: the trajectory has no points", a.trajectory.display()),
     };
-
-    let mut session = Session::new(cfg)?;
-    if a.check {
-        return check_only(&mut session, &rsi_traj, &a.trajectory);
+    let placed = uv_rsi::rt::apply_to_current_thread(&config)?;
+    if placed.priority.is_some() || placed.cpu.is_some() {
+        log::info!("RSI thread: {placed:?}");
     }
+    let mut bridge = Bridge::new(session, &config).map_err(anyhow::Error::msg)?;
     let sock = UdpSocket::bind(a.bind).with_context(|| format!("binding {}", a.bind))?;
-    sock.set_read_timeout(Some(Duration::from_secs_f64(a.wait_s.max(0.01))))?;
-    let mut rx = [0u8; 4096];
+    Bridge::prepare_socket(&sock)?;
+    let first_wait = Duration::from_secs_f64(a.wait_s.max(0.01));
+    sock.set_read_timeout(Some(first_wait))?;
     let mut reply = Reply::default();
     let mut loaded = false;
     let mut settled = 0u64;
-    let mut late = 0u64;
-    let mut ignored = 0u64;
-    let mut last_rx: Option<Instant> = None;
-    let cycle = Duration::from_secs_f64(p.cycle_s);
+    let mut seen_robot = false;
+    let mut warned_foreign = false;
     loop {
-        let (n, from) = match sock.recv_from(&mut rx) {
-            Ok(v) => v,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                ) =>
-            {
-                if last_rx.is_none() {
+        match bridge.serve_one(&sock, &mut reply)? {
+            Event::Silence { robot_lost } => {
+                if !seen_robot {
                     bail!("no RSI packet on {} within {} s", a.bind, a.wait_s);
                 }
-                bail!(
-                    "the robot stopped sending (no packet for 0.5 s) in state {}",
-                    session.state().name()
-                );
+                if robot_lost {
+                    bail!(
+                        "the robot stopped sending (no packet for {} cycles) while {}",
+                        config.robot_timeout_cycles,
+                        if loaded {
+                            "streaming"
+                        } else {
+                            "waiting to load"
+                        }
+                    );
+                }
+                continue;
             }
-            Err(e) => return Err(e).context("receiving RSI packets"),
-        };
-        if a.robot.is_some_and(|ip| ip != from.ip()) {
-            ignored += 1;
-            continue;
-        }
-        let now = Instant::now();
-        if let Some(prev) = last_rx {
-            // a gap of more than 1.5 cycles means the controller saw a cycle unanswered
-            let gap = now.duration_since(prev);
-            if gap > cycle.mul_f64(1.5) {
-                late += (gap.as_secs_f64() / p.cycle_s).round() as u64 - 1;
+            Event::Packet(Packet::Foreign(from)) => {
+                if !warned_foreign {
+                    log::warn!("RSI packet from {from} ignored: it is not the robot (more are counted in ignored_packets)");
+                    warned_foreign = true;
+                }
+                continue;
             }
-        } else {
-            sock.set_read_timeout(Some(Duration::from_millis(500)))?;
+            Event::Packet(Packet::Unanswerable(e)) => log::warn!("RSI frame: {e}"),
+            Event::Packet(Packet::Answered(_)) => {}
         }
-        last_rx = Some(now);
-        let status = session.update_packet(&rx[..n], &mut reply);
-        if !reply.is_empty() {
-            sock.send_to(reply.as_bytes(), from)
-                .context("answering the robot")?;
+        if !seen_robot {
+            seen_robot = true;
+            // the robot's timeout takes over from the first wait
+            let cycle = Duration::from_secs_f64(config.cycle_s);
+            sock.set_read_timeout(Some(cycle.saturating_mul(5)))?;
         }
-        if let Err(e) = status {
-            log::warn!("RSI frame from {from}: {e}");
-        }
-        if !loaded && session.start_deg().is_some() {
-            session
+        if !loaded && bridge.session().start_deg().is_some() {
+            bridge
+                .session_mut()
                 .load_trajectory(&rsi_traj)
                 .with_context(|| format!("loading {}", a.trajectory.display()))?;
             loaded = true;
         }
-        match session.state() {
+        match bridge.session().state() {
             SessionState::Finished | SessionState::Stopped => {
                 settled += 1;
-                if settled >= p.settle_cycles {
+                if settled >= config.settle_cycles {
                     break;
                 }
             }
             _ => settled = 0,
         }
     }
+    let session = bridge.session();
+    let link = bridge.link();
     let actual = session.actual_deg();
     let summary = Summary {
         cycles: session.counters().cycles,
-        late_replies: late,
+        late_replies: link.late_replies(),
         malformed_frames: session.counters().malformed_frames,
         max_step_deg: session.counters().max_step_deg,
         final_error_deg: std::array::from_fn(|i| actual[i] - last_deg[i]),
-        ignored_packets: ignored,
+        ignored_packets: link.foreign_packets,
         late_reported_by_robot: session.counters().late_reported,
         state: session.state().name().to_string(),
+        robot_gap_cycles: link.robot_gap_cycles,
+        missing_answers: link.missing_answers,
+        robot: bridge.robot().map(|r| r.to_string()),
     };
     println!("{}", serde_json::to_string(&summary)?);
     Ok(())
 }
 
-/// `--check`: the session's load checks with the robot standing at the first point.
-fn check_only(
-    session: &mut Session,
-    trajectory: &uv_rsi::Trajectory,
-    file: &std::path::Path,
-) -> anyhow::Result<()> {
+/// `--check`: the bridge's intake and load checks with the robot standing at the first point.
+fn check_only(mut session: Session, intake: &Intake, file: &Path) -> anyhow::Result<()> {
+    let refuse = |reason: String| -> anyhow::Result<()> {
+        println!(
+            "{}",
+            serde_json::json!({ "accepted": false, "reason": reason })
+        );
+        bail!("{}: refused: {reason}", file.display())
+    };
+    let trajectory = match intake_file(file, intake) {
+        Ok(t) => t,
+        Err(e) => return refuse(format!("{:#}", e.root_cause())),
+    };
     let first_deg = match trajectory.points.first() {
         Some(pt) => pt.q_rad.map(f64::to_degrees),
         None => bail!("{}: the trajectory has no points", file.display()),
@@ -225,7 +233,7 @@ fn check_only(
     session
         .update_packet(&packet, &mut reply)
         .context("the session refused the start frame")?;
-    match session.load_trajectory(trajectory) {
+    match session.load_trajectory(&trajectory) {
         Ok(report) => {
             println!(
                 "{}",
@@ -237,12 +245,6 @@ fn check_only(
             );
             Ok(())
         }
-        Err(e) => {
-            println!(
-                "{}",
-                serde_json::json!({ "accepted": false, "reason": e.to_string() })
-            );
-            bail!("{}: refused: {e}", file.display())
-        }
+        Err(e) => refuse(e.to_string()),
     }
 }

@@ -148,6 +148,13 @@ pub enum RsiError {
         tolerance_deg: f64,
     },
 
+    /// The load would stream longer than the session allows.
+    #[error("trajectory lasts {duration_s:.1} s (with its approach), more than max_duration_s = {max_s:.1} s")]
+    TooLong { duration_s: f64, max_s: f64 },
+    /// The session moved between checking a load and committing it.
+    #[error("session moved since the trajectory was checked: check it again")]
+    StaleLoad,
+
     // ---- simulator / loopback I/O --------------------------------------------------------
     /// A socket operation failed.
     #[error("RSI loopback I/O: {context}: {kind}")]

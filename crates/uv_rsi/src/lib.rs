@@ -122,27 +122,35 @@
 //! long random-bytes stress test (`--ignored`), and the cargo-fuzz target
 //! `fuzz/fuzz_targets/rsi_xml.rs` (`cd fuzz && cargo +nightly fuzz run rsi_xml`).
 
-#![forbid(unsafe_code)]
+// `rt` holds the one unsafe call (sched_setscheduler); everything else is safe code.
+#![deny(unsafe_code)]
 
+pub mod bridge;
 mod error;
+pub mod intake;
 pub mod interp;
 mod limits;
 pub mod protocol;
+pub mod rt;
 pub mod session;
 pub mod sim;
+pub mod stream_config;
 mod xml;
 
+pub use bridge::{Bridge, LinkCounters, Packet};
 pub use error::{RsiError, JOINT_NAMES};
+pub use intake::{Intake, IntakeError};
 pub use limits::JointLimits;
 pub use protocol::{
     CartesianPose, FixedElement, Reply, ReplyConfig, ReplyFrame, ReplyTemplate, RobotFrame,
     StopElement,
 };
 pub use session::{
-    ApproachConfig, CycleStatus, LoadReport, Session, SessionConfig, SessionCounters, SessionState,
-    StopHandle, Trajectory, TrajectoryPoint,
+    ApproachConfig, CycleStatus, LoadContext, LoadReport, PreparedLoad, Session, SessionConfig,
+    SessionCounters, SessionState, StopHandle, Trajectory, TrajectoryPoint,
 };
 pub use sim::{LoopbackConfig, LoopbackReport, LoopbackSummary, SimConfig, SimStats};
+pub use stream_config::{OnNewTrajectory, RobotAddress, StreamConfig, StreamConfigError};
 
 /// Parse a robot packet (same as [`RobotFrame::parse`]); exposed for the fuzz target.
 pub fn parse_robot_frame(buf: &[u8]) -> Result<RobotFrame, RsiError> {

@@ -60,6 +60,9 @@ fn default_true() -> bool {
 fn default_max_malformed() -> u32 {
     5
 }
+fn default_max_duration() -> f64 {
+    3600.0
+}
 
 /// Session parameters. `limits` and `cycle_s` have no defaults: the caller must supply them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -88,9 +91,13 @@ pub struct SessionConfig {
     /// Refuse trajectories whose resampled acceleration exceeds the limits × `accel_factor`.
     #[serde(default = "default_true")]
     pub check_accel: bool,
-    /// After this many malformed frames in a row a moving session stops (holding).
+    /// After this many malformed frames in a row a moving session ramps down and stops.
     #[serde(default = "default_max_malformed")]
     pub max_consecutive_malformed: u32,
+    /// The longest load (approach and trajectory) accepted, in seconds. Loading walks every
+    /// streamed cycle once, so this also bounds the time a load takes.
+    #[serde(default = "default_max_duration")]
+    pub max_duration_s: f64,
     /// The reply layout.
     #[serde(default)]
     pub reply: ReplyConfig,
@@ -109,6 +116,7 @@ impl SessionConfig {
             approach: None,
             check_accel: true,
             max_consecutive_malformed: default_max_malformed(),
+            max_duration_s: default_max_duration(),
             reply: ReplyConfig::default(),
         }
     }
@@ -148,6 +156,20 @@ impl SessionConfig {
                     reason: "must be finite and ≥ 0",
                 });
             }
+        }
+        if !(self.max_duration_s.is_finite() && self.max_duration_s > 0.0) {
+            return Err(RsiError::InvalidConfig {
+                field: "max_duration_s",
+                value: self.max_duration_s,
+                reason: "must be finite and > 0",
+            });
+        }
+        if self.max_consecutive_malformed == 0 {
+            return Err(RsiError::InvalidConfig {
+                field: "max_consecutive_malformed",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
         }
         if !(self.start_tolerance_deg.is_finite() && self.start_tolerance_deg >= 0.0) {
             return Err(RsiError::InvalidConfig {
@@ -232,7 +254,8 @@ pub enum CycleStatus {
     Finished,
     /// Ramping down after a stop request.
     Stopping,
-    /// The frame was malformed; it was answered by holding. Log `error`.
+    /// The frame was malformed; it was answered all the same, the motion going on (its
+    /// actual pose and Delay count unread). Log `error`.
     HeldMalformed { error: RsiError },
 }
 
@@ -307,10 +330,13 @@ pub struct Session {
     step_deg: [f64; 6],
     actual_deg: [f64; 6],
     state: SessionState,
-    /// Absolute commanded positions in degrees, one per cycle (approach, then trajectory).
-    samples_deg: Vec<[f64; 6]>,
-    approach_len: usize,
+    /// The loaded motion (approach, then trajectory), evaluated cycle by cycle: nothing is
+    /// resampled up front, so memory is the trajectory's own points, whatever its duration.
+    motion: Option<Motion>,
+    /// The next cycle's sample of `motion`.
     index: usize,
+    /// The trajectory segment the last sample fell in (a cursor, so a cycle is O(1)).
+    seg: usize,
     stop: Arc<AtomicBool>,
     counters: SessionCounters,
     /// The state before the last answered cycle, and the controller's Delay count then.
@@ -338,9 +364,9 @@ impl Session {
             step_deg: [0.0; 6],
             actual_deg: [0.0; 6],
             state: SessionState::WaitingForRobot,
-            samples_deg: Vec::new(),
-            approach_len: 0,
+            motion: None,
             index: 0,
+            seg: 0,
             stop: Arc::new(AtomicBool::new(false)),
             counters: SessionCounters::default(),
             before_last: None,
@@ -484,8 +510,10 @@ impl Session {
         }
     }
 
-    /// One cycle for raw packet bytes. A malformed packet is counted and answered by holding
-    /// (the previous correction, trajectory paused) with `CycleStatus::HeldMalformed`; when
+    /// One cycle for raw packet bytes. A malformed packet is counted and answered as a
+    /// normal cycle whose actual pose is unknown (`CycleStatus::HeldMalformed`): the motion
+    /// goes on, since stopping it at once would be a velocity step. After
+    /// `max_consecutive_malformed` in a row a moving session ramps down (`Stopping`). When
     /// not even its IPOC can be found, the reply is left empty and the parse error returned.
     pub fn update_packet(
         &mut self,
@@ -503,12 +531,20 @@ impl Session {
                     reply.clear();
                     return Err(error);
                 };
-                self.step_deg = [0.0; 6];
-                if self.state.is_moving()
-                    && self.counters.consecutive_malformed >= self.config.max_consecutive_malformed
-                {
-                    self.state = SessionState::Stopped;
+                // The frame's content is unknown (no actual pose, no Delay count), but the
+                // command sequence does not depend on it: keep the motion going (a hold would
+                // be a velocity step no acceleration limit allows). Too many in a row: ramp
+                // down within the acceleration limits, as for a stop request.
+                if self.counters.consecutive_malformed >= self.config.max_consecutive_malformed {
+                    self.state = match self.state {
+                        SessionState::Approaching
+                        | SessionState::Streaming
+                        | SessionState::Finishing => SessionState::Stopping,
+                        s => s,
+                    };
                 }
+                self.before_last = None;
+                self.advance();
                 self.answer(ipoc, reply)?;
                 Ok(CycleStatus::HeldMalformed { error })
             }
@@ -541,38 +577,48 @@ impl Session {
                 }
             }
             SessionState::Approaching | SessionState::Streaming => {
-                let Some(target) = self.samples_deg.get(self.index).copied() else {
+                let Some(motion) = self.motion.as_ref() else {
                     self.state = SessionState::Finishing;
                     return self.advance();
                 };
+                let (n, approach_len) = (motion.len(), motion.approach_len);
+                if self.index >= n {
+                    self.state = SessionState::Finishing;
+                    return self.advance();
+                }
+                let target = motion.sample(self.index, &mut self.seg);
+                let last = motion.last_deg();
                 self.index += 1;
                 self.apply(target);
-                let n = self.samples_deg.len();
                 if self.index >= n {
-                    self.state = if self.samples_deg.last() == Some(&self.cmd_deg) {
+                    self.state = if last == Some(self.cmd_deg) {
                         SessionState::Finished
                     } else {
                         SessionState::Finishing
                     };
-                } else if self.index >= self.approach_len {
+                } else if self.index >= approach_len {
                     self.state = SessionState::Streaming;
                 }
-                if self.index <= self.approach_len {
+                if self.index <= approach_len {
                     CycleStatus::Approaching {
                         sample: self.index,
-                        samples: self.approach_len,
+                        samples: approach_len,
                     }
                 } else if self.state == SessionState::Finished {
                     CycleStatus::Finished
                 } else {
                     CycleStatus::Streaming {
-                        sample: self.index - self.approach_len,
-                        samples: n - self.approach_len,
+                        sample: self.index - approach_len,
+                        samples: n - approach_len,
                     }
                 }
             }
             SessionState::Finishing => {
-                let target = self.samples_deg.last().copied().unwrap_or(self.cmd_deg);
+                let target = self
+                    .motion
+                    .as_ref()
+                    .and_then(Motion::last_deg)
+                    .unwrap_or(self.cmd_deg);
                 self.apply(target);
                 if self.cmd_deg == target {
                     self.state = SessionState::Finished;
@@ -644,24 +690,46 @@ impl Session {
         self.cmd_deg = new;
     }
 
-    /// Validate `trajectory`, resample it at the cycle period and start streaming it on the
-    /// next cycle. Allocates: call it between cycles, never inside one.
-    ///
-    /// Refuses (leaving the session as it was) when: no robot frame has been seen yet; the
-    /// session is moving; the trajectory is empty, non-finite or its times do not increase;
-    /// its first point is farther than `start_tolerance_deg` from the actual pose and no
-    /// approach is configured; any resampled sample leaves the joint limits or the correction
-    /// range, or steps faster than speed × `speed_factor`, or (with `check_accel`)
-    /// accelerates harder than accel × `accel_factor`, counting the start and the end at
-    /// rest.
-    pub fn load_trajectory(&mut self, trajectory: &Trajectory) -> Result<LoadReport, RsiError> {
-        let start = self.start_deg.ok_or(RsiError::NoStartPose)?;
+    /// What a trajectory is checked against: the session's start pose and the pose it holds
+    /// now. Refused when no robot frame has been seen yet or while the session moves.
+    pub fn load_context(&self) -> Result<LoadContext, RsiError> {
+        let start_deg = self.start_deg.ok_or(RsiError::NoStartPose)?;
         if !self.state.can_load() {
             return Err(RsiError::Busy {
                 state: self.state.name(),
             });
         }
-        let points = &trajectory.points;
+        Ok(LoadContext {
+            start_deg,
+            cmd_deg: self.cmd_deg,
+            actual_deg: self.actual_deg,
+        })
+    }
+
+    /// Validate `trajectory` and start streaming it on the next cycle (= [`Session::load_context`],
+    /// [`Session::prepare`], [`Session::commit`]). Its cost is linear in the streamed
+    /// cycles and its memory the trajectory's points: call it between cycles, never inside
+    /// one — or prepare on another thread and only commit in the cycle thread.
+    pub fn load_trajectory(&mut self, trajectory: &Trajectory) -> Result<LoadReport, RsiError> {
+        let context = self.load_context()?;
+        let prepared = Session::prepare(&self.config, &context, trajectory.clone())?;
+        self.commit(prepared)
+    }
+
+    /// Check `trajectory` against `config` and `context` without touching a session (any
+    /// thread). Refused when: the trajectory is empty, non-finite or its times do not
+    /// increase; its first point is farther than `start_tolerance_deg` from the actual pose
+    /// and no approach is configured; any streamed sample (approach and trajectory, exactly
+    /// as the cycle will compute it) leaves the joint limits or the correction range, or
+    /// steps faster than speed × `speed_factor`, or (with `check_accel`) accelerates harder
+    /// than accel × `accel_factor`, counting the start and the end at rest.
+    pub fn prepare(
+        config: &SessionConfig,
+        context: &LoadContext,
+        trajectory: Trajectory,
+    ) -> Result<PreparedLoad, RsiError> {
+        config.validate()?;
+        let points = trajectory.points;
         let first = points.first().ok_or(RsiError::EmptyTrajectory)?;
         let mut prev_t = f64::NEG_INFINITY;
         for (index, p) in points.iter().enumerate() {
@@ -681,167 +749,327 @@ impl Session {
             }
         }
         let first_deg = first.q_rad.map(f64::to_degrees);
-        let cycle_s = self.config.cycle_s;
-
+        let cycle_s = config.cycle_s;
+        let (t0, t_end) = (first.t_s, prev_t);
         // Approach: needed whenever the first point is not exactly the commanded pose; only
         // allowed beyond the tolerance when configured.
         let far = (0..6)
-            .find(|&i| (first_deg[i] - self.actual_deg[i]).abs() > self.config.start_tolerance_deg);
-        let approach = match (far, self.config.approach) {
+            .find(|&i| (first_deg[i] - context.actual_deg[i]).abs() > config.start_tolerance_deg);
+        let approach = match (far, config.approach) {
             (Some(i), None) => {
                 return Err(RsiError::StartTooFar {
                     joint: JOINT_NAMES[i],
                     first_deg: first_deg[i],
-                    actual_deg: self.actual_deg[i],
-                    tolerance_deg: self.config.start_tolerance_deg,
+                    actual_deg: context.actual_deg[i],
+                    tolerance_deg: config.start_tolerance_deg,
                 })
             }
             (Some(_), Some(a)) => a,
             // Within tolerance: settle with the gentle default profile.
             (None, a) => a.unwrap_or_default(),
         };
-        let mut samples = Vec::new();
-        if first_deg != self.cmd_deg {
-            self.approach_samples(&first_deg, &approach, &mut samples);
-        }
-        let approach_len = samples.len();
+        let approach = (first_deg != context.cmd_deg)
+            .then(|| Approach::new(config, &context.cmd_deg, &first_deg, &approach));
 
-        // Resample by cubic Hermite interpolation at t0 + k·cycle, ending exactly on the last
-        // point (`crate::interp::hermite`).
-        let t0 = first.t_s;
-        let t_end = prev_t;
-        let mut seg = 0usize;
-        let mut k = 1u64;
-        loop {
-            let t = t0 + k as f64 * cycle_s;
-            if t >= t_end - 1e-9 * cycle_s.max(1.0) {
-                break;
-            }
-            while points.get(seg + 1).is_some_and(|p| p.t_s < t) {
-                seg += 1;
-            }
-            let Some(q) = crate::interp::hermite(points.as_slice(), seg, t) else {
-                break;
-            };
-            samples.push(q.map(f64::to_degrees));
-            k += 1;
+        // Refuse an over-long load before walking it (the walk below is linear in cycles).
+        let approach_s = approach.as_ref().map_or(0.0, |a| a.cycles as f64 * cycle_s);
+        let total_s = approach_s + (t_end - t0);
+        if total_s.is_nan() || total_s > config.max_duration_s {
+            return Err(RsiError::TooLong {
+                duration_s: total_s,
+                max_s: config.max_duration_s,
+            });
         }
-        if let Some(last) = points.last() {
-            if points.len() > 1 || samples.is_empty() {
-                samples.push(last.q_rad.map(f64::to_degrees));
-            }
-        }
-        self.validate_samples(&start, &samples, approach_len)?;
+        let approach_len = approach.as_ref().map_or(0, |a| a.cycles);
 
-        let trajectory_cycles = samples.len() - approach_len;
-        self.samples_deg = samples;
-        self.approach_len = approach_len;
-        self.index = 0;
-        self.step_deg = [0.0; 6];
-        self.state = if approach_len > 0 {
+        // Samples at t0 + k·cycle strictly before the end (`crate::interp::hermite`), then
+        // exactly the last point. `inner` is the number of k ≥ 1 with t0 + k·cycle < the end
+        // (an estimate, then corrected by the exact test both ways).
+        let end_margin = 1e-9 * cycle_s.max(1.0);
+        let before_end = |k: usize| t0 + k as f64 * cycle_s < t_end - end_margin;
+        let span_cycles = (t_end - end_margin - t0) / cycle_s;
+        let mut inner = if span_cycles > 1.0 {
+            // ≤ max_duration_s / cycle_s: checked above, so the cast is in range
+            span_cycles.ceil() as usize - 1
+        } else {
+            0
+        };
+        while inner > 0 && !before_end(inner) {
+            inner -= 1;
+        }
+        while before_end(inner + 1) {
+            inner += 1;
+        }
+        let has_last = points.len() > 1 || approach_len + inner == 0;
+        let motion = Motion {
+            points,
+            approach,
+            approach_len,
+            inner,
+            has_last,
+            t0,
+            cycle_s,
+        };
+        validate_motion(config, context, &motion)?;
+        let trajectory_cycles = motion.len() - approach_len;
+        let report = LoadReport {
+            approach_cycles: approach_len,
+            trajectory_cycles,
+            duration_s: motion.len() as f64 * cycle_s,
+        };
+        Ok(PreparedLoad {
+            context: *context,
+            motion,
+            report,
+        })
+    }
+
+    /// Start streaming a prepared trajectory on the next cycle. Cheap (no allocation, no
+    /// walk over the trajectory); refused when the session is not in the context the load
+    /// was checked in (it moved, or its start pose changed).
+    pub fn commit(&mut self, prepared: PreparedLoad) -> Result<LoadReport, RsiError> {
+        let now = self.load_context()?;
+        if now.start_deg != prepared.context.start_deg || now.cmd_deg != prepared.context.cmd_deg {
+            return Err(RsiError::StaleLoad);
+        }
+        let report = prepared.report;
+        self.state = if prepared.motion.approach_len > 0 {
             SessionState::Approaching
         } else {
             SessionState::Streaming
         };
-        Ok(LoadReport {
-            approach_cycles: approach_len,
-            trajectory_cycles,
-            duration_s: self.samples_deg.len() as f64 * cycle_s,
-        })
+        self.motion = Some(prepared.motion);
+        self.index = 0;
+        self.seg = 0;
+        self.step_deg = [0.0; 6];
+        Ok(report)
     }
 
-    /// A synchronised raised-cosine move from the commanded pose to `to_deg`:
-    /// q(t) = q0 + Δ·(1 − cos(πt/T))/2, peak speed πΔ/(2T), peak acceleration π²Δ/(2T²), with
-    /// T the smallest whole number of cycles that keeps every axis within its approach limits.
-    fn approach_samples(&self, to_deg: &[f64; 6], a: &ApproachConfig, out: &mut Vec<[f64; 6]>) {
-        let accel = self.config.limits.accel_deg_s2();
+    /// The robot has gone (no packet for longer than its controller keeps an RSI context):
+    /// forget the start pose and the trajectory. The next frame is a new context, whose
+    /// `AIPos` becomes the new start pose, with zero correction.
+    pub fn robot_lost(&mut self) {
+        self.start_deg = None;
+        self.motion = None;
+        self.index = 0;
+        self.seg = 0;
+        self.step_deg = [0.0; 6];
+        self.before_last = None;
+        self.last_delay = None;
+        self.state = SessionState::WaitingForRobot;
+    }
+}
+
+/// The session's pose when a load was checked (see [`Session::load_context`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadContext {
+    /// The start pose: corrections are measured from it.
+    pub start_deg: [f64; 6],
+    /// The commanded pose the motion starts from.
+    pub cmd_deg: [f64; 6],
+    /// The robot's actual pose (for the start tolerance).
+    pub actual_deg: [f64; 6],
+}
+
+/// A checked trajectory, ready for [`Session::commit`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreparedLoad {
+    context: LoadContext,
+    motion: Motion,
+    report: LoadReport,
+}
+
+impl PreparedLoad {
+    /// What the load will stream.
+    pub fn report(&self) -> LoadReport {
+        self.report
+    }
+}
+
+/// A synchronised raised-cosine move from the commanded pose to `to_deg`:
+/// q(t) = q0 + Δ·(1 − cos(πt/T))/2, peak speed πΔ/(2T), peak acceleration π²Δ/(2T²), with
+/// T the smallest whole number of cycles that keeps every axis within its approach limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Approach {
+    from_deg: [f64; 6],
+    to_deg: [f64; 6],
+    cycles: usize,
+}
+
+impl Approach {
+    fn new(
+        config: &SessionConfig,
+        from_deg: &[f64; 6],
+        to_deg: &[f64; 6],
+        a: &ApproachConfig,
+    ) -> Approach {
+        let accel = config.limits.accel_deg_s2();
         let pi = std::f64::consts::PI;
         let mut t_s = 0.0_f64;
         for i in 0..6 {
-            let d = (to_deg[i] - self.cmd_deg[i]).abs();
-            let v = self.config.limits.speed_deg_s[i] * a.speed_factor * self.config.speed_factor;
-            let acc = accel[i] * a.accel_factor * self.config.accel_factor;
+            let d = (to_deg[i] - from_deg[i]).abs();
+            let v = config.limits.speed_deg_s[i] * a.speed_factor * config.speed_factor;
+            let acc = accel[i] * a.accel_factor * config.accel_factor;
             t_s = t_s
                 .max(pi * d / (2.0 * v))
                 .max(pi * (d / (2.0 * acc)).sqrt());
         }
-        let n = (t_s / self.config.cycle_s).ceil().max(1.0) as usize;
-        let from = self.cmd_deg;
-        for k in 1..=n {
-            let s = (1.0 - (pi * k as f64 / n as f64).cos()) / 2.0;
-            out.push(if k == n {
-                *to_deg
-            } else {
-                per_axis(|i| from[i] + (to_deg[i] - from[i]) * s)
-            });
+        // `as` saturates; `prepare` refuses anything longer than max_duration_s.
+        let cycles = (t_s / config.cycle_s).ceil().max(1.0) as usize;
+        Approach {
+            from_deg: *from_deg,
+            to_deg: *to_deg,
+            cycles,
         }
     }
 
-    fn validate_samples(
-        &self,
-        start: &[f64; 6],
-        samples: &[[f64; 6]],
-        approach_len: usize,
-    ) -> Result<(), RsiError> {
-        let cycle_s = self.config.cycle_s;
-        let l = &self.config.limits;
-        let accel = l.accel_deg_s2();
-        let eps = 1e-9;
-        let t_of = |k: usize| {
-            // Time from the trajectory's first point (negative during the approach).
-            (k as f64 + 1.0 - approach_len as f64) * cycle_s
-        };
-        let mut prev = self.cmd_deg;
-        let mut prev_step = [0.0; 6];
-        // One extra iteration for "then at rest".
-        for k in 0..=samples.len() {
-            let q = samples.get(k).copied().unwrap_or(prev);
-            for i in 0..6 {
-                let t_s = t_of(k);
-                if q[i] < l.min_deg[i] - eps || q[i] > l.max_deg[i] + eps {
-                    return Err(RsiError::JointLimit {
-                        joint: JOINT_NAMES[i],
-                        q_deg: q[i],
-                        min_deg: l.min_deg[i],
-                        max_deg: l.max_deg[i],
-                        t_s,
-                    });
-                }
-                let corr = q[i] - start[i];
-                if corr.abs() > self.config.correction_range_deg[i] + eps {
-                    return Err(RsiError::CorrectionRange {
-                        joint: JOINT_NAMES[i],
-                        correction_deg: corr,
-                        range_deg: self.config.correction_range_deg[i],
-                        t_s,
-                    });
-                }
-                let step = q[i] - prev[i];
-                if step.abs() > self.step_max_deg[i] * (1.0 + eps) + eps {
-                    return Err(RsiError::SpeedLimit {
-                        joint: JOINT_NAMES[i],
-                        speed_deg_s: step.abs() / cycle_s,
-                        limit_deg_s: l.speed_deg_s[i] * self.config.speed_factor,
-                        t_s,
-                    });
-                }
-                let dstep = step - prev_step[i];
-                if self.config.check_accel
-                    && dstep.abs() > self.dstep_max_deg[i] * (1.0 + 1e-6) + eps
-                {
-                    return Err(RsiError::AccelLimit {
-                        joint: JOINT_NAMES[i],
-                        accel_deg_s2: dstep.abs() / (cycle_s * cycle_s),
-                        limit_deg_s2: accel[i] * self.config.accel_factor,
-                        t_s,
-                    });
-                }
-                prev_step[i] = step;
-            }
-            prev = q;
+    /// Sample `k` (0-based) of the move; the last one is exactly `to_deg`.
+    fn sample(&self, k: usize) -> [f64; 6] {
+        let n = self.cycles;
+        if k + 1 >= n {
+            return self.to_deg;
         }
-        Ok(())
+        let s = (1.0 - (std::f64::consts::PI * (k + 1) as f64 / n as f64).cos()) / 2.0;
+        per_axis(|i| self.from_deg[i] + (self.to_deg[i] - self.from_deg[i]) * s)
     }
+}
+
+/// What a load streams, one absolute pose per cycle, computed when the cycle asks for it:
+/// `approach_len` approach samples, then `inner` samples of the trajectory's cubic at
+/// t0 + k·cycle (k = 1 … inner), then (`has_last`) exactly the last point.
+#[derive(Debug, Clone, PartialEq)]
+struct Motion {
+    points: Vec<TrajectoryPoint>,
+    approach: Option<Approach>,
+    approach_len: usize,
+    inner: usize,
+    has_last: bool,
+    t0: f64,
+    cycle_s: f64,
+}
+
+impl Motion {
+    fn len(&self) -> usize {
+        self.approach_len + self.inner + usize::from(self.has_last)
+    }
+
+    /// The last commanded pose of the motion, in degrees.
+    fn last_deg(&self) -> Option<[f64; 6]> {
+        if self.has_last {
+            self.points.last().map(|p| p.q_rad.map(f64::to_degrees))
+        } else if self.inner == 0 {
+            self.approach.map(|a| a.to_deg)
+        } else {
+            // inner > 0 implies ≥ 2 points, so has_last is set; kept total for safety
+            self.points.last().map(|p| p.q_rad.map(f64::to_degrees))
+        }
+    }
+
+    /// Sample `k` (0-based, < `len()`) in degrees. `seg` is a cursor into the trajectory's
+    /// segments that is moved to the sample's segment (either way, so a replayed cycle is
+    /// right too).
+    fn sample(&self, k: usize, seg: &mut usize) -> [f64; 6] {
+        if k < self.approach_len {
+            return match &self.approach {
+                Some(a) => a.sample(k),
+                None => self
+                    .points
+                    .first()
+                    .map_or([0.0; 6], |p| p.q_rad.map(f64::to_degrees)),
+            };
+        }
+        let j = k - self.approach_len;
+        if j >= self.inner {
+            return self.last_deg().unwrap_or([0.0; 6]);
+        }
+        let t = self.t0 + (j + 1) as f64 * self.cycle_s;
+        let pts = self.points.as_slice();
+        while *seg > 0 && pts.get(*seg).is_some_and(|p| p.t_s >= t) {
+            *seg -= 1;
+        }
+        while pts.get(*seg + 1).is_some_and(|p| p.t_s < t) {
+            *seg += 1;
+        }
+        match crate::interp::hermite(pts, *seg, t) {
+            Some(q) => q.map(f64::to_degrees),
+            None => self.last_deg().unwrap_or([0.0; 6]),
+        }
+    }
+}
+
+/// Every streamed sample of `motion`, walked once as the cycle will compute it (no sample is
+/// stored): joint limits, correction range, speed and acceleration, ending at rest.
+fn validate_motion(
+    config: &SessionConfig,
+    context: &LoadContext,
+    motion: &Motion,
+) -> Result<(), RsiError> {
+    let cycle_s = config.cycle_s;
+    let n = motion.len();
+    let l = &config.limits;
+    let accel = l.accel_deg_s2();
+    let step_max_deg = per_axis(|i| l.speed_deg_s[i] * config.speed_factor * cycle_s);
+    let dstep_max_deg = per_axis(|i| accel[i] * config.accel_factor * cycle_s * cycle_s);
+    let eps = 1e-9;
+    let approach_len = motion.approach_len;
+    let t_of = |k: usize| {
+        // Time from the trajectory's first point (negative during the approach).
+        (k as f64 + 1.0 - approach_len as f64) * cycle_s
+    };
+    let start = &context.start_deg;
+    let mut prev = context.cmd_deg;
+    let mut prev_step = [0.0; 6];
+    let mut seg = 0usize;
+    // One extra iteration for "then at rest".
+    for k in 0..=n {
+        let q = if k < n {
+            motion.sample(k, &mut seg)
+        } else {
+            prev
+        };
+        for i in 0..6 {
+            let t_s = t_of(k);
+            if !q[i].is_finite() || q[i] < l.min_deg[i] - eps || q[i] > l.max_deg[i] + eps {
+                return Err(RsiError::JointLimit {
+                    joint: JOINT_NAMES[i],
+                    q_deg: q[i],
+                    min_deg: l.min_deg[i],
+                    max_deg: l.max_deg[i],
+                    t_s,
+                });
+            }
+            let corr = q[i] - start[i];
+            if corr.abs() > config.correction_range_deg[i] + eps {
+                return Err(RsiError::CorrectionRange {
+                    joint: JOINT_NAMES[i],
+                    correction_deg: corr,
+                    range_deg: config.correction_range_deg[i],
+                    t_s,
+                });
+            }
+            let step = q[i] - prev[i];
+            if step.abs() > step_max_deg[i] * (1.0 + eps) + eps {
+                return Err(RsiError::SpeedLimit {
+                    joint: JOINT_NAMES[i],
+                    speed_deg_s: step.abs() / cycle_s,
+                    limit_deg_s: l.speed_deg_s[i] * config.speed_factor,
+                    t_s,
+                });
+            }
+            let dstep = step - prev_step[i];
+            if config.check_accel && dstep.abs() > dstep_max_deg[i] * (1.0 + 1e-6) + eps {
+                return Err(RsiError::AccelLimit {
+                    joint: JOINT_NAMES[i],
+                    accel_deg_s2: dstep.abs() / (cycle_s * cycle_s),
+                    limit_deg_s2: accel[i] * config.accel_factor,
+                    t_s,
+                });
+            }
+            prev_step[i] = step;
+        }
+        prev = q;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -1173,12 +1401,11 @@ mod tests {
     }
 
     #[test]
-    fn a_malformed_frame_is_counted_and_answered_by_holding() {
+    fn a_malformed_frame_is_counted_and_answered_without_a_velocity_step() {
         let mut s = started(SessionConfig::new(kr210(), 0.004));
         s.load_trajectory(&cosine(HOME_DEG, [10.0; 6], 1.0, 0.004))
             .unwrap();
-        run(&mut s, 100);
-        let held = s.correction_deg();
+        let mut c = run(&mut s, 100);
         let mut reply = Reply::default();
         let bad = b"<Rob Type=\"KUKA\"><AIPos A1=\"#\" A2=\"0\" A3=\"0\" A4=\"0\" A5=\"0\" A6=\"0\"/><IPOC>5555</IPOC></Rob>";
         let st = s.update_packet(bad, &mut reply).unwrap();
@@ -1196,25 +1423,43 @@ mod tests {
             "{st:?}"
         );
         assert_eq!(s.counters().malformed_frames, 1);
-        assert_eq!(s.correction_deg(), held, "held");
+        c.push(s.correction_deg());
         let back = ReplyFrame::parse(reply.as_bytes(), "AK", None).unwrap();
         assert_eq!(back.ipoc, 5555);
         for i in 0..6 {
-            assert!((back.correction_deg[i] - held[i]).abs() < 1e-4);
+            assert!((back.correction_deg[i] - c[100][i]).abs() < 1e-4);
         }
         // No IPOC at all: counted, not answered, error returned.
         assert!(s.update_packet(b"garbage", &mut reply).is_err());
         assert!(reply.is_empty());
         assert_eq!(s.counters().malformed_frames, 2);
         assert_eq!(s.counters().unanswered_frames, 1);
-        // Streaming resumes with the next good frame.
-        let c = run(&mut s, 1);
-        assert_ne!(c[0], held);
-        // Too many in a row while moving: stopped.
+        c.extend(run(&mut s, 1));
+        // Too many in a row while moving: a ramp down, then stopped.
         for _ in 0..5 {
             s.update_packet(bad, &mut reply).unwrap();
+            c.push(s.correction_deg());
+        }
+        assert_eq!(s.state(), SessionState::Stopping);
+        for _ in 0..200 {
+            s.update_packet(bad, &mut reply).unwrap();
+            c.push(s.correction_deg());
         }
         assert_eq!(s.state(), SessionState::Stopped);
+        // Nowhere a step beyond the speed limit or a change of step beyond the acceleration
+        // limit (the stream's own second differences), malformed frames included.
+        let (step, dstep) = (s.step_max_deg(), s.dstep_max_deg());
+        for k in 2..c.len() {
+            for i in 0..6 {
+                let v = c[k][i] - c[k - 1][i];
+                let a = v - (c[k - 1][i] - c[k - 2][i]);
+                assert!(v.abs() <= step[i] * (1.0 + 1e-9), "cycle {k} axis {i}");
+                assert!(
+                    a.abs() <= dstep[i] * (1.0 + 1e-6) + 1e-12,
+                    "cycle {k} axis {i}: {a}"
+                );
+            }
+        }
     }
 
     #[test]
@@ -1336,8 +1581,8 @@ mod tests {
         let mut s = started(SessionConfig::new(kr210(), 0.004));
         s.load_trajectory(&cosine(HOME_DEG, [3.0; 6], 0.5, 0.004))
             .unwrap();
-        let cap = s.samples_deg.capacity();
+        let cap = s.motion.as_ref().map(|m| m.points.capacity());
         run(&mut s, 200);
-        assert_eq!(s.samples_deg.capacity(), cap);
+        assert_eq!(s.motion.as_ref().map(|m| m.points.capacity()), cap);
     }
 }

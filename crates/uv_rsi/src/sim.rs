@@ -152,7 +152,7 @@ fn wall_time_of(t: Instant) -> SystemTime {
 }
 
 /// Ask the kernel to stamp every datagram `socket` receives with its arrival time.
-fn enable_receive_timestamps(socket: &UdpSocket) -> Result<(), RsiError> {
+pub(crate) fn enable_receive_timestamps(socket: &UdpSocket) -> Result<(), RsiError> {
     setsockopt(socket, sockopt::ReceiveTimestampns, &true).map_err(|e| RsiError::Io {
         context: "SO_TIMESTAMPNS",
         kind: std::io::Error::from(e).kind(),
@@ -161,18 +161,18 @@ fn enable_receive_timestamps(socket: &UdpSocket) -> Result<(), RsiError> {
 
 /// One datagram as the kernel received it.
 #[derive(Debug, Clone, Copy)]
-struct Received {
-    len: usize,
+pub(crate) struct Received {
+    pub(crate) len: usize,
     /// The sender (IPv4; `None` for anything else).
-    from: Option<SocketAddr>,
+    pub(crate) from: Option<SocketAddr>,
     /// The kernel's arrival time (the time of the read, should the stamp be missing).
-    at: SystemTime,
+    pub(crate) at: SystemTime,
 }
 
 /// Read one datagram with its kernel receive timestamp (`enable_receive_timestamps` first).
 /// `flags` = `MSG_DONTWAIT` takes only what is queued; without it the socket's read timeout
 /// applies. `None` when nothing came (queue empty or timeout).
-fn receive_stamped(
+pub(crate) fn receive_stamped(
     socket: &UdpSocket,
     rx: &mut [u8],
     cmsg: &mut [u8],
@@ -398,6 +398,8 @@ pub struct LoopbackConfig {
     pub late_limit: u64,
     /// Fault injection for tests: [`SimConfig::inject_clock_stall`].
     pub inject_clock_stall: Option<(u64, f64)>,
+    /// Pin the simulator thread to this CPU (so it does not share the bridge's core).
+    pub sim_cpu: Option<usize>,
 }
 
 impl LoopbackConfig {
@@ -412,6 +414,7 @@ impl LoopbackConfig {
             malformed_every: None,
             late_limit: 100,
             inject_clock_stall: None,
+            sim_cpu: None,
         }
     }
 }
@@ -472,9 +475,18 @@ pub fn run_loopback(
     };
     let done = Arc::new(AtomicBool::new(false));
     let done_sim = Arc::clone(&done);
+    let sim_cpu = config.sim_cpu;
     let sim = std::thread::Builder::new()
         .name("rsi-sim".into())
-        .spawn(move || run_simulator(&sim_config, &robot, &done_sim))
+        .spawn(move || {
+            if let Some(cpu) = sim_cpu {
+                let mut set = nix::sched::CpuSet::new();
+                if set.set(cpu).is_ok() {
+                    let _ = nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), &set);
+                }
+            }
+            run_simulator(&sim_config, &robot, &done_sim)
+        })
         .map_err(|e| RsiError::io("spawn the simulator thread", &e))?;
 
     let result = serve_session(session, &pc, trajectory, config, &done, || {

@@ -94,6 +94,8 @@ fn rust_side<M: RosMessage>() -> Parsed {
     Parsed {
         fields: M::fields()
             .into_iter()
+            // rosidl's placeholder in empty structures is in the wire type, not the file
+            .filter(|f| f.name != "structure_needs_at_least_one_member")
             .map(|f| (f.name.to_owned(), f.ros_type))
             .collect(),
         constants: M::constants()
@@ -117,9 +119,12 @@ fn check_msg<M: RosMessage>() {
 }
 
 fn check_srv<S: RosService>() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("srv")
-        .join(format!("{}.srv", S::NAME));
+    let root = if S::PACKAGE == "uv_print_msgs" {
+        Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+    } else {
+        upstream_root().join(S::PACKAGE)
+    };
+    let path = root.join("srv").join(format!("{}.srv", S::NAME));
     let text = std::fs::read_to_string(&path).unwrap();
     let (req, resp) = text.split_once("\n---").unwrap();
     assert_eq!(
@@ -157,6 +162,10 @@ fn standard_messages_match_upstream() {
     check_msg::<trajectory_msgs::JointTrajectoryPoint>();
     check_msg::<trajectory_msgs::JointTrajectory>();
     check_msg::<sensor_msgs::JointState>();
+    check_msg::<diagnostic_msgs::KeyValue>();
+    check_msg::<diagnostic_msgs::DiagnosticStatus>();
+    check_msg::<diagnostic_msgs::DiagnosticArray>();
+    check_srv::<std_srvs::Trigger>();
 }
 
 #[test]

@@ -1,126 +1,130 @@
 //! `kuka_bridge`: the robot side of the cell.
 //!
-//! * subscribes `planned_trajectory` (trajectory_msgs/JointTrajectory) and loads each one
-//!   into a `uv_rsi` session (validated against the KR210's limits; a far start pose gets
-//!   the slow approach move);
-//! * runs the RSI cycle on a UDP socket (`rsi_address`) with the connected robot — or, with
-//!   `simulator: true`, with uv_rsi's built-in robot simulator on loopback;
-//! * publishes `joint_states` (sensor_msgs/JointState, rad) from the robot's actual pose
-//!   (`AIPos`) at `publish_rate_hz`.
+//! * subscribes `planned_trajectory` (trajectory_msgs/JointTrajectory): each message goes
+//!   through the bridge's intake (joints by name, `max_points`, `max_duration_s`, finite
+//!   values, increasing times, joint limits) and then the session's load check against the
+//!   robot's pose (start tolerance or approach, correction range, speed and acceleration as
+//!   streamed), off the RSI thread; refusals name the point, joint and limit;
+//! * runs the RSI cycle on a UDP socket (`rsi_address`) with the robot at `robot_address`
+//!   (or the first sender) — or, with `simulator: true`, with uv_rsi's robot simulator on
+//!   loopback — on a thread placed by `rt_priority` / `rt_cpu`;
+//! * serves `~/stop` (std_srvs/Trigger): ramp down within the acceleration limits and hold;
+//!   a new trajectory while one streams is refused or, with `on_new_trajectory:
+//!   replace_after_stop`, loaded after such a stop;
+//! * publishes `joint_states` (sensor_msgs/JointState, rad) from the robot's actual pose at
+//!   `publish_rate_hz`, and `/diagnostics` (diagnostic_msgs/DiagnosticArray) on every
+//!   refusal and state change and once a second.
 //!
-//! The full RSI integration (ethernet config, stop handling on the pendant) is its own issue.
+//! The stream parameters are params/rsi_stream.yaml's keys (same defaults and checks as
+//! `uv_print stream`); see [`uv_rsi::StreamConfig`].
 
 use std::net::{SocketAddr, UdpSocket};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver};
+use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
+use kuka_bridge::Supervisor;
+use kuka_bridge::{apply, diagnostic_status, Level, Report, RsiCommand, RsiOutcome, Snapshot};
 use uv_print_msgs::builtin_interfaces::Time;
+use uv_print_msgs::diagnostic_msgs::DiagnosticArray;
 use uv_print_msgs::sensor_msgs::JointState;
 use uv_print_msgs::std_msgs::Header;
+use uv_print_msgs::std_srvs::{Trigger, TriggerResponse};
 use uv_print_msgs::trajectory_msgs::JointTrajectory as JointTrajectoryMsg;
 use uv_ros_common::node::qos_default;
 use uv_ros_common::{CommonParams, NodeSpec, RosNode, Waiter};
-use uv_rsi::session::{ApproachConfig, Session, SessionConfig, Trajectory, TrajectoryPoint};
-use uv_rsi::JointLimits;
+use uv_rsi::bridge::Event;
+use uv_rsi::{Bridge, Intake, JointLimits, Reply, Session, StreamConfig, StreamConfigError};
 
 #[derive(Debug, Clone)]
 struct Settings {
     rsi_address: SocketAddr,
     simulator: bool,
     start_joints_deg: [f64; 6],
-    cycle_s: f64,
+    stream: StreamConfig,
     limits: JointLimits,
     publish_period: Duration,
-    joint_names: Vec<String>,
+    joint_names: [String; 6],
 }
 
-fn rsi_trajectory(msg: &JointTrajectoryMsg) -> Result<Trajectory, String> {
-    let mut points = Vec::with_capacity(msg.points.len());
-    for (k, p) in msg.points.iter().enumerate() {
-        let q_rad: [f64; 6] = p.positions.as_slice().try_into().map_err(|_| {
-            format!(
-                "points[{k}].positions has {} values, not 6",
-                p.positions.len()
-            )
-        })?;
-        points.push(TrajectoryPoint {
-            t_s: p.time_from_start.as_secs_f64(),
-            q_rad,
-        });
-    }
-    Ok(Trajectory { points })
+/// What the RSI thread tells the node.
+#[derive(Debug)]
+enum RsiEvent {
+    Outcome(RsiOutcome),
+    RobotLost,
+    Failed(String),
 }
 
-/// The RSI cycle: answer every robot packet, load trajectories between cycles.
+/// The RSI cycle: answer the robot's packets, apply the node's commands between cycles,
+/// copy the state out for the node.
 fn rsi_loop(
     socket: &UdpSocket,
-    mut session: Session,
-    trajectories: &Receiver<Trajectory>,
-    actual_deg: &Mutex<Option<[f64; 6]>>,
+    mut bridge: Bridge,
+    commands: &Receiver<RsiCommand>,
+    events: &Sender<RsiEvent>,
+    shared: &Mutex<Snapshot>,
     done: &AtomicBool,
 ) -> anyhow::Result<()> {
+    // 100 ms: the shutdown flag is seen and the robot's timeout checked at least that often
     socket.set_read_timeout(Some(Duration::from_millis(100)))?;
-    let mut reply = uv_rsi::Reply::default();
-    let mut rx = [0u8; 4096];
+    Bridge::prepare_socket(socket)?;
+    let mut reply = Reply::default();
     while !done.load(Ordering::Relaxed) {
-        if let Ok(t) = trajectories.try_recv() {
-            match session.load_trajectory(&t) {
-                Ok(r) => log::info!(
-                    "trajectory loaded: {} cycles ({:.2} s), approach {} cycles",
-                    r.trajectory_cycles,
-                    r.duration_s,
-                    r.approach_cycles
-                ),
-                Err(e) => log::warn!("trajectory refused: {e}"),
-            }
+        while let Ok(command) = commands.try_recv() {
+            let outcome = apply(&mut bridge, command);
+            let _ = events.send(RsiEvent::Outcome(outcome));
         }
-        let (n, from) = match socket.recv_from(&mut rx) {
-            Ok(v) => v,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                ) =>
-            {
-                continue
+        match bridge.serve_one(socket, &mut reply) {
+            Ok(Event::Silence { robot_lost: true }) => {
+                let _ = events.send(RsiEvent::RobotLost);
             }
-            Err(e) => return Err(e).context("RSI receive"),
-        };
-        let _status = session.update_packet(rx.get(..n).unwrap_or(&[]), &mut reply);
-        if !reply.is_empty() {
-            socket.send_to(reply.as_bytes(), from).context("RSI send")?;
+            Ok(_) => {}
+            Err(e) => return Err(e).context("RSI socket"),
         }
-        if session.start_deg().is_some() {
-            let mut a = actual_deg
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            *a = Some(session.actual_deg());
+        // never wait for the node in the cycle: it reads a copy at most one cycle old
+        if let Ok(mut s) = shared.try_lock() {
+            *s = Snapshot::of(&bridge);
         }
     }
     Ok(())
+}
+
+fn snapshot(shared: &Mutex<Snapshot>) -> Snapshot {
+    *shared
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
     let mut trajs =
         node.subscription::<JointTrajectoryMsg>("planned_trajectory", &qos_default())?;
     let states = node.publisher::<JointState>("joint_states", &qos_default())?;
+    let diagnostics = node.publisher::<DiagnosticArray>("/diagnostics", &qos_default())?;
+    let mut stop_server = node.server::<Trigger>("~/stop")?;
+    let diag_name = format!("{}: RSI", node.spec.fully_qualified_name());
+
     let socket = UdpSocket::bind(s.rsi_address)
         .with_context(|| format!("bind the RSI socket {}", s.rsi_address))?;
     let pc_addr = socket.local_addr()?;
-    let mut config = SessionConfig::new(s.limits, s.cycle_s);
-    config.approach = Some(ApproachConfig::default());
-    let session = Session::new(config).context("RSI session")?;
+    let session_config = s.stream.session_config(s.limits);
+    let session = Session::new(session_config.clone()).context("RSI session")?;
+    let bridge = Bridge::new(session, &s.stream).map_err(anyhow::Error::msg)?;
+    let mut supervisor = Supervisor::new(
+        Intake::new(s.joint_names.clone(), s.limits, &s.stream),
+        session_config,
+        s.stream.on_new_trajectory,
+    );
+    let shared = Arc::new(Mutex::new(Snapshot::of(&bridge)));
     let done = Arc::new(AtomicBool::new(false));
-    let actual = Arc::new(Mutex::new(None));
-    let (tx, rx) = mpsc::channel();
+    let (cmd_tx, cmd_rx) = mpsc::channel();
+    let (ev_tx, ev_rx) = mpsc::channel();
     let sim = if s.simulator {
         let robot = UdpSocket::bind("127.0.0.1:0").context("bind the simulator socket")?;
         let mut cfg = uv_rsi::sim::SimConfig::new(pc_addr, s.start_joints_deg);
-        cfg.cycle_s = s.cycle_s;
+        cfg.cycle_s = s.stream.cycle_s;
         cfg.max_cycles = u64::MAX;
         cfg.late_limit = u64::MAX;
         let d = Arc::clone(&done);
@@ -129,37 +133,126 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
             uv_rsi::sim::run_simulator(&cfg, &robot, &d)
         }))
     } else {
-        log::info!("waiting for the robot's RSI packets on {pc_addr}");
+        log::info!(
+            "waiting for the robot's RSI packets on {pc_addr} (robot_address: {})",
+            if s.stream.robot_address.is_empty() {
+                "the first sender"
+            } else {
+                &s.stream.robot_address
+            }
+        );
         None
     };
-    let (d, a) = (Arc::clone(&done), Arc::clone(&actual));
-    let rsi = std::thread::spawn(move || rsi_loop(&socket, session, &rx, &a, &d));
+    let (d, sh, stream) = (Arc::clone(&done), Arc::clone(&shared), s.stream.clone());
+    let rsi = std::thread::Builder::new()
+        .name("rsi".into())
+        .spawn(move || {
+            let result = uv_rsi::rt::apply_to_current_thread(&stream)
+                .map_err(anyhow::Error::from)
+                .and_then(|placed| {
+                    if placed.priority.is_some() || placed.cpu.is_some() {
+                        log::info!("RSI thread: {placed:?}");
+                    }
+                    rsi_loop(&socket, bridge, &cmd_rx, &ev_tx, &sh, &d)
+                });
+            if let Err(e) = &result {
+                let _ = ev_tx.send(RsiEvent::Failed(format!("{e:#}")));
+            }
+            result
+        })
+        .context("spawn the RSI thread")?;
 
-    let mut waiter = Waiter::new(s.publish_period.min(Duration::from_millis(100)))?;
+    let publish = |report: Option<&Report>, supervisor: &Supervisor| {
+        let snap = snapshot(&shared);
+        let msg = DiagnosticArray {
+            header: Header {
+                stamp: Time::now(),
+                frame_id: String::new(),
+            },
+            status: vec![diagnostic_status(&diag_name, &snap, report, supervisor)],
+        };
+        if let Err(e) = diagnostics.publish(msg) {
+            log::warn!("publish /diagnostics: {e:?}");
+        }
+    };
+    let log_report = |r: &Report| match r.level {
+        Level::Ok => log::info!("{}", r.message),
+        Level::Warn => log::warn!("{}", r.message),
+        Level::Error => log::error!("{}", r.message),
+    };
+    let send = |commands: Vec<RsiCommand>| {
+        for c in commands {
+            let _ = cmd_tx.send(c);
+        }
+    };
+
+    let mut waiter = Waiter::new(s.publish_period.min(Duration::from_millis(50)))?;
     waiter.register(&mut trajs)?;
+    waiter.register(&mut stop_server)?;
     let mut next_publish = Instant::now();
+    let mut next_diag = Instant::now();
+    let mut foreign_logged = (0u64, Instant::now());
     while !node.shutting_down() && !rsi.is_finished() {
         waiter.wait();
+        stop_server.answer_pending("~/stop", |_req| {
+            let (commands, success, message) = supervisor.on_stop(&snapshot(&shared));
+            send(commands);
+            log::warn!("~/stop: {message}");
+            TriggerResponse { success, message }
+        });
         while let Ok(Some((msg, _))) = trajs.take() {
-            match rsi_trajectory(&msg) {
-                Ok(t) => {
-                    let _ = tx.send(t);
-                }
-                Err(e) => log::warn!("planned_trajectory ignored: {e}"),
+            let (commands, report) = supervisor.on_trajectory(&msg, &snapshot(&shared));
+            send(commands);
+            log_report(&report);
+            publish(Some(&report), &supervisor);
+        }
+        while let Ok(event) = ev_rx.try_recv() {
+            let report = match event {
+                RsiEvent::Outcome(o) => supervisor.on_outcome(&o),
+                RsiEvent::RobotLost => Some(supervisor.on_robot_lost()),
+                RsiEvent::Failed(e) => Some(Report {
+                    level: Level::Error,
+                    message: format!("RSI thread failed: {e}"),
+                }),
+            };
+            if let Some(r) = report {
+                log_report(&r);
+                publish(Some(&r), &supervisor);
             }
         }
-        if Instant::now() >= next_publish {
+        let snap = snapshot(&shared);
+        let (commands, reports) = supervisor.on_tick(&snap);
+        send(commands);
+        for r in &reports {
+            log_report(r);
+            publish(Some(r), &supervisor);
+        }
+        // foreign senders: a log line at most every 5 s, with the count
+        let foreign = snap.link.foreign_packets;
+        if foreign > foreign_logged.0 && foreign_logged.1.elapsed() >= Duration::from_secs(5) {
+            log::warn!(
+                "{} RSI packets from a sender that is not the robot ignored (last from {})",
+                foreign - foreign_logged.0,
+                snap.link
+                    .last_foreign
+                    .map_or_else(|| "?".to_owned(), |a| a.to_string())
+            );
+            foreign_logged = (foreign, Instant::now());
+        }
+        let now = Instant::now();
+        if now >= next_diag {
+            next_diag = now + Duration::from_secs(1);
+            publish(None, &supervisor);
+        }
+        if now >= next_publish {
             next_publish += s.publish_period;
-            let q = *actual
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            if let Some(q_deg) = q {
+            if let Some(q_deg) = snap.actual_deg {
                 let msg = JointState {
                     header: Header {
                         stamp: Time::now(),
                         frame_id: String::new(),
                     },
-                    name: s.joint_names.clone(),
+                    name: s.joint_names.to_vec(),
                     position: q_deg.iter().map(|v| v.to_radians()).collect(),
                     velocity: Vec::new(),
                     effort: Vec::new(),
@@ -189,6 +282,24 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
     rsi_result
 }
 
+/// The stream parameters: params/rsi_stream.yaml's keys, taken from the node's parameters
+/// with the same defaults and checks as `uv_print stream --params`.
+fn stream_config(params: &mut uv_ros_common::Params) -> anyhow::Result<StreamConfig> {
+    let mut given = serde_yaml::Mapping::new();
+    for key in StreamConfig::keys() {
+        if let Some(v) = params.get_opt::<serde_yaml::Value>(&key)? {
+            given.insert(serde_yaml::Value::String(key), v);
+        }
+    }
+    match StreamConfig::from_yaml_value(serde_yaml::Value::Mapping(given), "parameters") {
+        Ok(c) => Ok(c),
+        Err(StreamConfigError::Invalid { field, reason, .. }) => {
+            Err(params.invalid(field, reason).into())
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
 fn main_inner() -> anyhow::Result<()> {
     let (spec, mut params) = NodeSpec::from_args("kuka_bridge", std::env::args().skip(1))?;
     let common = CommonParams::take(&mut params)?;
@@ -212,13 +323,7 @@ fn main_inner() -> anyhow::Result<()> {
             format!("{} values; give 6", start.len()),
         )
     })?;
-    let cycle_s: f64 = params.get_checked("cycle_s", 0.004, |v: &f64| {
-        if *v == 0.004 || *v == 0.012 {
-            Ok(())
-        } else {
-            Err("expected 0.004 (IPO_FAST) or 0.012 (IPO)".into())
-        }
-    })?;
+    let stream = stream_config(&mut params)?;
     let rate: f64 = params.get_checked("publish_rate_hz", 50.0, |v: &f64| {
         if v.is_finite() && *v > 0.0 && *v <= 1000.0 {
             Ok(())
@@ -238,15 +343,21 @@ fn main_inner() -> anyhow::Result<()> {
             .and_then(|b| serde_json::from_slice(&b).map_err(|e| e.to_string()))
             .map_err(|e| params.invalid("limits_file", e))?
     };
+    let joint_names: [String; 6] = robot.joint_names().try_into().map_err(|n: Vec<String>| {
+        params.invalid(
+            "robot_params",
+            format!("the robot model has {} joints, not 6", n.len()),
+        )
+    })?;
     params.finish()?;
     let settings = Settings {
         rsi_address,
         simulator,
         start_joints_deg,
-        cycle_s,
+        stream,
         limits,
         publish_period: Duration::from_secs_f64(1.0 / rate),
-        joint_names: robot.joint_names(),
+        joint_names,
     };
     let node = RosNode::start(spec, common).context("start the node")?;
     run(node, settings)

@@ -56,6 +56,13 @@ impl FromParam for i64 {
     }
 }
 
+impl FromParam for Value {
+    const EXPECTED: &'static str = "a value";
+    fn from_param(value: &Value) -> Option<Self> {
+        Some(value.clone())
+    }
+}
+
 impl FromParam for Vec<f64> {
     const EXPECTED: &'static str = "a list of numbers";
     fn from_param(value: &Value) -> Option<Self> {
