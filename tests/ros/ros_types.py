@@ -183,3 +183,42 @@ class EvaluatePathResponse(IdlStruct, typename="uv_print_msgs::srv::dds_::Evalua
     success: bool = False
     message: str = ""
     metrics: PathMetrics = field(default_factory=PathMetrics)
+
+
+# ---- the bridge's /diagnostics and ~/stop (kuka_bridge) ----
+
+@dataclass
+class KeyValue(IdlStruct, typename="diagnostic_msgs::msg::dds_::KeyValue_"):
+    key: str = ""
+    value: str = ""
+
+
+@dataclass
+class DiagnosticStatus(IdlStruct, typename="diagnostic_msgs::msg::dds_::DiagnosticStatus_"):
+    level: t.byte = 0  # OK 0, WARN 1, ERROR 2, STALE 3 (`byte` in the .msg: an octet)
+    name: str = ""
+    message: str = ""
+    hardware_id: str = ""
+    values: t.sequence[KeyValue] = field(default_factory=list)
+
+
+@dataclass
+class DiagnosticArray(IdlStruct, typename="diagnostic_msgs::msg::dds_::DiagnosticArray_"):
+    header: Header = field(default_factory=Header)
+    status: t.sequence[DiagnosticStatus] = field(default_factory=list)
+
+
+@dataclass
+class TriggerRequest(IdlStruct, typename="std_srvs::srv::dds_::Trigger_Request_"):
+    client_guid: t.uint64 = 0
+    sequence_number: t.int64 = 0
+    # rosidl gives the empty request one placeholder octet
+    structure_needs_at_least_one_member: t.uint8 = 0
+
+
+@dataclass
+class TriggerResponse(IdlStruct, typename="std_srvs::srv::dds_::Trigger_Response_"):
+    client_guid: t.uint64 = 0
+    sequence_number: t.int64 = 0
+    success: bool = False
+    message: str = ""

@@ -153,3 +153,222 @@ fn check_accepts_a_smooth_move_and_refuses_a_jump_naming_the_joint() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Re-runs the calling test inside a private network namespace (tests/ros/netns.sh) and
+/// returns false; returns true when already inside it (then the test does its work), and
+/// false with a SKIPPED line when no namespace can be made.
+fn in_private_netns(test: &str) -> bool {
+    if std::env::var("UV_PRINT_IN_NETNS").as_deref() == Ok("1") {
+        return true;
+    }
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let ok = Command::new("bash")
+        .arg(repo.join("tests/ros/netns.sh"))
+        .arg("true")
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        println!("SKIPPED {test}: cannot create a private network namespace");
+        return false;
+    }
+    let out = Command::new("bash")
+        .arg(repo.join("tests/ros/netns.sh"))
+        .arg(std::env::current_exe().unwrap())
+        .args(["--exact", test, "--nocapture", "--test-threads", "1"])
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success(),
+        "{test} in the namespace failed:\n{text}"
+    );
+    assert!(
+        text.contains("1 passed"),
+        "{test} did not run in the namespace:\n{text}"
+    );
+    false
+}
+
+/// A second sender on another loopback address (127.0.0.2) sends well-formed frames at the
+/// same time as the robot: with `--robot 127.0.0.1` it is never answered, never moves the
+/// session (the robot still arrives exactly), and is counted in `ignored_packets`.
+#[test]
+fn a_foreign_sender_is_never_answered_and_never_touches_the_session() {
+    if !in_private_netns("a_foreign_sender_is_never_answered_and_never_touches_the_session") {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("uv_print_foreign_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let start = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
+    let traj = dir.join("traj.json");
+    write_traj(&traj, start);
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let bind = format!("127.0.0.1:{port}");
+    let child = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+        .args([
+            "stream",
+            "--trajectory",
+            traj.to_str().unwrap(),
+            "--bind",
+            &bind,
+            "--robot",
+            "127.0.0.1",
+            "--wait-s",
+            "10",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the intruder starts first: its frames must not become the start pose
+    let intruder = UdpSocket::bind("127.0.0.2:0").unwrap();
+    intruder
+        .set_read_timeout(Some(std::time::Duration::from_millis(1)))
+        .unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let stop_intruder = Arc::clone(&stop);
+    let target: std::net::SocketAddr = bind.parse().unwrap();
+    let intruder_thread = std::thread::spawn(move || {
+        let (mut sent, mut answers) = (0u64, 0u64);
+        let mut buf = [0u8; 2048];
+        let far = [40.0, -60.0, 60.0, 90.0, 0.0, 90.0];
+        while !stop_intruder.load(std::sync::atomic::Ordering::Acquire) {
+            let mut p = Vec::new();
+            uv_rsi::protocol::write_robot_packet(&mut p, &far, &far, 0, 7_000_000 + sent).unwrap();
+            let _ = intruder.send_to(&p, target);
+            sent += 1;
+            if intruder.recv_from(&mut buf).is_ok() {
+                answers += 1;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(3));
+        }
+        (sent, answers)
+    });
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let robot = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut cfg = uv_rsi::SimConfig::new(target, start);
+    cfg.max_cycles = 5_000;
+    let done = Arc::new(AtomicBool::new(false));
+    let done_sim = Arc::clone(&done);
+    let sim = std::thread::spawn(move || uv_rsi::sim::run_simulator(&cfg, &robot, &done_sim));
+    let out = child.wait_with_output().unwrap();
+    done.store(true, std::sync::atomic::Ordering::Release);
+    stop.store(true, std::sync::atomic::Ordering::Release);
+    let stats = sim.join().unwrap().unwrap();
+    let (sent, answers) = intruder_thread.join().unwrap();
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(answers, 0, "the intruder got answers: {summary}");
+    assert!(sent > 100, "{sent}");
+    assert!(
+        summary["ignored_packets"].as_u64().unwrap() > 100,
+        "{summary}"
+    );
+    assert!(
+        summary["robot"].as_str().unwrap().starts_with("127.0.0.1:"),
+        "{summary}"
+    );
+    let goal = [5.0, -90.0, 90.0, 0.0, 40.0, 0.0];
+    for i in 0..6 {
+        assert!(
+            (stats.final_q_deg[i] - goal[i]).abs() < 1e-3,
+            "robot at {:?}",
+            stats.final_q_deg
+        );
+    }
+    let step = summary["max_step_deg"].as_array().unwrap()[0]
+        .as_f64()
+        .unwrap();
+    assert!(step <= 116.8 * 0.004 + 1e-9, "{step}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The hostile trajectory (two points 1e7 s apart, 1 KB) is refused by both `--check` and a
+/// streaming run with one line naming the limit and the figure, before anything is
+/// resampled; a trajectory with its joints in another order is mapped by name.
+#[test]
+fn a_hostile_trajectory_is_refused_with_its_figures_and_joints_map_by_name() {
+    let dir = std::env::temp_dir().join(format!("uv_print_hostile_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let hostile = dir.join("hostile.json");
+    let q = "[0.0, -1.5708, 1.5708, 0.0, 0.7854, 0.0]";
+    std::fs::write(
+        &hostile,
+        format!(
+            "{{\"joint_names\": [\"joint_1\",\"joint_2\",\"joint_3\",\"joint_4\",\"joint_5\",\"joint_6\"], \"points\": [{{\"t_s\": 0.0, \"positions_rad\": {q}}}, {{\"t_s\": 1e7, \"positions_rad\": {q}}}]}}"
+        ),
+    )
+    .unwrap();
+    for args in [
+        vec!["stream", "--check", "--trajectory"],
+        vec![
+            "stream",
+            "--wait-s",
+            "0.2",
+            "--bind",
+            "127.0.0.1:0",
+            "--trajectory",
+        ],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+            .args(&args)
+            .arg(&hostile)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("trajectory lasts 10000000.0 s, more than max_duration_s = 3600.0 s"),
+            "{args:?}: {stderr}"
+        );
+        assert!(!stderr.contains("memory allocation"), "{stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+    }
+    // joints in another order: mapped by name, accepted
+    let start = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
+    let smooth = dir.join("smooth.json");
+    write_traj(&smooth, start);
+    let mut t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&smooth).unwrap()).unwrap();
+    t["joint_names"] =
+        serde_json::json!(["joint_6", "joint_5", "joint_4", "joint_3", "joint_2", "joint_1"]);
+    for p in t["points"].as_array_mut().unwrap() {
+        p["positions_rad"].as_array_mut().unwrap().reverse();
+    }
+    let reversed = dir.join("reversed.json");
+    std::fs::write(&reversed, t.to_string()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+        .args(["stream", "--check", "--trajectory"])
+        .arg(&reversed)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // a joint the robot does not have: refused, naming it
+    t["joint_names"][0] = serde_json::json!("A6");
+    std::fs::write(&reversed, t.to_string()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+        .args(["stream", "--check", "--trajectory"])
+        .arg(&reversed)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["reason"].as_str().unwrap().contains("names A6"), "{v}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

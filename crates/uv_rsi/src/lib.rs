@@ -42,12 +42,27 @@
 //!
 //! Trajectories are validated **when loaded** (outside the cycle), and refused with a typed
 //! error naming the axis, value, limit and time: empty, non-finite, non-increasing times,
-//! outside the joint limits, outside the correction range, faster than the speed limit ×
-//! `speed_factor`, and (with `check_accel`, the default) accelerating harder than the accel
-//! limit × `accel_factor` — counting the start and the end at rest. They are resampled at the
-//! cycle period by cubic Hermite interpolation (exact at the input points, continuous
-//! velocity, zero velocity at both ends), the checks run on the resampled commands, and the
-//! last command is exactly the last point; the session then holds there.
+//! longer than `max_duration_s`, outside the joint limits, outside the correction range,
+//! faster than the speed limit × `speed_factor`, and (with `check_accel`, the default)
+//! accelerating harder than the accel limit × `accel_factor` — counting the start and the
+//! end at rest. The session follows the cubic Hermite interpolation of the points
+//! ([`interp`]: exact at the input points, continuous velocity, zero velocity at both ends)
+//! at the cycle period, **evaluated cycle by cycle**: nothing is resampled up front, so a
+//! load's memory is its points (bounded by the intake's `max_points`), whatever its
+//! duration. The load check walks exactly the samples the cycle will compute; the last
+//! command is exactly the last point, and the session then holds there. The check can run
+//! on another thread ([`Session::prepare`] against a [`LoadContext`]) and be swapped in
+//! between two cycles ([`Session::commit`], which refuses if the session moved meanwhile).
+//!
+//! **Intake** ([`intake`]): what enters the bridge from a file or a ROS message goes through
+//! one [`Intake`] first: joints mapped by name (any order; missing, unknown or duplicate
+//! names refused by name), at most `max_points` points (checked before anything is
+//! copied), finite values, increasing times, `max_duration_s`, joint limits at the points.
+//!
+//! **One robot** ([`bridge`]): a [`Bridge`] answers only the configured `robot_address` (or
+//! the first sender); it counts what the controller counts as late (an answer sent after its
+//! next packet, or none) apart from the robot's own timing gaps, and ends the session when
+//! the robot has been silent for `robot_timeout_cycles`.
 //!
 //! **Start pose**: if the first point is farther than `start_tolerance_deg` (per axis) from
 //! the robot's actual `AIPos`, the load is refused ([`RsiError::StartTooFar`]) unless
@@ -60,12 +75,11 @@
 //! along the current direction of motion (a straight line in joint space, so the last
 //! centimetres may leave the planned path), then holds in `Stopped`.
 //!
-//! **Malformed frames** are counted and answered by *holding* (the previous correction; the
-//! trajectory pauses for that cycle) — the same thing the controller does on a late answer.
-//! Holding while moving is a one-cycle velocity dip that is *not* acceleration-limited.
-//! After `max_consecutive_malformed` (default 5) in a row, a moving session goes to
-//! `Stopped`. A packet whose IPOC cannot be found cannot be answered at all; it is counted
-//! and `update_packet` returns the parse error with an empty reply.
+//! **Malformed frames** are counted and answered as a normal cycle whose actual pose is
+//! unknown: the motion goes on (holding would be a velocity step no acceleration limit
+//! allows). After `max_consecutive_malformed` (default 5) in a row, a moving session ramps
+//! down as for a stop request. A packet whose IPOC cannot be found cannot be answered at
+//! all; it is counted and `update_packet` returns the parse error with an empty reply.
 //!
 //! What this crate does **not** do: it does not check the robot's actual pose against the
 //! command during streaming (no following-error monitor), does not know the robot's

@@ -469,6 +469,14 @@ impl Session {
             index: self.index,
             state: self.state,
         });
+        self.take_stop_request();
+        let status = self.advance();
+        self.answer(frame.ipoc, reply)?;
+        Ok(status)
+    }
+
+    /// A stop requested (from any thread) since the last cycle: ramp down, or rest.
+    fn take_stop_request(&mut self) {
         if self.stop.swap(false, Ordering::AcqRel) {
             self.state = match self.state {
                 SessionState::Approaching | SessionState::Streaming | SessionState::Finishing => {
@@ -478,9 +486,6 @@ impl Session {
                 s => s,
             };
         }
-        let status = self.advance();
-        self.answer(frame.ipoc, reply)?;
-        Ok(status)
     }
 
     /// The controller counts a reply that missed its cycle in `Delay D=` and keeps the
@@ -544,6 +549,7 @@ impl Session {
                     };
                 }
                 self.before_last = None;
+                self.take_stop_request();
                 self.advance();
                 self.answer(ipoc, reply)?;
                 Ok(CycleStatus::HeldMalformed { error })
@@ -1187,7 +1193,10 @@ mod tests {
         );
         assert_eq!(s.start_deg(), Some(HOME_DEG));
         let text = std::str::from_utf8(reply.as_bytes()).unwrap();
-        assert!(text.contains("<AK A1=\"0.0000\" A2=\"0.0000\""), "{text}");
+        assert!(
+            text.contains("<AK A1=\"0.000000\" A2=\"0.000000\""),
+            "{text}"
+        );
         assert!(text.ends_with("<IPOC>77</IPOC></Sen>"), "{text}");
         // A later frame at another pose does not move the start pose.
         s.update(&frame([1.0; 6], 81), &mut reply).unwrap();

@@ -236,6 +236,13 @@ impl StreamConfig {
                 reason,
             })
         };
+        if self.cycle_s != 0.004 && self.cycle_s != 0.012 {
+            return invalid(
+                "cycle_s",
+                self.cycle_s.to_string(),
+                "RSI cycles are 0.004 (IPO_FAST) or 0.012 (IPO) s".into(),
+            );
+        }
         if let Err(reason) = self.robot() {
             return invalid("robot_address", self.robot_address.clone(), reason);
         }
@@ -363,6 +370,11 @@ mod tests {
         assert!(e.to_string().contains("max_duration_s = -1"), "{e}");
         let e = StreamConfig::from_yaml_str("on_new_trajectory: queue\n", "s.yaml").unwrap_err();
         assert!(e.to_string().contains("on_new_trajectory"), "{e}");
+        let e = StreamConfig::from_yaml_str("cycle_s: 0.01\n", "s.yaml").unwrap_err();
+        assert!(
+            e.to_string().contains("0.004 (IPO_FAST) or 0.012 (IPO)"),
+            "{e}"
+        );
         let e = StreamConfig::from_yaml_str("rt_priority: 120\n", "s.yaml").unwrap_err();
         assert!(e.to_string().contains("rt_priority = 120"), "{e}");
     }

@@ -49,8 +49,8 @@ fn streams_a_trajectory_over_loopback_with_no_late_replies() {
         assert!(s.cycles >= 385, "{s:?}");
         assert_eq!(s.malformed_frames, 0);
         for i in 0..6 {
-            // The reply carries 4 decimals.
-            assert!(s.final_error_deg[i].abs() <= 0.5e-4 + 1e-9, "{s:?}");
+            // The reply carries 6 decimals.
+            assert!(s.final_error_deg[i].abs() <= 0.5e-6 + 1e-9, "{s:?}");
             let step_max = kr210().speed_deg_s[i] * 0.004;
             assert!(s.max_step_deg[i] <= step_max + 1e-4, "{s:?}");
         }

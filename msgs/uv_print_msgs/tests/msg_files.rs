@@ -126,7 +126,11 @@ fn check_srv<S: RosService>() {
     };
     let path = root.join("srv").join(format!("{}.srv", S::NAME));
     let text = std::fs::read_to_string(&path).unwrap();
-    let (req, resp) = text.split_once("\n---").unwrap();
+    // an empty request half leaves `---` on the first line
+    let (req, resp) = match text.strip_prefix("---") {
+        Some(resp) => ("", resp),
+        None => text.split_once("\n---").unwrap(),
+    };
     assert_eq!(
         S::Request::TYPE_NAME,
         format!("{}/{}_Request", S::PACKAGE, S::NAME)

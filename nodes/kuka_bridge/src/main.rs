@@ -291,13 +291,26 @@ fn stream_config(params: &mut uv_ros_common::Params) -> anyhow::Result<StreamCon
             given.insert(serde_yaml::Value::String(key), v);
         }
     }
-    match StreamConfig::from_yaml_value(serde_yaml::Value::Mapping(given), "parameters") {
-        Ok(c) => Ok(c),
-        Err(StreamConfigError::Invalid { field, reason, .. }) => {
-            Err(params.invalid(field, reason).into())
+    let invalid = |params: &uv_ros_common::Params, e: StreamConfigError, key: Option<&str>| match e
+    {
+        StreamConfigError::Invalid { field, reason, .. } => params.invalid(field, reason),
+        StreamConfigError::Syntax { message, .. } => {
+            params.invalid(key.unwrap_or("stream parameters"), message)
         }
-        Err(e) => Err(e.into()),
+        other => params.invalid(key.unwrap_or("stream parameters"), other.to_string()),
+    };
+    // a value of the wrong type: find the key it belongs to, to name it
+    for (key, value) in &given {
+        let mut one = serde_yaml::Mapping::new();
+        one.insert(key.clone(), value.clone());
+        if let Err(e @ StreamConfigError::Syntax { .. }) =
+            StreamConfig::from_yaml_value(serde_yaml::Value::Mapping(one), "parameters")
+        {
+            return Err(invalid(params, e, key.as_str()).into());
+        }
     }
+    StreamConfig::from_yaml_value(serde_yaml::Value::Mapping(given), "parameters")
+        .map_err(|e| invalid(params, e, None).into())
 }
 
 fn main_inner() -> anyhow::Result<()> {

@@ -90,6 +90,28 @@ fn invalid_values_are_named_with_the_reason() {
         return;
     };
     assert!(!ok && err.contains("cycle_s"), "{err}");
+    // the stream parameters: the same checks and texts as params/rsi_stream.yaml
+    let Some((ok, err)) = run("kuka_bridge", &["--ros-args", "-p", "speed_factor:=1.5"]) else {
+        return;
+    };
+    assert!(
+        !ok && err.contains("`speed_factor` = 1.5") && err.contains("must be in (0, 1]"),
+        "{err}"
+    );
+    let Some((ok, err)) = run(
+        "kuka_bridge",
+        &["--ros-args", "-p", "on_new_trajectory:=queue"],
+    ) else {
+        return;
+    };
+    assert!(
+        !ok && err.contains("`on_new_trajectory` = queue") && err.contains("replace_after_stop"),
+        "{err}"
+    );
+    let Some((ok, err)) = run("kuka_bridge", &["--ros-args", "-p", "robot_address:=robot"]) else {
+        return;
+    };
+    assert!(!ok && err.contains("`robot_address` = robot"), "{err}");
     let Some((ok, err)) = run(
         "cnc_importer",
         &["--ros-args", "-p", "service_mapping:=zenoh"],
