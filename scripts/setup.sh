@@ -30,3 +30,68 @@ if [ ! -d "$PY_TARGET/cyclonedds" ]; then
     echo "setup: installing Eclipse Cyclone DDS for Python (real-peer tests) into $PY_TARGET" >&2
     python3 -m pip install --quiet --disable-pip-version-check --target "$PY_TARGET" cyclonedds==11.0.1
 fi
+
+# RustDDS 0.15.1 with patches/rustdds-0.15.1-data-frag-inline-qos.patch (DATA_FRAG inline QoS
+# written one byte too long, see docs/dependencies.md). The pristine crate comes through
+# cargo itself (a throwaway manifest + `cargo fetch`: cargo checks the download against the
+# registry's checksum); it is checked once more against the checksum pinned here, unpacked
+# into .deps/rustdds-0.15.1 and patched. The root Cargo.toml's [patch.crates-io] points there.
+# A stamp file holds the checksums of the crate and the patch: done once per patch version.
+RUSTDDS_VERSION=0.15.1
+RUSTDDS_CRATE_SHA256=42683a88b9dc025d7d45771b88d20846443b4901ec4b045ca78b8dd316ab616f
+RUSTDDS_PATCH=patches/rustdds-0.15.1-data-frag-inline-qos.patch
+RUSTDDS_TARGET=.deps/rustdds-$RUSTDDS_VERSION
+RUSTDDS_STAMP=$RUSTDDS_TARGET/.uv_print-patched
+rustdds_want="$RUSTDDS_CRATE_SHA256 $(sha256sum "$RUSTDDS_PATCH" | cut -d' ' -f1)"
+if [ "$(cat "$RUSTDDS_STAMP" 2>/dev/null)" != "$rustdds_want" ]; then
+    echo "setup: unpacking rustdds $RUSTDDS_VERSION into $RUSTDDS_TARGET and applying $RUSTDDS_PATCH" >&2
+    fetch_dir=.deps/rustdds-fetch
+    mkdir -p "$fetch_dir/src"
+    : > "$fetch_dir/src/lib.rs"
+    cat > "$fetch_dir/Cargo.toml" <<TOML
+# Written by scripts/setup.sh: only makes cargo download rustdds $RUSTDDS_VERSION.
+[package]
+name = "uv-print-rustdds-fetch"
+version = "0.0.0"
+edition = "2021"
+publish = false
+
+[dependencies]
+rustdds = "=$RUSTDDS_VERSION"
+
+[workspace]
+TOML
+    host=$(rustc -vV | sed -n 's/^host: //p')
+    cargo fetch --quiet --manifest-path "$fetch_dir/Cargo.toml" --target "$host"
+    locked_sum=$(awk -v v="$RUSTDDS_VERSION" '
+        /^name = "rustdds"$/ { name = 1; next }
+        name && $0 == "version = \"" v "\"" { ver = 1; next }
+        name && ver && /^checksum = / { gsub(/"/, "", $3); print $3; exit }
+        /^\[\[package\]\]$/ { name = 0; ver = 0 }' "$fetch_dir/Cargo.lock")
+    if [ "$locked_sum" != "$RUSTDDS_CRATE_SHA256" ]; then
+        echo "setup: cargo resolved rustdds $RUSTDDS_VERSION with checksum '$locked_sum', expected $RUSTDDS_CRATE_SHA256 (pinned in scripts/setup.sh)" >&2
+        exit 1
+    fi
+    crate_file=
+    for f in "${CARGO_HOME:-$HOME/.cargo}"/registry/cache/*/rustdds-"$RUSTDDS_VERSION".crate; do
+        if [ -f "$f" ] && [ "$(sha256sum "$f" | cut -d' ' -f1)" = "$RUSTDDS_CRATE_SHA256" ]; then
+            crate_file=$f
+            break
+        fi
+    done
+    if [ -z "$crate_file" ]; then
+        echo "setup: cargo fetched rustdds $RUSTDDS_VERSION but no rustdds-$RUSTDDS_VERSION.crate with sha256 $RUSTDDS_CRATE_SHA256 is in cargo's registry cache" >&2
+        exit 1
+    fi
+    unpack_dir=.deps/rustdds-unpack
+    rm -rf "$unpack_dir" "$RUSTDDS_TARGET"
+    mkdir -p "$unpack_dir"
+    tar -xzf "$crate_file" -C "$unpack_dir"
+    if ! patch -p1 --forward --batch --quiet -d "$unpack_dir/rustdds-$RUSTDDS_VERSION" < "$RUSTDDS_PATCH"; then
+        echo "setup: $RUSTDDS_PATCH does not apply to the pristine rustdds $RUSTDDS_VERSION (see docs/dependencies.md)" >&2
+        exit 1
+    fi
+    mv "$unpack_dir/rustdds-$RUSTDDS_VERSION" "$RUSTDDS_TARGET"
+    rm -rf "$unpack_dir"
+    echo "$rustdds_want" > "$RUSTDDS_STAMP"
+fi
