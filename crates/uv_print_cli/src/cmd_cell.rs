@@ -1,6 +1,7 @@
 //! `uv_print cell`: the whole print cell in one command — `cnc_importer` (with the shipped
 //! windshield part), `planner`, `evaluator` and `kuka_bridge` (with the built-in RSI robot
-//! simulator), the node binaries found next to this executable. Runs until Ctrl-C / SIGTERM,
+//! simulator), the node binaries found next to this executable (built with cargo first when
+//! they are missing there and this is a source tree). Runs until Ctrl-C / SIGTERM,
 //! then stops every node (SIGTERM, then SIGKILL after a grace period).
 //!
 //! Unless `ROS_AUTOMATIC_DISCOVERY_RANGE` is already set, the nodes get LOCALHOST: the
@@ -73,6 +74,37 @@ fn stop(children: &mut [(String, Child)]) {
     }
 }
 
+/// Builds the missing node binaries with cargo, in the profile of `bin_dir` (`…/release` →
+/// `--release`), so that `cargo build --release --bin uv_print` then `uv_print cell` works.
+fn build_nodes(root: &Path, bin_dir: &Path, missing: &[&str]) -> anyhow::Result<()> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(root).arg("build");
+    for n in missing {
+        cmd.args(["-p", n]);
+    }
+    if bin_dir.file_name().is_some_and(|d| d == "release") {
+        cmd.arg("--release");
+    }
+    eprintln!(
+        "uv_print cell: building the missing node binaries ({}) with cargo",
+        missing.join(", ")
+    );
+    let status = cmd.status().map_err(|e| {
+        anyhow::anyhow!(
+            "cell: cannot run cargo to build {}: {e}",
+            missing.join(", ")
+        )
+    })?;
+    if !status.success() {
+        anyhow::bail!(
+            "cell: `cargo build` of {} failed ({status})",
+            missing.join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// Runs `uv_print cell`.
 pub fn run(args: &CellArgs) -> anyhow::Result<()> {
     let bin_dir = match &args.bin_dir {
@@ -89,6 +121,13 @@ pub fn run(args: &CellArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|| root.join("params/cell.yaml"));
     if !params_file.is_file() {
         anyhow::bail!("cell: parameter file {} not found", params_file.display());
+    }
+    let missing: Vec<&str> = NODES
+        .into_iter()
+        .filter(|n| !bin_dir.join(n).is_file())
+        .collect();
+    if !missing.is_empty() && args.bin_dir.is_none() && root.join("Cargo.toml").is_file() {
+        build_nodes(&root, &bin_dir, &missing)?;
     }
     for n in NODES {
         if !bin_dir.join(n).is_file() {

@@ -27,14 +27,9 @@ fn write_traj(path: &std::path::Path, start_deg: [f64; 6]) {
     std::fs::write(path, json).unwrap();
 }
 
-#[test]
-fn stream_reaches_the_last_point_and_reports() {
-    let dir = std::env::temp_dir().join(format!("uv_print_stream_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let start = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
-    let traj = dir.join("traj.json");
-    write_traj(&traj, start);
-    // a free loopback port for the bridge
+/// `uv_print stream` on a free loopback port with `extra` arguments; returns the child and
+/// the address it listens on.
+fn spawn_stream(traj: &std::path::Path, extra: &[&str]) -> (std::process::Child, String) {
     let port = UdpSocket::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
@@ -48,14 +43,25 @@ fn stream_reaches_the_last_point_and_reports() {
             traj.to_str().unwrap(),
             "--bind",
             &bind,
-            "--wait-s",
-            "10",
         ])
+        .args(["--wait-s", "10"])
+        .args(extra)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    (child, bind)
+}
+
+/// The Rust robot simulator against `bind`, from `start`, on its own thread; set the flag to
+/// end it early.
+fn spawn_robot(
+    bind: &str,
+    start: [f64; 6],
+) -> (
+    Arc<AtomicBool>,
+    std::thread::JoinHandle<Result<uv_rsi::SimStats, uv_rsi::RsiError>>,
+) {
     let robot = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut cfg = uv_rsi::SimConfig::new(bind.parse().unwrap(), start);
     // 20 s at 4 ms, far more than the 1.5 s move needs: the simulator stops as soon as the
@@ -65,6 +71,19 @@ fn stream_reaches_the_last_point_and_reports() {
     let done = Arc::new(AtomicBool::new(false));
     let done_sim = Arc::clone(&done);
     let sim = std::thread::spawn(move || uv_rsi::sim::run_simulator(&cfg, &robot, &done_sim));
+    (done, sim)
+}
+
+#[test]
+fn stream_reaches_the_last_point_and_reports() {
+    let dir = std::env::temp_dir().join(format!("uv_print_stream_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let start = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
+    let traj = dir.join("traj.json");
+    write_traj(&traj, start);
+    let (child, bind) = spawn_stream(&traj, &[]);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let (done, sim) = spawn_robot(&bind, start);
     let out = child.wait_with_output().unwrap();
     done.store(true, std::sync::atomic::Ordering::Release);
     let stats = sim.join().unwrap().unwrap();
@@ -206,28 +225,7 @@ fn a_foreign_sender_is_never_answered_and_never_touches_the_session() {
     let start = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
     let traj = dir.join("traj.json");
     write_traj(&traj, start);
-    let port = UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let bind = format!("127.0.0.1:{port}");
-    let child = Command::new(env!("CARGO_BIN_EXE_uv_print"))
-        .args([
-            "stream",
-            "--trajectory",
-            traj.to_str().unwrap(),
-            "--bind",
-            &bind,
-            "--robot",
-            "127.0.0.1",
-            "--wait-s",
-            "10",
-        ])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let (child, bind) = spawn_stream(&traj, &["--robot", "127.0.0.1"]);
     // the intruder starts first: its frames must not become the start pose
     let intruder = UdpSocket::bind("127.0.0.2:0").unwrap();
     intruder
@@ -253,12 +251,7 @@ fn a_foreign_sender_is_never_answered_and_never_touches_the_session() {
         (sent, answers)
     });
     std::thread::sleep(std::time::Duration::from_millis(300));
-    let robot = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let mut cfg = uv_rsi::SimConfig::new(target, start);
-    cfg.max_cycles = 5_000;
-    let done = Arc::new(AtomicBool::new(false));
-    let done_sim = Arc::clone(&done);
-    let sim = std::thread::spawn(move || uv_rsi::sim::run_simulator(&cfg, &robot, &done_sim));
+    let (done, sim) = spawn_robot(&bind, start);
     let out = child.wait_with_output().unwrap();
     done.store(true, std::sync::atomic::Ordering::Release);
     stop.store(true, std::sync::atomic::Ordering::Release);

@@ -133,6 +133,11 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
             uv_rsi::sim::run_simulator(&cfg, &robot, &d)
         }))
     } else {
+        if s.stream.robot_address.is_empty() {
+            log::warn!(
+                "robot_address is not set: the first RSI sender is taken for the robot; set it to the controller's IP"
+            );
+        }
         log::info!(
             "waiting for the robot's RSI packets on {pc_addr} (robot_address: {})",
             if s.stream.robot_address.is_empty() {

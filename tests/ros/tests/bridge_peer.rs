@@ -17,9 +17,10 @@
 //! 5. the foreign sender is counted (`foreign_packets`, `last_foreign_sender`) and never
 //!    answered.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
+
 use std::time::Instant;
+use uv_print_ros_tests::{build_nodes, netns_available, profile_dir, repo};
 
 use serde_json::Value;
 
@@ -32,39 +33,6 @@ const CYCLE_S: f64 = 0.004;
 /// (first difference) by 1e-6°, a change of step (second difference) by 2e-6° (0.2 % of
 /// A2's acceleration limit per cycle; with 4 decimals it was 17 %).
 const HALF_UNIT_DEG: f64 = 0.5e-6;
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap()
-}
-
-/// target/<profile> of this test binary.
-fn profile_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    exe.parent().unwrap().parent().unwrap().to_path_buf()
-}
-
-fn build_bridge(profile_dir: &Path) {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut cmd = Command::new(cargo);
-    cmd.current_dir(repo()).args(["build", "-p", "kuka_bridge"]);
-    if profile_dir.file_name().is_some_and(|n| n == "release") {
-        cmd.arg("--release");
-    }
-    let status = cmd.status().unwrap();
-    assert!(status.success(), "building kuka_bridge failed");
-}
-
-fn netns_available() -> bool {
-    Command::new("bash")
-        .arg(repo().join("tests/ros/netns.sh"))
-        .arg("true")
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false)
-}
 
 fn f64s(v: &Value) -> Vec<f64> {
     v.as_array()
@@ -142,7 +110,7 @@ fn kuka_bridge_against_cyclone_dds_and_a_robot() {
         pydeps.display()
     );
     let bin_dir = profile_dir();
-    build_bridge(&bin_dir);
+    build_nodes(&bin_dir, &["kuka_bridge"]);
     let out = std::env::temp_dir().join(format!("uv_print_bridge_peer_{}", std::process::id()));
     let t0 = Instant::now();
     let status_ = Command::new("bash")

@@ -9,54 +9,12 @@
 //! malformed requests answered with `success = false` while the nodes keep serving, and a
 //! clean exit on SIGTERM.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
+
+use uv_print_ros_tests::{build_nodes, netns_available, profile_dir, repo};
 
 use nalgebra::{Quaternion, UnitQuaternion};
 use serde_json::Value;
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap()
-}
-
-/// target/<profile> of this test binary.
-fn profile_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    exe.parent().unwrap().parent().unwrap().to_path_buf()
-}
-
-fn build_nodes(profile_dir: &Path) {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut cmd = Command::new(cargo);
-    cmd.current_dir(repo()).args([
-        "build",
-        "-p",
-        "cnc_importer",
-        "-p",
-        "planner",
-        "-p",
-        "evaluator",
-        "-p",
-        "kuka_bridge",
-    ]);
-    if profile_dir.file_name().is_some_and(|n| n == "release") {
-        cmd.arg("--release");
-    }
-    let status = cmd.status().unwrap();
-    assert!(status.success(), "building the node binaries failed");
-}
-
-fn netns_available() -> bool {
-    Command::new("bash")
-        .arg(repo().join("tests/ros/netns.sh"))
-        .arg("true")
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false)
-}
 
 #[test]
 fn nodes_against_cyclone_dds() {
@@ -71,7 +29,10 @@ fn nodes_against_cyclone_dds() {
         pydeps.display()
     );
     let bin_dir = profile_dir();
-    build_nodes(&bin_dir);
+    build_nodes(
+        &bin_dir,
+        &["cnc_importer", "planner", "evaluator", "kuka_bridge"],
+    );
     let part = repo().join(uv_toolpath_part());
     let out = std::env::temp_dir().join(format!("uv_print_real_peer_{}", std::process::id()));
     let status = Command::new("bash")
