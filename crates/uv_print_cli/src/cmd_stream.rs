@@ -135,6 +135,7 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
     sock.set_read_timeout(Some(first_wait))?;
     let mut reply = Reply::default();
     let mut loaded = false;
+    let mut checking = None;
     let mut settled = 0u64;
     let mut seen_robot = false;
     let mut warned_foreign = false;
@@ -173,12 +174,35 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
             let cycle = Duration::from_secs_f64(config.cycle_s);
             sock.set_read_timeout(Some(cycle.saturating_mul(5)))?;
         }
-        if !loaded && bridge.session().start_deg().is_some() {
-            bridge
-                .session_mut()
-                .load_trajectory(&rsi_traj)
-                .with_context(|| format!("loading {}", a.trajectory.display()))?;
-            loaded = true;
+        // The load check walks every cycle of the trajectory: on another thread, while this
+        // one keeps answering the robot (holding); the checked load is swapped in between
+        // two cycles.
+        if !loaded && checking.is_none() {
+            if let Ok(context) = bridge.session().load_context() {
+                let (tx, rx) = std::sync::mpsc::channel();
+                let (config, trajectory) = (bridge.session().config().clone(), rsi_traj.clone());
+                std::thread::spawn(move || {
+                    let _ = tx.send(Session::prepare(&config, &context, trajectory));
+                });
+                checking = Some(rx);
+            }
+        }
+        if let Some(rx) = &checking {
+            match rx.try_recv() {
+                Ok(prepared) => {
+                    let load = prepared.and_then(|p| bridge.session_mut().commit(p));
+                    load.with_context(|| format!("loading {}", a.trajectory.display()))?;
+                    loaded = true;
+                    checking = None;
+                }
+                Err(std::sync::mpsc::TryRecvError::Empty) => {}
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    bail!(
+                        "loading {}: the load check ended without an answer",
+                        a.trajectory.display()
+                    )
+                }
+            }
         }
         match bridge.session().state() {
             SessionState::Finished | SessionState::Stopped => {

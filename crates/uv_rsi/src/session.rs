@@ -64,6 +64,9 @@ fn default_max_duration() -> f64 {
     3600.0
 }
 
+/// The largest `max_duration_s` a configuration may set: one day.
+pub const MAX_DURATION_LIMIT_S: f64 = 86_400.0;
+
 /// Session parameters. `limits` and `cycle_s` have no defaults: the caller must supply them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -157,11 +160,14 @@ impl SessionConfig {
                 });
             }
         }
-        if !(self.max_duration_s.is_finite() && self.max_duration_s > 0.0) {
+        if !(self.max_duration_s.is_finite()
+            && self.max_duration_s > 0.0
+            && self.max_duration_s <= MAX_DURATION_LIMIT_S)
+        {
             return Err(RsiError::InvalidConfig {
                 field: "max_duration_s",
                 value: self.max_duration_s,
-                reason: "must be finite and > 0",
+                reason: "must be > 0 and ≤ 86400 s (a day: a load's check walks every cycle)",
             });
         }
         if self.max_consecutive_malformed == 0 {

@@ -368,6 +368,8 @@ mod tests {
         assert!(e.to_string().contains("robot_address"), "{e}");
         let e = StreamConfig::from_yaml_str("max_duration_s: -1\n", "s.yaml").unwrap_err();
         assert!(e.to_string().contains("max_duration_s = -1"), "{e}");
+        let e = StreamConfig::from_yaml_str("max_duration_s: 1e300\n", "s.yaml").unwrap_err();
+        assert!(e.to_string().contains("≤ 86400 s"), "{e}");
         let e = StreamConfig::from_yaml_str("on_new_trajectory: queue\n", "s.yaml").unwrap_err();
         assert!(e.to_string().contains("on_new_trajectory"), "{e}");
         let e = StreamConfig::from_yaml_str("cycle_s: 0.01\n", "s.yaml").unwrap_err();
