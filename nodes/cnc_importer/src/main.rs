@@ -169,11 +169,5 @@ fn main_inner() -> anyhow::Result<()> {
 }
 
 fn main() -> std::process::ExitCode {
-    match main_inner() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("cnc_importer: error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    uv_ros_common::exit_on_error("cnc_importer", main_inner())
 }

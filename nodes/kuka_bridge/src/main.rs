@@ -382,11 +382,5 @@ fn main_inner() -> anyhow::Result<()> {
 }
 
 fn main() -> std::process::ExitCode {
-    match main_inner() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("kuka_bridge: error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    uv_ros_common::exit_on_error("kuka_bridge", main_inner())
 }

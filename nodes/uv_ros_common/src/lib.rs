@@ -24,15 +24,16 @@ pub use error::RosError;
 pub use node::{CommonParams, NodeSpec, RosNode, Waiter};
 pub use params::Params;
 
-/// Runs a node's `main` body: an error becomes one line on stderr and exit code 1.
-pub fn exit_on_error(
+/// A node's `main`: an error becomes one line on stderr (`name: error: …`, with its causes)
+/// and exit code 1.
+pub fn exit_on_error<E: std::fmt::Display>(
     name: &str,
-    result: Result<(), Box<dyn std::error::Error>>,
+    result: Result<(), E>,
 ) -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{name}: error: {e}");
+            eprintln!("{name}: error: {e:#}");
             std::process::ExitCode::FAILURE
         }
     }
@@ -47,6 +48,3 @@ pub fn repo_path(relative: &str) -> std::path::PathBuf {
     // tidy `nodes/uv_ros_common/../..` for messages; keep it as is when that fails
     std::fs::canonicalize(&root).unwrap_or(root).join(relative)
 }
-
-/// The shipped sample part: the motorcycle windshield, 5-axis G-code.
-pub const SHIPPED_PART: &str = "crates/uv_toolpath/tests/fixtures/windshield/windshield.nc";
