@@ -1,7 +1,7 @@
 # ROS 2 parameters of the print cell's nodes (`--ros-args --params-file params/cell.yaml`).
 # Unknown or invalid parameters stop a node at start-up, naming the parameter and why.
-# Every node also takes `service_mapping`: cyclone (rmw_cyclonedds_cpp, default),
-# enhanced (rmw_fastrtps_cpp), basic.
+# Every node also takes `service_mapping`: auto (default: rmw_cyclonedds_cpp and
+# rmw_fastrtps_cpp clients at once), cyclone, enhanced (rmw_fastrtps_cpp only), basic.
 cnc_importer:
   ros__parameters:
     cnc_file: crates/uv_toolpath/tests/fixtures/windshield/windshield.nc

@@ -12,14 +12,14 @@ use ros2_client::dds::rustdds::{DomainParticipantBuilder, QosPolicies};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{
     Client, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
-    ServiceMapping, ServiceTypeName, Subscription,
+    ServiceTypeName, Subscription,
 };
 use uv_print_msgs::{RosMessage, RosService};
 
 use crate::args::RosArgs;
 use crate::error::RosError;
 use crate::params::Params;
-use crate::service::ServiceServer;
+use crate::service::{Mapping, ServiceServer};
 
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -61,17 +61,11 @@ pub fn domain_id_from_env(value: Option<&str>) -> Result<u16, RosError> {
     }
 }
 
-/// `service_mapping` parameter: `cyclone` (rmw_cyclonedds_cpp, default), `enhanced`
-/// (rmw_fastrtps_cpp / Connext extended), `basic`.
-pub fn parse_service_mapping(text: &str) -> Result<ServiceMapping, String> {
-    match text.to_ascii_lowercase().as_str() {
-        "cyclone" => Ok(ServiceMapping::Cyclone),
-        "enhanced" | "fastdds" | "fastrtps" => Ok(ServiceMapping::Enhanced),
-        "basic" => Ok(ServiceMapping::Basic),
-        _ => Err(
-            "expected cyclone (rmw_cyclonedds_cpp), enhanced (rmw_fastrtps_cpp) or basic".into(),
-        ),
-    }
+/// `service_mapping` parameter: `auto` (rmw_cyclonedds_cpp and rmw_fastrtps_cpp clients
+/// at once, default), `cyclone` (rmw_cyclonedds_cpp), `enhanced` (rmw_fastrtps_cpp /
+/// Connext extended), `basic`. See [`crate::service`].
+pub fn parse_service_mapping(text: &str) -> Result<Mapping, String> {
+    Mapping::parse(text)
 }
 
 /// Reliable, transient local, keep last 1: late joiners get the last sample (latched).
@@ -123,13 +117,13 @@ pub fn shutdown_flag() -> Result<Arc<AtomicBool>, RosError> {
 #[derive(Debug, Clone, Copy)]
 pub struct CommonParams {
     /// Wire mapping of services.
-    pub service_mapping: ServiceMapping,
+    pub service_mapping: Mapping,
 }
 
 impl CommonParams {
     /// Takes `service_mapping` and `use_sim_time` (only false is supported).
     pub fn take(params: &mut Params) -> Result<CommonParams, RosError> {
-        let text = params.get_checked("service_mapping", "cyclone".to_owned(), |s: &String| {
+        let text = params.get_checked("service_mapping", "auto".to_owned(), |s: &String| {
             parse_service_mapping(s).map(|_| ())
         })?;
         let service_mapping =
@@ -229,7 +223,7 @@ pub struct RosNode {
     /// ros2-client node.
     pub node: Node,
     /// Services' wire mapping.
-    pub service_mapping: ServiceMapping,
+    pub service_mapping: Mapping,
     shutdown: Arc<AtomicBool>,
     _context: Context,
 }
@@ -349,14 +343,24 @@ impl RosNode {
     {
         let full = self.spec.resolve(name);
         let qos: QosPolicies = (&qos_services()).into();
-        if crate::service::is_cyclone(self.service_mapping) {
-            let participant = self._context.domain_participant();
-            let s = crate::service::cyclone_server(&participant, &full, S::PACKAGE, S::NAME, &qos)?;
-            return Ok(ServiceServer::Cyclone(s));
-        }
+        let participant = self._context.domain_participant();
+        let mapping = match self.service_mapping {
+            Mapping::Auto => {
+                let s =
+                    crate::service::auto_server(&participant, &full, S::PACKAGE, S::NAME, &qos)?;
+                return Ok(ServiceServer::Auto(s));
+            }
+            Mapping::Cyclone => {
+                let s =
+                    crate::service::cyclone_server(&participant, &full, S::PACKAGE, S::NAME, &qos)?;
+                return Ok(ServiceServer::Cyclone(s));
+            }
+            Mapping::Enhanced => ros2_client::ServiceMapping::Enhanced,
+            Mapping::Basic => ros2_client::ServiceMapping::Basic,
+        };
         self.node
             .create_server::<S::Request, S::Response>(
-                self.service_mapping,
+                mapping,
                 &ros_name(&full)?,
                 &ServiceTypeName::new(S::PACKAGE, S::NAME),
                 qos_services(),
@@ -379,7 +383,7 @@ impl RosNode {
         let full = self.spec.resolve(name);
         self.node
             .create_client::<S::Request, S::Response>(
-                self.service_mapping,
+                self.service_mapping.for_client(),
                 &ros_name(&full)?,
                 &ServiceTypeName::new(S::PACKAGE, S::NAME),
                 qos_services(),
@@ -493,7 +497,7 @@ mod tests {
         .unwrap();
         assert_eq!(
             CommonParams::take(&mut p).unwrap().service_mapping,
-            ServiceMapping::Enhanced
+            Mapping::Enhanced
         );
         let (_, mut p) = NodeSpec::from_args(
             "n",
@@ -505,7 +509,15 @@ mod tests {
         let (_, mut p) = NodeSpec::from_args("n", Vec::<String>::new()).unwrap();
         assert_eq!(
             CommonParams::take(&mut p).unwrap().service_mapping,
-            ServiceMapping::Cyclone
+            Mapping::Auto
         );
+        for (text, m) in [
+            ("cyclone", Mapping::Cyclone),
+            ("basic", Mapping::Basic),
+            ("fastrtps", Mapping::Enhanced),
+            ("AUTO", Mapping::Auto),
+        ] {
+            assert_eq!(parse_service_mapping(text).unwrap(), m);
+        }
     }
 }

@@ -1,0 +1,279 @@
+#![allow(clippy::unwrap_used)]
+//! cnc_importer, planner and evaluator against the stock ROS 2 client stack: rclpy 9.1.2
+//! (Kilted) over rmw_fastrtps_cpp, the default middleware of ROS 2, from the `ros-*` wheels
+//! that scripts/ros2_venv.sh installs into .deps/ros2-venv (with uv_print_msgs built by
+//! colcon), inside the private network namespace of `tests/ros/netns.sh`.
+//!
+//! The Python scenario (`tests/ros/stock_peer.py`) joins /reference_path late, calls
+//! /plan_path (gail-sac, move, an empty request, refused requests, a call after a client
+//! timeout, two clients at once, 20 timed gail-sac calls), /evaluate_path and /import_cnc
+//! and reads /path_metrics; this test checks what it recorded: every pose of the imported
+//! file, full windshield trajectories (one point per pose, joints by name, FK on the path),
+//! refusals with a reason, and a clean exit on SIGTERM.
+//!
+//! Prints SKIPPED (and passes) when no namespace can be made or .deps/ros2-venv is missing.
+
+use std::process::Command;
+
+use uv_print_ros_tests::{build_nodes, netns_available, profile_dir, repo};
+
+use nalgebra::{Quaternion, UnitQuaternion};
+use serde_json::Value;
+
+/// The nodes' `service_mapping`: empty = the nodes' default (`auto`), which must serve
+/// rmw_fastrtps_cpp; `UV_PRINT_SERVICE_MAPPING=enhanced` (or another) tests that one.
+fn service_mapping() -> String {
+    std::env::var("UV_PRINT_SERVICE_MAPPING").unwrap_or_default()
+}
+
+fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// A call that was answered: (success, message, points).
+fn answered<'a>(res: &'a Value, what: &str) -> (bool, &'a str, u64) {
+    assert_eq!(res["replied"], true, "{what}: no reply");
+    (
+        res["success"].as_bool().unwrap(),
+        res["message"].as_str().unwrap(),
+        res["points"].as_u64().unwrap_or(0),
+    )
+}
+
+#[test]
+fn nodes_against_rclpy_over_fastdds() {
+    if !netns_available() {
+        println!("SKIPPED stock ROS 2 peer test: cannot create a private network namespace (`unshare -n` needs root or user namespaces)");
+        return;
+    }
+    let venv = repo().join(".deps/ros2-venv");
+    if !venv.join(".uv_print-ready").is_file() || !venv.join("env.sh").is_file() {
+        println!(
+            "SKIPPED stock ROS 2 peer test: the ROS 2 Kilted venv is missing in {} (run `bash scripts/ros2_venv.sh`, ~75–140 s and ~410 MB)",
+            venv.display()
+        );
+        return;
+    }
+    let pydeps = repo().join(".deps/pydeps");
+    assert!(
+        pydeps.join("cyclonedds").is_dir(),
+        "Cyclone DDS for Python is missing in {}; run scripts/setup.sh",
+        pydeps.display()
+    );
+    let bin_dir = profile_dir();
+    build_nodes(&bin_dir, &["cnc_importer", "planner", "evaluator"]);
+    let part = repo().join("crates/uv_toolpath/tests/fixtures/windshield/windshield.nc");
+    let out = std::env::temp_dir().join(format!("uv_print_stock_peer_{}", std::process::id()));
+    let status = Command::new("bash")
+        .current_dir(repo())
+        .arg("tests/ros/netns.sh")
+        .args([
+            "bash",
+            "-c",
+            // the Cyclone client runs in the Python that real_peer.rs uses, found before
+            // env.sh puts the venv first on PATH
+            r#"sys_py=$(command -v python3) && . .deps/ros2-venv/env.sh && exec python tests/ros/stock_peer.py --cyclone-python "$sys_py" "$@""#,
+            "stock_peer",
+            "--bin-dir",
+        ])
+        .arg(&bin_dir)
+        .arg("--cnc-file")
+        .arg(&part)
+        .arg("--out")
+        .arg(&out)
+        .arg("--cyclone-pythonpath")
+        .arg(&pydeps)
+        .arg("--service-mapping")
+        .arg(service_mapping())
+        .args(["--bench", "20"])
+        .status()
+        .unwrap();
+    assert!(
+        status.success(),
+        "the scenario failed; logs in {}",
+        out.display()
+    );
+    let res: Value =
+        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
+    assert!(
+        res.get("error").is_none(),
+        "scenario error: {} (logs in {})",
+        res["error"],
+        out.display()
+    );
+    assert_eq!(res["rmw"], "rmw_fastrtps_cpp");
+
+    // the same import the node did
+    let params = uv_toolpath::ImportParams::load(&repo().join("params/toolpath.yaml")).unwrap();
+    let expected = uv_toolpath::import_file(&part, None, &params, uv_toolpath::FrameId::BaseLink)
+        .unwrap()
+        .reference;
+    let n = expected.points.len() as u64;
+
+    // late joiner (reliable, transient local, depth 1): every pose of the imported file
+    let reference = &res["reference"];
+    assert_eq!(reference["frame_id"], "base_link", "no /reference_path");
+    let poses = reference["poses"].as_array().unwrap();
+    assert_eq!(poses.len(), expected.points.len());
+    for (k, (p, e)) in poses.iter().zip(&expected.points).enumerate() {
+        let v = f64s(p);
+        for i in 0..3 {
+            assert!((v[i] - e.position_m[i]).abs() < 1e-12, "pose {k} position");
+        }
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(v[6], v[3], v[4], v[5]));
+        let r = q.to_rotation_matrix().into_inner();
+        let re = uv_toolpath::reference::matrix(&e.rotation);
+        assert!((r - re).norm() < 1e-9, "pose {k} orientation");
+    }
+
+    // full trajectories: gail-sac, move, the empty request (default method)
+    let calls = &res["plan_calls"];
+    for key in [
+        "gail_sac",
+        "move",
+        "empty",
+        "after_timeout",
+        "after_timeout_2",
+    ] {
+        let (ok, msg, points) = answered(&calls[key], key);
+        assert!(ok, "{key}: {msg}");
+        assert_eq!(points, n, "{key}: {msg}");
+    }
+    assert!(
+        answered(&calls["gail_sac"], "gail_sac")
+            .1
+            .starts_with("gail-sac: "),
+        "{}",
+        calls["gail_sac"]["message"]
+    );
+    assert!(answered(&calls["empty"], "empty")
+        .1
+        .starts_with("gail-sac: "));
+    // refused with a reason, and the node keeps serving (after_timeout above)
+    for key in ["unknown_method", "bad_quaternion", "wrong_frame"] {
+        let (ok, msg, _) = answered(&calls[key], key);
+        assert!(!ok && !msg.is_empty(), "{key}: {msg}");
+    }
+    assert!(calls["bad_quaternion"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("orientation"));
+    // a 1 ms client timeout, then the same client calls again and gets its own reply
+    assert_eq!(calls["timed_out"]["replied"], false);
+    // a client that left before its reply (the reply has no reader): the next call is served
+    let (ok, msg, points) = answered(&calls["after_lost_reply"], "after_lost_reply");
+    assert!(ok && points == n, "after a lost reply: {msg}");
+    for key in ["first", "second"] {
+        let (ok, msg, points) = answered(&res["two_clients"][key], key);
+        assert!(ok && points == n, "two clients, {key}: {msg}");
+    }
+
+    // an rmw_cyclonedds-style client (Eclipse Cyclone DDS) at the same time as rclpy: with the
+    // default mapping (auto) one server answers both, each in its own form
+    let mixed = &res["mixed"];
+    let cyclone = &mixed["cyclone"];
+    if service_mapping().is_empty() || service_mapping() == "auto" {
+        assert!(
+            cyclone.get("error").is_none(),
+            "Cyclone client: {}",
+            cyclone["error"]
+        );
+        let cyclone_calls = cyclone["calls"].as_array().unwrap();
+        assert_eq!(cyclone_calls.len(), 6);
+        for c in cyclone_calls {
+            assert!(
+                c["success"] == true && c["points"] == n,
+                "Cyclone client: {c}"
+            );
+            assert_eq!(c["joint_names"].as_array().unwrap().len(), 6);
+        }
+    }
+    let rclpy_calls = mixed["rclpy"].as_array().unwrap();
+    assert!(!rclpy_calls.is_empty());
+    for (k, c) in rclpy_calls.iter().enumerate() {
+        let (ok, msg, points) = answered(c, &format!("rclpy call {k} beside the Cyclone client"));
+        assert!(ok && points == n, "{msg}");
+    }
+
+    // the trajectory: joints by name, one point per pose, FK on the path
+    let robot = uv_kinematics::load_robot(uv_kinematics::default_robot_params_path()).unwrap();
+    let tcp = robot.frame("tcp").unwrap();
+    for key in ["trajectory", "gail_sac_trajectory"] {
+        let traj = &res[key];
+        let names: Vec<String> = traj["joint_names"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap().to_owned())
+            .collect();
+        assert_eq!(names, robot.joint_names(), "{key}");
+        assert_eq!(
+            names,
+            (1..=6).map(|i| format!("joint_{i}")).collect::<Vec<_>>()
+        );
+        let points = traj["positions"].as_array().unwrap();
+        assert_eq!(points.len(), expected.points.len(), "{key}");
+        let mut max_err_m: f64 = 0.0;
+        for (q, e) in points.iter().zip(&expected.points) {
+            let q: [f64; 6] = f64s(q).try_into().unwrap();
+            let p = robot.fk(&q, tcp).translation.vector;
+            let err = ((p.x - e.position_m[0]).powi(2)
+                + (p.y - e.position_m[1]).powi(2)
+                + (p.z - e.position_m[2]).powi(2))
+            .sqrt();
+            max_err_m = max_err_m.max(err);
+        }
+        // move is exact IK; gail-sac reports its pure-policy error in the message (< 1 mm)
+        let tol = if key == "trajectory" { 1e-6 } else { 2e-3 };
+        assert!(
+            max_err_m < tol,
+            "{key}: FK of the planned points leaves the path by {max_err_m} m"
+        );
+    }
+
+    // the evaluator
+    let (ok, msg, _) = answered(&res["evaluate"], "evaluate_path");
+    assert!(ok, "evaluate_path: {msg}");
+    assert_eq!(res["evaluate"]["compared_points"].as_u64().unwrap(), n);
+    let (ok, msg, _) = answered(&res["evaluate_malformed"], "evaluate_malformed");
+    assert!(!ok && msg.contains("6 joints"), "{msg}");
+    let (ok, msg, _) = answered(&res["import_missing"], "import_missing");
+    assert!(!ok && !msg.is_empty());
+    assert_eq!(res["path_metrics"]["compared_points"].as_u64().unwrap(), n);
+
+    // 20 timed gail-sac calls, every reply the whole trajectory
+    let bench = &res["bench"];
+    assert_eq!(bench["replies"], 20, "lost replies: {bench}");
+    assert_eq!(bench["points"], serde_json::json!([n]));
+    println!(
+        "stock peer (rclpy/rmw_fastrtps_cpp, service_mapping {}): late joiner got /reference_path {:.3} s after creating its reader; /plan_path gail-sac ({n} points) over 20 calls p50 {:.0} ms, p99 {:.0} ms",
+        res["service_mapping"],
+        res["late_join_s"].as_f64().unwrap(),
+        bench["p50_ms"].as_f64().unwrap(),
+        bench["p99_ms"].as_f64().unwrap()
+    );
+
+    let secs = |v: &Value| {
+        if v["replied"] == true {
+            format!("{:.2} s", v["s"].as_f64().unwrap_or(f64::NAN))
+        } else {
+            "no reply".into()
+        }
+    };
+    println!(
+        "stock peer: first call after a 1 ms client timeout {}, after a client left before its reply {}, after the Cyclone client's process left {}",
+        secs(&calls["after_timeout"]),
+        secs(&calls["after_lost_reply"]),
+        secs(&res["after_cyclone_left"])
+    );
+
+    // SIGTERM: every node exits 0
+    for (name, code) in res["exit_codes"].as_object().unwrap() {
+        assert_eq!(code, 0, "{name} on SIGTERM");
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
