@@ -19,6 +19,27 @@
 //! ```
 //!
 //! Pure library: no ROS, no I/O beyond reading/writing the files it is given.
+//!
+//! # Scale
+//! Cost is linear in the number of points: FK and the per-point accuracy in parallel
+//! chunks, the nearest-point search (Eq. 11) through a hierarchy of the reference's
+//! consecutive segments, O(1) per point on the path and independent of the path's length
+//! off it ([`polyline`]). `cargo run --release -p uv_metrics --example scale` times
+//! [`Evaluator::new`] + [`Evaluator::evaluate`] on a windshield raster with swaths 2.6 mm
+//! apart (3 mm point spacing), one sample per reference point, and reports the peak
+//! memory of each case's process (VmHWM: reference, trajectories, evaluator, evaluation).
+//! On the project's 2-core VM (shared, other builds running; ms, in process):
+//!
+//! | points | on-path | off-path (2–5 mm) | far-off (220–270 mm) | peak |
+//! |-------:|--------:|------------------:|---------------------:|-----:|
+//! | 10,001 | 12–16 (before: 24) | 16–21 (33) | 35–48 (187) | 47 MiB |
+//! | 100,243 | 129–185 (280) | 226–262 (402) | 930–1030 (≈ 30,000) | 93 MiB |
+//! | 387,125 | 610–790 (1,123) | 990–1,140 (1,665) | 5,100–5,300 (≈ 200,000) | 349 MiB |
+//!
+//! "before": the sampled grid the hierarchy replaced (issue 19), same inputs; its far-off
+//! cases are `uv_print evaluate` times (30.6 s and 204.5 s), quadratic. The results are
+//! identical to the bit. `uv_print evaluate` adds ≈ 0.4 s of start-up and the JSON
+//! parsing (≈ 1 s for the 387k-point ref.json and traj.json, 190 MB).
 
 pub mod error;
 pub mod metrics;

@@ -65,6 +65,19 @@ pub fn parameterize(
     lim: &TimingLimits,
     p: &TimingParams,
 ) -> Timing {
+    parameterize_with(q, s_mm, print, lim, p, false)
+}
+
+/// [`parameterize`]; `full_profile_in_bisection`: recompute the whole profile at every
+/// bisection step, as before the swath-local recomputation (tests: the same result).
+fn parameterize_with(
+    q: &[Joints],
+    s_mm: &[f64],
+    print: &[bool],
+    lim: &TimingLimits,
+    p: &TimingParams,
+    full_profile_in_bisection: bool,
+) -> Timing {
     let n = q.len();
     if n == 0 {
         return Timing {
@@ -158,45 +171,95 @@ pub fn parameterize(
         }
         (lo, hi)
     };
-    let profile = |swath_speed: &[f64]| -> Vec<f64> {
-        let cap: Vec<f64> = (0..n).map(|k| x_cap(k, swath_speed, &swath_of)).collect();
-        let mut x = cap.clone();
-        x[0] = 0.0;
-        x[n - 1] = 0.0;
-        // forward: accelerate as hard as allowed
+    // one step of the forward pass (accelerate as hard as allowed) into k + 1 and of the
+    // backward pass (decelerate as hard as allowed) into k − 1; the whole profile and the
+    // swath-local one below are made of these, so they give the same bits
+    let forward = |k: usize, xk: f64, next_init: f64| -> f64 {
+        let ds = (s_mm[k + 1] - s_mm[k]).max(0.0);
+        let (_, hi) = u_range(k, xk);
+        let next = if hi.is_finite() {
+            xk + 2.0 * hi.max(0.0) * ds
+        } else {
+            f64::INFINITY
+        };
+        next_init.min(next)
+    };
+    let backward = |k: usize, xk: f64, prev_forward: f64| -> f64 {
+        let ds = (s_mm[k] - s_mm[k - 1]).max(0.0);
+        let (lo, _) = u_range(k, xk);
+        let prev = if lo.is_finite() {
+            xk - 2.0 * lo.min(0.0) * ds
+        } else {
+            f64::INFINITY
+        };
+        prev_forward.min(prev)
+    };
+    let init = |k: usize, swath_speed: &[f64]| -> f64 {
+        if k == 0 || k == n - 1 {
+            0.0
+        } else {
+            x_cap(k, swath_speed, &swath_of)
+        }
+    };
+    // the profile: (forward pass, backward pass); x = the backward pass, clamped at 0
+    let passes = |swath_speed: &[f64]| -> (Vec<f64>, Vec<f64>) {
+        let mut f: Vec<f64> = (0..n).map(|k| init(k, swath_speed)).collect();
         for k in 0..n - 1 {
-            let ds = (s_mm[k + 1] - s_mm[k]).max(0.0);
-            let (_, hi) = u_range(k, x[k]);
-            let next = if hi.is_finite() {
-                x[k] + 2.0 * hi.max(0.0) * ds
-            } else {
-                f64::INFINITY
-            };
-            x[k + 1] = x[k + 1].min(next);
+            f[k + 1] = forward(k, f[k], f[k + 1]);
         }
-        // backward: decelerate as hard as allowed
+        let mut x = f.clone();
         for k in (1..n).rev() {
-            let ds = (s_mm[k] - s_mm[k - 1]).max(0.0);
-            let (lo, _) = u_range(k, x[k]);
-            let prev = if lo.is_finite() {
-                x[k] - 2.0 * lo.min(0.0) * ds
-            } else {
-                f64::INFINITY
-            };
-            x[k - 1] = x[k - 1].min(prev);
+            x[k - 1] = backward(k, x[k], x[k - 1]);
         }
-        x.iter().map(|v| v.max(0.0)).collect()
+        (f, x)
+    };
+    let clamp = |x: &[f64]| -> Vec<f64> { x.iter().map(|v| v.max(0.0)).collect() };
+    // The backward pass on a..=b after swath (a, b)'s speed changed, from the passes
+    // (f, x) before: only the caps on a..=b change, so the forward pass is the same before
+    // a, is redone from a, and is the same again from the first point after b where it
+    // meets the old one bit for bit (each step is a function of the previous value and an
+    // unchanged cap); the backward pass is the same from there on and is redone down to a.
+    // O(swath + the stretch where the change carries on) instead of O(n): the bisection
+    // below was O(swaths × n) with the whole profile (quadratic in the points, issue 19:
+    // `plan --method optimal` of a 100k-point raster 40.5 s before, 9.0 s after; 387k
+    // points 43 s, same trajectories to the bit).
+    let local = |f: &[f64], x: &[f64], (a, b): (usize, usize), swath_speed: &[f64]| {
+        let mut fl = vec![if a == 0 {
+            init(0, swath_speed)
+        } else {
+            forward(a - 1, f[a - 1], init(a, swath_speed))
+        }];
+        let mut k = a;
+        while k + 1 < n {
+            let next = forward(k, fl[k - a], init(k + 1, swath_speed));
+            if k + 1 > b && next.to_bits() == f[k + 1].to_bits() {
+                break;
+            }
+            fl.push(next);
+            k += 1;
+        }
+        let end = a + fl.len(); // fl: the forward pass on a..end (end > b)
+        let mut xl = fl.clone();
+        if end < n {
+            xl[end - 1 - a] = backward(end, x[end], fl[end - 1 - a]);
+        }
+        for k in (a + 1..end).rev() {
+            xl[k - 1 - a] = backward(k, xl[k - a], fl[k - 1 - a]);
+        }
+        xl.truncate(b + 1 - a);
+        clamp(&xl)
     };
 
-    let mut x = profile(&swath_speed);
+    let (mut f, mut x_raw) = passes(&swath_speed);
     let mut lowered = Vec::new();
     // lower each swath until its interior is held (ends may be limited by the lead moves)
     for (w, &(a, b)) in swaths.iter().enumerate() {
+        // `x` holds the profile on a..=b (index k − a)
         let interior = |x: &[f64], v: f64| -> bool {
             let (ia, ib) = if b > a + 2 { (a + 1, b - 1) } else { (a, b) };
-            (ia..=ib).all(|k| x[k].sqrt() >= v * (1.0 - 1e-6))
+            (ia..=ib).all(|k| x[k - a].sqrt() >= v * (1.0 - 1e-6))
         };
-        if interior(&x, swath_speed[w]) {
+        if interior(&clamp(&x_raw[a..=b]), swath_speed[w]) {
             continue;
         }
         let requested = swath_speed[w];
@@ -204,7 +267,11 @@ pub fn parameterize(
         for _ in 0..30 {
             let mid = 0.5 * (lo + hi);
             swath_speed[w] = mid;
-            let xm = profile(&swath_speed);
+            let xm = if full_profile_in_bisection {
+                clamp(&passes(&swath_speed).1[a..=b])
+            } else {
+                local(&f, &x_raw, (a, b), &swath_speed)
+            };
             if interior(&xm, mid) {
                 lo = mid;
             } else {
@@ -212,7 +279,7 @@ pub fn parameterize(
             }
         }
         swath_speed[w] = lo.max(1e-3);
-        x = profile(&swath_speed);
+        (f, x_raw) = passes(&swath_speed);
         lowered.push(SwathSpeed {
             first: a,
             last: b,
@@ -220,6 +287,7 @@ pub fn parameterize(
             requested_mm_s: requested,
         });
     }
+    let x = clamp(&x_raw);
 
     // times: Δt = 2Δs / (√x_k + √x_{k+1})
     let mut t = vec![0.0; n];
@@ -426,6 +494,56 @@ mod tests {
         }
         assert_eq!(t.speed_mm_s[0], 0.0);
         assert_eq!(t.speed_mm_s[n - 1], 0.0);
+    }
+
+    /// Property: on random joint paths with several swaths (some lowered by the velocity
+    /// limit, some by the acceleration limit, some held), the swath-local bisection gives
+    /// the whole-profile one's result bit for bit.
+    #[test]
+    fn local_bisection_equals_whole_profile_on_random_paths() {
+        let mut seed = 5u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut lowered_total = 0;
+        for case in 0..40 {
+            let n = 200 + (rnd() * 800.0) as usize;
+            let mut s = vec![0.0];
+            for k in 1..n {
+                // some zero-length steps too
+                let step = if k % 97 == 0 { 0.0 } else { 0.2 + 3.0 * rnd() };
+                s.push(s[k - 1] + step);
+            }
+            let amp: Vec<f64> = (0..N_JOINTS).map(|_| 0.5 * rnd()).collect();
+            let freq: Vec<f64> = (0..N_JOINTS).map(|_| 0.002 + 0.05 * rnd()).collect();
+            let phase: Vec<f64> = (0..N_JOINTS).map(|_| 6.0 * rnd()).collect();
+            let q: Vec<Joints> = s
+                .iter()
+                .map(|&x| std::array::from_fn(|j| amp[j] * (freq[j] * x + phase[j]).sin()))
+                .collect();
+            let swath = 20 + (rnd() * 100.0) as usize;
+            let gap = 5 + (rnd() * 40.0) as usize;
+            let print: Vec<bool> = (0..n).map(|k| k % (swath + gap) >= gap).collect();
+            let v = [50.0, 200.0, 800.0][case % 3];
+            let a = parameterize_with(&q, &s, &print, &lim(), &params(v), false);
+            let b = parameterize_with(&q, &s, &print, &lim(), &params(v), true);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.t_s), bits(&b.t_s), "case {case}");
+            assert_eq!(bits(&a.speed_mm_s), bits(&b.speed_mm_s), "case {case}");
+            assert_eq!(a.lowered_swaths, b.lowered_swaths, "case {case}");
+            assert_eq!(a.not_held, b.not_held, "case {case}");
+            for (va, vb) in a.velocities_rad_s.iter().zip(&b.velocities_rad_s) {
+                assert_eq!(bits(va), bits(vb), "case {case}");
+            }
+            lowered_total += a.lowered_swaths.len();
+        }
+        assert!(
+            lowered_total > 20,
+            "the cases lower swaths: {lowered_total}"
+        );
     }
 
     /// When the joints cannot follow at the requested speed, the swath speed is lowered
