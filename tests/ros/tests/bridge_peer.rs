@@ -20,7 +20,9 @@
 use std::process::Command;
 
 use std::time::Instant;
-use uv_print_ros_tests::{build_nodes, netns_available, profile_dir, repo};
+use uv_print_ros_tests::{
+    build_nodes, cyclone_pydeps, f64s, netns_available, profile_dir, repo, scenario_result,
+};
 
 use serde_json::Value;
 
@@ -33,14 +35,6 @@ const CYCLE_S: f64 = 0.004;
 /// (first difference) by 1e-6°, a change of step (second difference) by 2e-6° (0.2 % of
 /// A2's acceleration limit per cycle; with 4 decimals it was 17 %).
 const HALF_UNIT_DEG: f64 = 0.5e-6;
-
-fn f64s(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("not an array: {v}"))
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 fn text(v: &Value) -> &str {
     v.as_str().unwrap_or_else(|| panic!("not a string: {v}"))
@@ -103,12 +97,7 @@ fn kuka_bridge_against_cyclone_dds_and_a_robot() {
         println!("SKIPPED bridge real-peer test: cannot create a private network namespace (`unshare -n` needs root or user namespaces)");
         return;
     }
-    let pydeps = repo().join(".deps/pydeps");
-    assert!(
-        pydeps.join("cyclonedds").is_dir(),
-        "Cyclone DDS for Python is missing in {}; run scripts/setup.sh",
-        pydeps.display()
-    );
+    let pydeps = cyclone_pydeps();
     let bin_dir = profile_dir();
     build_nodes(&bin_dir, &["kuka_bridge"]);
     let out = std::env::temp_dir().join(format!("uv_print_bridge_peer_{}", std::process::id()));
@@ -130,19 +119,7 @@ fn kuka_bridge_against_cyclone_dds_and_a_robot() {
         .status()
         .unwrap();
     let wall = t0.elapsed().as_secs_f64();
-    assert!(
-        status_.success(),
-        "the scenario failed; logs in {}",
-        out.display()
-    );
-    let res: Value =
-        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
-    assert!(
-        res.get("error").is_none(),
-        "scenario error: {} (logs in {})",
-        res["error"],
-        out.display()
-    );
+    let res = scenario_result(status_.success(), &out);
     let logs = out.display();
 
     // 1. the hostile trajectory: refused with ERROR naming max_duration_s, node unharmed

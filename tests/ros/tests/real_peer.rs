@@ -11,10 +11,10 @@
 
 use std::process::Command;
 
-use uv_print_ros_tests::{build_nodes, netns_available, profile_dir, repo};
-
-use nalgebra::{Quaternion, UnitQuaternion};
-use serde_json::Value;
+use uv_print_ros_tests::{
+    assert_clean_exits, assert_reference_is, build_nodes, cyclone_pydeps, imported_reference,
+    netns_available, profile_dir, repo, scenario_result, trajectory_fk_error_m,
+};
 
 #[test]
 fn nodes_against_cyclone_dds() {
@@ -22,12 +22,7 @@ fn nodes_against_cyclone_dds() {
         println!("SKIPPED real-peer test: cannot create a private network namespace (`unshare -n` needs root or user namespaces)");
         return;
     }
-    let pydeps = repo().join(".deps/pydeps");
-    assert!(
-        pydeps.join("cyclonedds").is_dir(),
-        "Cyclone DDS for Python is missing in {}; run scripts/setup.sh",
-        pydeps.display()
-    );
+    let pydeps = cyclone_pydeps();
     let bin_dir = profile_dir();
     build_nodes(
         &bin_dir,
@@ -47,46 +42,13 @@ fn nodes_against_cyclone_dds() {
         .arg(&out)
         .status()
         .unwrap();
-    assert!(
-        status.success(),
-        "the scenario failed; logs in {}",
-        out.display()
-    );
-    let res: Value =
-        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
-    assert!(
-        res.get("error").is_none(),
-        "scenario error: {} (logs in {})",
-        res["error"],
-        out.display()
-    );
+    let res = scenario_result(status.success(), &out);
 
     // the same import the node did
-    let params = uv_toolpath::ImportParams::load(&repo().join("params/toolpath.yaml")).unwrap();
-    let expected = uv_toolpath::import_file(&part, None, &params, uv_toolpath::FrameId::BaseLink)
-        .unwrap()
-        .reference;
+    let expected = imported_reference(&part);
 
     // late joiner: every pose of the imported file
-    let reference = &res["reference"];
-    assert_eq!(reference["frame_id"], "base_link");
-    let poses = reference["poses"].as_array().unwrap();
-    assert_eq!(poses.len(), expected.points.len());
-    for (k, (p, e)) in poses.iter().zip(&expected.points).enumerate() {
-        let v: Vec<f64> = p
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
-        for i in 0..3 {
-            assert!((v[i] - e.position_m[i]).abs() < 1e-12, "pose {k} position");
-        }
-        let q = UnitQuaternion::from_quaternion(Quaternion::new(v[6], v[3], v[4], v[5]));
-        let r = q.to_rotation_matrix().into_inner();
-        let re = uv_toolpath::reference::matrix(&e.rotation);
-        assert!((r - re).norm() < 1e-9, "pose {k} orientation");
-    }
+    assert_reference_is(&res["reference"], &expected);
     println!(
         "late joiner got /reference_path {:.3} s after creating its reader",
         res["late_join_s"].as_f64().unwrap()
@@ -128,55 +90,26 @@ fn nodes_against_cyclone_dds() {
         "{}",
         calls["move"]["message"]
     );
-    let robot = uv_kinematics::load_robot(uv_kinematics::default_robot_params_path()).unwrap();
-    let tcp = robot.frame("tcp").unwrap();
-    let traj = &res["trajectory"];
-    let names: Vec<String> = traj["joint_names"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|n| n.as_str().unwrap().to_owned())
-        .collect();
-    assert_eq!(names, robot.joint_names());
-    let points = traj["positions"].as_array().unwrap();
-    assert_eq!(points.len(), expected.points.len());
-    let mut max_err_m: f64 = 0.0;
-    for (q, e) in points.iter().zip(&expected.points) {
-        let q: Vec<f64> = q
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
-        let q: [f64; 6] = q.try_into().unwrap();
-        let pose = robot.fk(&q, tcp);
-        let p = pose.translation.vector;
-        let err = ((p.x - e.position_m[0]).powi(2)
-            + (p.y - e.position_m[1]).powi(2)
-            + (p.z - e.position_m[2]).powi(2))
-        .sqrt();
-        max_err_m = max_err_m.max(err);
-    }
+    let max_err_m = trajectory_fk_error_m(&res["trajectory"], &expected, "trajectory");
+    let points = expected.points.len();
     assert!(
         max_err_m < 1e-6,
         "FK of the planned points leaves the path by {max_err_m} m"
     );
     assert_eq!(
         res["planned_trajectory_points"].as_u64().unwrap() as usize,
-        points.len()
+        points
     );
 
     // the evaluator and the bridge
     assert_eq!(
         res["path_metrics"]["compared_points"].as_u64().unwrap() as usize,
-        points.len()
+        points
     );
     assert_eq!(res["joint_states"]["name"].as_array().unwrap().len(), 6);
 
     // SIGTERM: every node exits 0
-    for (name, code) in res["exit_codes"].as_object().unwrap() {
-        assert_eq!(code, 0, "{name} on SIGTERM");
-    }
+    assert_clean_exits(&res);
     std::fs::remove_dir_all(&out).ok();
 }
 

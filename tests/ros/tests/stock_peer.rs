@@ -15,23 +15,16 @@
 
 use std::process::Command;
 
-use uv_print_ros_tests::{build_nodes, netns_available, profile_dir, repo};
-
-use nalgebra::{Quaternion, UnitQuaternion};
 use serde_json::Value;
+use uv_print_ros_tests::{
+    assert_clean_exits, assert_reference_is, build_nodes, cyclone_pydeps, imported_reference,
+    netns_available, profile_dir, repo, scenario_result, trajectory_fk_error_m,
+};
 
 /// The nodes' `service_mapping`: empty = the nodes' default (`auto`), which must serve
 /// rmw_fastrtps_cpp; `UV_PRINT_SERVICE_MAPPING=enhanced` (or another) tests that one.
 fn service_mapping() -> String {
     std::env::var("UV_PRINT_SERVICE_MAPPING").unwrap_or_default()
-}
-
-fn f64s(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 /// A call that was answered: (success, message, points).
@@ -58,12 +51,7 @@ fn nodes_against_rclpy_over_fastdds() {
         );
         return;
     }
-    let pydeps = repo().join(".deps/pydeps");
-    assert!(
-        pydeps.join("cyclonedds").is_dir(),
-        "Cyclone DDS for Python is missing in {}; run scripts/setup.sh",
-        pydeps.display()
-    );
+    let pydeps = cyclone_pydeps();
     let bin_dir = profile_dir();
     build_nodes(&bin_dir, &["cnc_importer", "planner", "evaluator"]);
     let part = repo().join("crates/uv_toolpath/tests/fixtures/windshield/windshield.nc");
@@ -92,43 +80,15 @@ fn nodes_against_rclpy_over_fastdds() {
         .args(["--bench", "20"])
         .status()
         .unwrap();
-    assert!(
-        status.success(),
-        "the scenario failed; logs in {}",
-        out.display()
-    );
-    let res: Value =
-        serde_json::from_slice(&std::fs::read(out.join("result.json")).unwrap()).unwrap();
-    assert!(
-        res.get("error").is_none(),
-        "scenario error: {} (logs in {})",
-        res["error"],
-        out.display()
-    );
+    let res = scenario_result(status.success(), &out);
     assert_eq!(res["rmw"], "rmw_fastrtps_cpp");
 
     // the same import the node did
-    let params = uv_toolpath::ImportParams::load(&repo().join("params/toolpath.yaml")).unwrap();
-    let expected = uv_toolpath::import_file(&part, None, &params, uv_toolpath::FrameId::BaseLink)
-        .unwrap()
-        .reference;
+    let expected = imported_reference(&part);
     let n = expected.points.len() as u64;
 
     // late joiner (reliable, transient local, depth 1): every pose of the imported file
-    let reference = &res["reference"];
-    assert_eq!(reference["frame_id"], "base_link", "no /reference_path");
-    let poses = reference["poses"].as_array().unwrap();
-    assert_eq!(poses.len(), expected.points.len());
-    for (k, (p, e)) in poses.iter().zip(&expected.points).enumerate() {
-        let v = f64s(p);
-        for i in 0..3 {
-            assert!((v[i] - e.position_m[i]).abs() < 1e-12, "pose {k} position");
-        }
-        let q = UnitQuaternion::from_quaternion(Quaternion::new(v[6], v[3], v[4], v[5]));
-        let r = q.to_rotation_matrix().into_inner();
-        let re = uv_toolpath::reference::matrix(&e.rotation);
-        assert!((r - re).norm() < 1e-9, "pose {k} orientation");
-    }
+    assert_reference_is(&res["reference"], &expected);
 
     // full trajectories: gail-sac, move, the empty request (default method)
     let calls = &res["plan_calls"];
@@ -200,33 +160,14 @@ fn nodes_against_rclpy_over_fastdds() {
     }
 
     // the trajectory: joints by name, one point per pose, FK on the path
-    let robot = uv_kinematics::load_robot(uv_kinematics::default_robot_params_path()).unwrap();
-    let tcp = robot.frame("tcp").unwrap();
     for key in ["trajectory", "gail_sac_trajectory"] {
         let traj = &res[key];
-        let names: Vec<String> = traj["joint_names"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|n| n.as_str().unwrap().to_owned())
-            .collect();
-        assert_eq!(names, robot.joint_names(), "{key}");
         assert_eq!(
-            names,
-            (1..=6).map(|i| format!("joint_{i}")).collect::<Vec<_>>()
+            traj["joint_names"],
+            serde_json::json!((1..=6).map(|i| format!("joint_{i}")).collect::<Vec<_>>()),
+            "{key}"
         );
-        let points = traj["positions"].as_array().unwrap();
-        assert_eq!(points.len(), expected.points.len(), "{key}");
-        let mut max_err_m: f64 = 0.0;
-        for (q, e) in points.iter().zip(&expected.points) {
-            let q: [f64; 6] = f64s(q).try_into().unwrap();
-            let p = robot.fk(&q, tcp).translation.vector;
-            let err = ((p.x - e.position_m[0]).powi(2)
-                + (p.y - e.position_m[1]).powi(2)
-                + (p.z - e.position_m[2]).powi(2))
-            .sqrt();
-            max_err_m = max_err_m.max(err);
-        }
+        let max_err_m = trajectory_fk_error_m(traj, &expected, key);
         // move is exact IK; gail-sac reports its pure-policy error in the message (< 1 mm)
         let tol = if key == "trajectory" { 1e-6 } else { 2e-3 };
         assert!(
@@ -272,8 +213,6 @@ fn nodes_against_rclpy_over_fastdds() {
     );
 
     // SIGTERM: every node exits 0
-    for (name, code) in res["exit_codes"].as_object().unwrap() {
-        assert_eq!(code, 0, "{name} on SIGTERM");
-    }
+    assert_clean_exits(&res);
     std::fs::remove_dir_all(&out).ok();
 }
