@@ -966,14 +966,12 @@ impl Motion {
     }
 
     /// The last commanded pose of the motion, in degrees.
+    /// Without `has_last` (a single point reached by the approach) that is the approach's end.
     fn last_deg(&self) -> Option<[f64; 6]> {
-        if self.has_last {
+        if self.has_last || self.inner > 0 {
             self.points.last().map(|p| p.q_rad.map(f64::to_degrees))
-        } else if self.inner == 0 {
-            self.approach.map(|a| a.to_deg)
         } else {
-            // inner > 0 implies ≥ 2 points, so has_last is set; kept total for safety
-            self.points.last().map(|p| p.q_rad.map(f64::to_degrees))
+            self.approach.map(|a| a.to_deg)
         }
     }
 
