@@ -97,21 +97,21 @@ impl Row {
     }
 }
 
-struct Case {
-    part: String,
-    program: PathBuf,
-    params: ImportParams,
-    placement: &'static str,
-    expect: Expect,
+pub(crate) struct Case {
+    pub(crate) part: String,
+    pub(crate) program: PathBuf,
+    pub(crate) params: ImportParams,
+    pub(crate) placement: &'static str,
+    pub(crate) expect: Expect,
     stream: StreamConfig,
 }
 
-fn repo() -> PathBuf {
+pub(crate) fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// The cases: every corpus part (and the windshield) at both placements.
-fn cases(parts_dir: &Path, only: &[String]) -> anyhow::Result<Vec<Case>> {
+pub(crate) fn cases(parts_dir: &Path, only: &[String]) -> anyhow::Result<Vec<Case>> {
     let mut out = Vec::new();
     let windshield_params = ImportParams::load(&repo().join("params/toolpath.yaml"))?;
     let windshield = repo().join("crates/uv_toolpath/tests/fixtures/windshield/windshield.nc");

@@ -33,10 +33,10 @@ pub enum AlgoArg {
 #[derive(clap::Args, Debug)]
 pub struct TrainArgs {
     /// Environment: the printing MDP (needs --reference) or Reacher.
-    #[arg(long, value_enum, required_unless_present_any = ["plot", "from"])]
+    #[arg(long, value_enum, required_unless_present_any = ["plot", "from", "experiment"])]
     pub env: Option<EnvArg>,
     /// Algorithm.
-    #[arg(long, value_enum, required_unless_present_any = ["plot", "from"])]
+    #[arg(long, value_enum, required_unless_present_any = ["plot", "from", "experiment"])]
     pub algo: Option<AlgoArg>,
     /// Episodes in total (a resumed run continues up to this count); with --from, the
     /// episodes of fine-tuning on top of the policy's own.
@@ -71,7 +71,7 @@ pub struct TrainArgs {
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// Output directory: rewards.csv, checkpoint/, reward.png, policy.safetensors.
-    #[arg(long, value_name = "DIR", required_unless_present = "plot")]
+    #[arg(long, value_name = "DIR", required_unless_present_any = ["plot", "experiment"])]
     pub out: Option<PathBuf>,
     /// Resume from a checkpoint directory (e.g. OUT/checkpoint).
     #[arg(long, value_name = "DIR")]
@@ -80,6 +80,19 @@ pub struct TrainArgs {
     /// warm start); critics, temperature and discriminator start fresh.
     #[arg(long, value_name = "FILE", conflicts_with = "resume")]
     pub init_actor: Option<PathBuf>,
+    /// Run every stage of an experiment (`DIR/experiment.yaml`: parts, seeds, a base recipe
+    /// and ordered stage overlays) and ship its policy to policies/<name>/; resumes where it
+    /// was stopped. Runs go to --out (default DIR/run).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["from", "resume", "init_actor", "reference", "plot"])]
+    pub experiment: Option<PathBuf>,
+    /// With --experiment: ship now, the stage in progress counting as the last (said so in
+    /// the lineage and the report).
+    #[arg(long, requires = "experiment")]
+    pub finish_now: bool,
+    /// With --experiment: where the policy ships, as DIR/<name>/ (default: the
+    /// repository's policies/).
+    #[arg(long, value_name = "DIR", requires = "experiment")]
+    pub policies: Option<PathBuf>,
     /// Overlay the reward curves of these run directories into one PNG and exit.
     #[arg(long, value_name = "DIR", num_args = 1..)]
     pub plot: Vec<PathBuf>,
@@ -116,8 +129,8 @@ fn parse_window(s: &str) -> anyhow::Result<std::ops::Range<usize>> {
 }
 
 /// What `--from` resumes: the checkpoint directory and what it was trained as.
-struct From {
-    dir: PathBuf,
+pub(crate) struct From {
+    pub(crate) dir: PathBuf,
     env: EnvArg,
     algo: AlgoArg,
     episode: usize,
@@ -125,7 +138,7 @@ struct From {
 
 /// `--from POLICY`: a checkpoint directory, or a policy file whose metadata names one
 /// (relative to the policy's folder).
-fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
+pub(crate) fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
     let dir = if policy.is_dir() {
         policy.to_path_buf()
     } else {
@@ -174,11 +187,35 @@ fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
     })
 }
 
+/// Ctrl-C and SIGTERM set the flag; the trainer stops after the current step and
+/// checkpoints.
+fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGINT, stop.clone())
+        .context("installing the Ctrl-C handler")?;
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, stop.clone())
+        .context("installing the SIGTERM handler")?;
+    Ok(stop)
+}
+
 pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     if !a.plot.is_empty() {
         uv_rl::job::overlay(&a.plot, &a.plot_out, a.smooth)?;
         eprintln!("wrote {}", a.plot_out.display());
         return Ok(());
+    }
+    if let Some(dir) = &a.experiment {
+        let stop = stop_flag()?;
+        return crate::cmd_experiment::run(
+            crate::cmd_experiment::ExperimentArgs {
+                dir,
+                out: a.out.clone(),
+                finish_now: a.finish_now,
+                policies: a.policies.clone(),
+                robot: a.robot.load()?,
+            },
+            &stop,
+        );
     }
     let from = a.from.as_deref().map(from_checkpoint).transpose()?;
     // clap enforces these unless --plot or --from
@@ -230,14 +267,14 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
                     .trajectory
             }
         };
-        Some(PrintJob {
+        vec![PrintJob {
             reference,
             reference_name: ref_path.display().to_string(),
             expert,
             window: a.window.as_deref().map(parse_window).transpose()?,
-        })
+        }]
     } else {
-        None
+        Vec::new()
     };
     if algo == Algo::HerSac && env == EnvKind::Print {
         anyhow::bail!("her-sac needs a goal-conditioned environment: use --env reacher");
@@ -256,14 +293,10 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
             .or_else(|| from.as_ref().map(|f| f.dir.clone())),
         init_actor: a.init_actor.clone(),
         print,
+        select: Vec::new(),
         progress: true,
     };
-    // Ctrl-C sets the flag; the trainer stops after the current step and checkpoints.
-    let stop = Arc::new(AtomicBool::new(false));
-    signal_hook::flag::register(signal_hook::consts::SIGINT, stop.clone())
-        .context("installing the Ctrl-C handler")?;
-    signal_hook::flag::register(signal_hook::consts::SIGTERM, stop.clone())
-        .context("installing the SIGTERM handler")?;
+    let stop = stop_flag()?;
     let s = uv_rl::job::run(&job, Arc::new(robot), tcp, &stop)?;
     eprintln!(
         "train: {} on {}: {} episodes, {} env steps in {:.1} s ({:.0} steps/s, {}); last-100 reward {:.3}, success {:.1}%{}",

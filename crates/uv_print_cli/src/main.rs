@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 mod cmd_cell;
 mod cmd_demo;
 mod cmd_evaluate;
+mod cmd_experiment;
 mod cmd_import;
 mod cmd_kin;
 mod cmd_parts;

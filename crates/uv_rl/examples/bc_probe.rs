@@ -43,6 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rng = uv_rl::rng::Rng::new(7);
     let dagger = uv_rl::expert::PrintDagger {
         mdp: mdp.clone(),
+        more: Vec::new(),
         params: params.dagger.clone(),
         base_pairs: base,
     };

@@ -60,6 +60,21 @@ impl ExpertBuffer {
         self.act.extend(act.iter().map(|a| a.clamp(-0.999, 0.999)));
     }
 
+    /// Append another buffer's pairs (the demonstrations of another part).
+    pub fn append(&mut self, other: &ExpertBuffer) -> Result<()> {
+        if (other.obs_dim, other.act_dim) != (self.obs_dim, self.act_dim) {
+            return Err(RlError::Shape {
+                what: "expert pairs of another part".into(),
+                expected: self.obs_dim,
+                got: other.obs_dim,
+            });
+        }
+        self.obs.extend_from_slice(&other.obs);
+        self.act.extend_from_slice(&other.act);
+        self.clipped += other.clipped;
+        Ok(())
+    }
+
     /// Add a pair, keeping at most `keep_first + cap` pairs: once full, a pair at index
     /// ≥ `keep_first` is replaced — a random one, or the oldest with
     /// [`PairReplacement::Oldest`] (the original demonstrations stay either way).
@@ -192,6 +207,9 @@ pub fn print_demos(
 #[derive(Debug, Clone)]
 pub struct PrintDagger {
     pub mdp: PrintMdp,
+    /// Further parts (corpus training): each rollout draws its part uniformly from `mdp`
+    /// and these. Empty: one part, and nothing extra is drawn.
+    pub more: Vec<PrintMdp>,
     pub params: crate::params::DaggerParams,
     /// Size of the original demonstration set inside the expert buffer (never replaced).
     pub base_pairs: usize,
@@ -214,20 +232,28 @@ impl PrintDagger {
         buf: &mut ExpertBuffer,
         rng: &mut Rng,
     ) -> DaggerRound {
-        let task = &self.mdp.task;
-        let n = task.len();
         let mut out = DaggerRound::default();
-        if n < 2 || task.expert_q.len() != n {
-            return out;
-        }
         for _ in 0..self.params.rollouts {
-            let h = self.mdp.window_len(self.params.horizon);
-            let i0 = self.mdp.window_start(h, rng);
-            let moving = i0 > 0 && rng.uniform() >= self.mdp.params.p_start_at_rest;
-            let mut st = self.mdp.expert_state(&task.expert_q, i0, moving);
+            let mdp = if self.more.is_empty() {
+                &self.mdp
+            } else {
+                match rng.below(self.more.len() + 1) {
+                    0 => &self.mdp,
+                    k => &self.more[k - 1],
+                }
+            };
+            let task = &mdp.task;
+            let n = task.len();
+            if n < 2 || task.expert_q.len() != n {
+                continue;
+            }
+            let h = mdp.window_len(self.params.horizon);
+            let i0 = mdp.window_start(h, rng);
+            let moving = i0 > 0 && rng.uniform() >= mdp.params.p_start_at_rest;
+            let mut st = mdp.expert_state(&task.expert_q, i0, moving);
             for _ in 0..h {
-                let obs = self.mdp.observe(&st);
-                let label = self.mdp.action_towards(&st, &task.expert_q[st.i + 1]);
+                let obs = mdp.observe(&st);
+                let label = mdp.action_towards(&st, &task.expert_q[st.i + 1]);
                 buf.push_capped(
                     &obs,
                     &label,
@@ -238,7 +264,7 @@ impl PrintDagger {
                 );
                 out.states += 1;
                 let a = policy(&obs);
-                st = self.mdp.advance(&st, &a);
+                st = mdp.advance(&st, &a);
                 let pose = task.robot.fk(&st.q, task.tcp);
                 let (ep, _) = crate::env::print::pose_errors(&pose, &task.targets[st.i]);
                 out.max_error_mm = out.max_error_mm.max(ep);

@@ -60,7 +60,12 @@ pub struct Job {
     pub resume: Option<PathBuf>,
     /// Warm start: the actor's weights from a policy file.
     pub init_actor: Option<PathBuf>,
-    pub print: Option<PrintJob>,
+    /// The printing environment's parts (empty for Reacher); with more than one, each
+    /// episode and DAgger rollout draws its part, and the demonstrations cover all.
+    pub print: Vec<PrintJob>,
+    /// The parts the whole-path evaluations roll out and `OUT/best` is chosen on (the
+    /// selection parts of a corpus run); empty: the training parts.
+    pub select: Vec<PrintJob>,
     /// Progress line on stderr.
     pub progress: bool,
 }
@@ -82,30 +87,41 @@ fn make_envs(
     job: &Job,
     robot: &Arc<Robot>,
     tcp: FrameId,
-    task: Option<&Arc<PrintTask>>,
+    tasks: &[Arc<PrintTask>],
 ) -> Result<Vec<Box<dyn Env>>> {
     let n = job.params.train.n_envs;
     (0..n)
         .map(|i| -> Result<Box<dyn Env>> {
             let seed = job.seed.wrapping_add(i as u64);
-            Ok(match (job.env, task) {
-                (EnvKind::Reacher, _) => Box::new(ReacherEnv::new(
+            Ok(match job.env {
+                EnvKind::Reacher => Box::new(ReacherEnv::new(
                     robot.clone(),
                     tcp,
                     job.params.reacher.clone(),
                     seed,
                 )),
-                (EnvKind::Print, Some(t)) => {
-                    Box::new(PrintEnv::new(t.clone(), job.params.print.clone(), seed)?)
-                }
-                (EnvKind::Print, None) => {
+                EnvKind::Print if tasks.is_empty() => {
                     return Err(RlError::Reference {
                         reason: "the printing environment needs --reference".into(),
                     })
                 }
+                EnvKind::Print => Box::new(PrintEnv::with_tasks(
+                    tasks.to_vec(),
+                    job.params.print.clone(),
+                    seed,
+                )?),
             })
         })
         .collect()
+}
+
+/// The MDP task of one part (its window applied).
+fn print_task(robot: &Arc<Robot>, tcp: FrameId, p: &PrintJob) -> Result<Arc<PrintTask>> {
+    let full = PrintTask::new(robot.clone(), tcp, &p.reference, Some(&p.expert))?;
+    Ok(Arc::new(match &p.window {
+        Some(w) => full.slice(w.clone()),
+        None => full,
+    }))
 }
 
 /// Run a job to the end (or until `stop`).
@@ -113,27 +129,53 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
     crate::set_torch_threads(job.params.train.torch_threads);
     std::fs::create_dir_all(&job.out)
         .map_err(|e| io_err(&job.out, "create the output directory", e))?;
-    let task = match (&job.print, job.env) {
-        (Some(p), EnvKind::Print) => {
-            let full = PrintTask::new(robot.clone(), tcp, &p.reference, Some(&p.expert))?;
-            Some(Arc::new(match &p.window {
-                Some(w) => full.slice(w.clone()),
-                None => full,
-            }))
-        }
-        _ => None,
+    let tasks: Vec<Arc<PrintTask>> = match job.env {
+        EnvKind::Print => job
+            .print
+            .iter()
+            .map(|p| print_task(&robot, tcp, p))
+            .collect::<Result<_>>()?,
+        EnvKind::Reacher => Vec::new(),
     };
-    let envs = make_envs(job, &robot, tcp, task.as_ref())?;
+    let select: Vec<(String, Arc<PrintTask>)> = if job.select.is_empty() {
+        job.print
+            .iter()
+            .map(|p| p.reference_name.clone())
+            .zip(tasks.iter().cloned())
+            .collect()
+    } else {
+        job.select
+            .iter()
+            .map(|p| Ok((p.reference_name.clone(), print_task(&robot, tcp, p)?)))
+            .collect::<Result<_>>()?
+    };
+    let mdp_of = |t: &Arc<PrintTask>| PrintMdp {
+        task: t.clone(),
+        params: job.params.print.clone(),
+    };
+    let envs = make_envs(job, &robot, tcp, &tasks)?;
     let expert = if job.algo.needs_expert() {
-        Some(match (job.env, &task) {
-            (EnvKind::Print, Some(t)) => {
-                let mdp = PrintMdp {
-                    task: t.clone(),
-                    params: job.params.print.clone(),
-                };
-                crate::expert::print_demos(&mdp, &t.expert_q, &job.params.expert, job.seed)?
+        Some(match job.env {
+            EnvKind::Print => {
+                let mut all: Option<crate::expert::ExpertBuffer> = None;
+                for (k, t) in tasks.iter().enumerate() {
+                    // one seed per part, the first part's as before
+                    let demos = crate::expert::print_demos(
+                        &mdp_of(t),
+                        &t.expert_q,
+                        &job.params.expert,
+                        job.seed.wrapping_add(k as u64 * 7_919),
+                    )?;
+                    match &mut all {
+                        None => all = Some(demos),
+                        Some(a) => a.append(&demos)?,
+                    }
+                }
+                all.ok_or_else(|| RlError::Reference {
+                    reason: "the printing environment needs --reference".into(),
+                })?
             }
-            _ => {
+            EnvKind::Reacher => {
                 let mut env = ReacherEnv::new(robot.clone(), tcp, job.params.reacher.clone(), 0);
                 // demonstrations on other seeds than the training episodes
                 crate::expert::reacher_demos(
@@ -148,16 +190,13 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
     };
     let base_pairs = expert.as_ref().map_or(0, |e| e.len());
     let mut trainer = Trainer::new(job.algo, job.params.clone(), envs, expert, job.seed)?;
-    if let (EnvKind::Print, Some(t), true) = (
-        job.env,
-        &task,
+    if let (Some((first, rest)), true) = (
+        tasks.split_first(),
         job.params.dagger.every_env_steps > 0 && job.algo.needs_expert(),
     ) {
         trainer.dagger = Some(crate::expert::PrintDagger {
-            mdp: PrintMdp {
-                task: t.clone(),
-                params: job.params.print.clone(),
-            },
+            mdp: mdp_of(first),
+            more: rest.iter().map(mdp_of).collect(),
             params: job.params.dagger.clone(),
             base_pairs,
         });
@@ -179,23 +218,22 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
         episodes: 0,
         reference: job
             .print
-            .as_ref()
-            .map(|p| p.reference_name.clone())
-            .unwrap_or_default(),
-        max_rotation_step_deg: task.as_ref().map(|t| t.max_rotation_step_deg()),
-        max_step_mm: task.as_ref().map(|t| t.max_step_mm()),
+            .iter()
+            .map(|p| p.reference_name.as_str())
+            .collect::<Vec<_>>()
+            .join(" + "),
+        max_rotation_step_deg: tasks
+            .iter()
+            .map(|t| t.max_rotation_step_deg())
+            .reduce(f64::max),
+        max_step_mm: tasks.iter().map(|t| t.max_step_mm()).reduce(f64::max),
         checkpoint: None,
     };
     let best_policy = job.out.join("best").join("policy.safetensors");
     let eval_csv = job.out.join("eval.csv");
-    if let (EnvKind::Print, Some(t), true) =
-        (job.env, &task, job.params.train.eval_every_env_steps > 0)
-    {
+    if !select.is_empty() && job.params.train.eval_every_env_steps > 0 {
         trainer.eval = Some(crate::train::PathEval {
-            mdp: PrintMdp {
-                task: t.clone(),
-                params: job.params.print.clone(),
-            },
+            parts: select.iter().map(|(n, t)| (n.clone(), mdp_of(t))).collect(),
             every_env_steps: job.params.train.eval_every_env_steps,
             csv: eval_csv.clone(),
             best_policy: best_policy.clone(),
@@ -225,7 +263,7 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
                 );
         }
     } else {
-        for f in [&csv, &eval_csv] {
+        for f in [&csv, &eval_csv, &eval_csv.with_file_name("eval_parts.csv")] {
             if f.exists() {
                 std::fs::remove_file(f).map_err(|e| io_err(f, "replace", e))?;
             }
@@ -298,8 +336,9 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
         };
         write_meta(&meta, &policy)?;
     }
+    // (no curve when stopped before the first episode ended)
     #[cfg(feature = "plot")]
-    {
+    if csv.is_file() {
         let rows = crate::train::read_csv(&csv)?;
         let curve = crate::plot::Curve {
             label: format!("{} ({})", job.algo.name(), env_name),

@@ -221,6 +221,25 @@ pub struct PrintParams {
     /// so this is what places windows over the hard points there. 0 = off (the default;
     /// every run before session 6).
     pub turn_min_correction: f64,
+    /// What the state says about where the TCP is ([`Observation`]): `absolute` (the
+    /// default, every policy before session 10) or `relative` (nothing part-specific).
+    pub observation: Observation,
+}
+
+/// The TCP-position part of the printing state (`print.observation`).
+///
+/// `absolute`: the TCP position relative to the reference's centroid / 0.5 m, which ties a
+/// policy to the part (and placement) it was trained on. `relative`: those three values are
+/// 0, so the state holds only the TCP's orientation in `base_link`, the reference ahead
+/// relative to the TCP, the residual of the nominal step and the joint state: nothing that
+/// names the part. The three inputs stay (at 0) so the network keeps its shape and a policy
+/// trained on one part can warm-start a general one (issue 21, item 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Observation {
+    #[default]
+    Absolute,
+    Relative,
 }
 
 impl Default for PrintParams {
@@ -240,6 +259,7 @@ impl Default for PrintParams {
             p_start_in_turns: 0.0,
             turn_min_deg: 0.5,
             turn_min_correction: 0.0,
+            observation: Observation::Absolute,
         }
     }
 }
@@ -350,6 +370,11 @@ pub enum EvalSelection {
     #[default]
     AllPoints,
     PrintPoints,
+    /// Corpus runs: the geometric mean over the evaluated parts of each part's maximum over
+    /// all points (one part: that maximum). One part the policy cannot follow (metres off)
+    /// then does not hide progress on the others, as the worst part would; a part going
+    /// from 5 mm to 1 mm counts as much as one going from 500 mm to 100 mm.
+    PartsGeometricMean,
 }
 
 impl Default for TrainParams {

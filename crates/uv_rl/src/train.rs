@@ -108,7 +108,11 @@ struct HerStep {
 /// expert's first joints at rest, with the dense inference of planning.
 #[derive(Debug)]
 pub struct PathEval {
-    pub mdp: crate::env::print::PrintMdp,
+    /// The parts rolled out, by name: the training part, or the selection parts of a
+    /// corpus run. Each evaluation's record is the worst over them (the largest of each
+    /// error), and with more than one part every part's own row goes to
+    /// `OUT/eval_parts.csv`.
+    pub parts: Vec<(String, crate::env::print::PrintMdp)>,
     pub every_env_steps: usize,
     /// Every evaluation, one row (`OUT/eval.csv`).
     pub csv: PathBuf,
@@ -131,6 +135,10 @@ pub struct EvalRecord {
     pub print_max_error_mm: f64,
     pub rms_error_mm: f64,
     pub max_orientation_error_deg: f64,
+    /// The geometric mean over the evaluated parts of each one's `max_error_mm` (one part:
+    /// its own). Absent in records written before session 10.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parts_geomean_max_error_mm: Option<f64>,
 }
 
 impl EvalRecord {
@@ -142,6 +150,11 @@ impl EvalRecord {
             EvalSelection::PrintPoints => {
                 (self.print_max_error_mm, self.max_error_mm)
                     < (other.print_max_error_mm, other.max_error_mm)
+            }
+            EvalSelection::PartsGeometricMean => {
+                // a record without the figure (older runs) is beaten by any with one
+                let g = |r: &EvalRecord| r.parts_geomean_max_error_mm.unwrap_or(f64::INFINITY);
+                (g(self), self.max_error_mm) < (g(other), other.max_error_mm)
             }
         }
     }
@@ -404,20 +417,59 @@ impl Trainer {
         if !self.due(ev.every_env_steps, n) {
             return Ok(());
         }
-        let Some(q0) = ev.mdp.task.expert_q.first() else {
+        let policy = self.agent.deployed_policy()?;
+        let mut rec: Option<EvalRecord> = None;
+        let (mut log_sum, mut evaluated) = (0.0f64, 0usize);
+        for (name, mdp) in &ev.parts {
+            let Some(q0) = mdp.task.expert_q.first() else {
+                continue;
+            };
+            let r = crate::plan::rollout(mdp, Some(&policy), *q0);
+            let part = EvalRecord {
+                episode: self.episode,
+                env_steps: self.env_steps,
+                wall_s: self.wall_s(),
+                max_error_mm: r.max_position_error_mm(),
+                print_max_error_mm: r.max_position_error_where(&mdp.task.print),
+                rms_error_mm: r.rms_position_error_mm(),
+                max_orientation_error_deg: r.max_orientation_error_deg(),
+                parts_geomean_max_error_mm: None,
+            };
+            log_sum += part.max_error_mm.max(1e-9).ln();
+            evaluated += 1;
+            if ev.parts.len() > 1 {
+                append_row(
+                    &ev.csv.with_file_name("eval_parts.csv"),
+                    "episode,env_steps,part,max_error_mm,print_max_error_mm,rms_error_mm,max_orientation_error_deg",
+                    &format!(
+                        "{},{},{},{:.4},{:.4},{:.4},{:.4}",
+                        part.episode,
+                        part.env_steps,
+                        name,
+                        part.max_error_mm,
+                        part.print_max_error_mm,
+                        part.rms_error_mm,
+                        part.max_orientation_error_deg
+                    ),
+                )?;
+            }
+            rec = Some(match rec {
+                None => part,
+                Some(w) => EvalRecord {
+                    max_error_mm: w.max_error_mm.max(part.max_error_mm),
+                    print_max_error_mm: w.print_max_error_mm.max(part.print_max_error_mm),
+                    rms_error_mm: w.rms_error_mm.max(part.rms_error_mm),
+                    max_orientation_error_deg: w
+                        .max_orientation_error_deg
+                        .max(part.max_orientation_error_deg),
+                    ..w
+                },
+            });
+        }
+        let Some(mut rec) = rec else {
             return Ok(());
         };
-        let policy = self.agent.deployed_policy()?;
-        let r = crate::plan::rollout(&ev.mdp, Some(&policy), *q0);
-        let rec = EvalRecord {
-            episode: self.episode,
-            env_steps: self.env_steps,
-            wall_s: self.wall_s(),
-            max_error_mm: r.max_position_error_mm(),
-            print_max_error_mm: r.max_position_error_where(&ev.mdp.task.print),
-            rms_error_mm: r.rms_position_error_mm(),
-            max_orientation_error_deg: r.max_orientation_error_deg(),
-        };
+        rec.parts_geomean_max_error_mm = Some((log_sum / evaluated.max(1) as f64).exp());
         append_row(
             &ev.csv,
             "episode,env_steps,wall_s,max_error_mm,print_max_error_mm,rms_error_mm,max_orientation_error_deg",
@@ -712,6 +764,7 @@ mod tests {
             print_max_error_mm,
             rms_error_mm: 0.0,
             max_orientation_error_deg: 0.0,
+            parts_geomean_max_error_mm: None,
         }
     }
 
@@ -725,5 +778,16 @@ mod tests {
         // equal on the swaths: all points decide; equal in everything: not better
         assert!(rec(3.0, 0.6).better_than(&swaths_good, EvalSelection::PrintPoints));
         assert!(!swaths_good.better_than(&swaths_good, EvalSelection::PrintPoints));
+        // over parts: one part at 4 m and one at 1 mm beats 4.5 m and 5 mm, whose worst
+        // part is barely worse
+        let g = |max: f64, geomean: Option<f64>| EvalRecord {
+            parts_geomean_max_error_mm: geomean,
+            ..rec(max, max)
+        };
+        let (progress, stuck) = (g(4000.0, Some(63.2)), g(4500.0, Some(150.0)));
+        assert!(progress.better_than(&stuck, EvalSelection::PartsGeometricMean));
+        assert!(!stuck.better_than(&progress, EvalSelection::PartsGeometricMean));
+        // a record without the figure loses to any with one
+        assert!(stuck.better_than(&g(1.0, None), EvalSelection::PartsGeometricMean));
     }
 }

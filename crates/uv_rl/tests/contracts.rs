@@ -364,7 +364,7 @@ fn whole_path_evaluation_logs_every_round_and_keeps_the_best_policy() {
     std::fs::create_dir_all(&dir).unwrap();
     let best = dir.join("best").join("policy.safetensors");
     t.eval = Some(uv_rl::train::PathEval {
-        mdp: mdp.clone(),
+        parts: vec![("synthetic".into(), mdp.clone())],
         every_env_steps: 100,
         csv: dir.join("eval.csv"),
         best_policy: best.clone(),
@@ -416,5 +416,80 @@ fn whole_path_evaluation_logs_every_round_and_keeps_the_best_policy() {
     let resumed = t2.agent.deployed_policy().unwrap();
     let o = mdp.observe(&mdp.expert_state(&mdp.task.expert_q, 10, true));
     assert_eq!(resumed.act(&o), policy.policy.act(&o));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_corpus_job_trains_on_every_part_and_evaluates_each_selection_part() {
+    let _g = lock();
+    let (robot, tcp) = uv_rl::testing::robot();
+    let part = |name: &str, n: usize| {
+        let (reference, expert) = uv_rl::testing::synthetic_path(&robot, tcp, n);
+        uv_rl::job::PrintJob {
+            reference,
+            reference_name: name.into(),
+            expert,
+            window: None,
+        }
+    };
+    let mut p = RlParams::default();
+    small(&mut p);
+    p.print.observation = uv_rl::params::Observation::Relative;
+    p.train.eval_every_env_steps = 200;
+    p.train.select = uv_rl::params::EvalSelection::PartsGeometricMean;
+    p.dagger.every_env_steps = 200;
+    p.dagger.horizon = 0;
+    let dir = std::env::temp_dir().join(format!("uv_rl_corpus_{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let job = uv_rl::job::Job {
+        env: uv_rl::job::EnvKind::Print,
+        algo: Algo::GailSac,
+        episodes: 400,
+        seed: 2,
+        params: p,
+        params_name: "test".into(),
+        out: dir.clone(),
+        resume: None,
+        init_actor: None,
+        print: vec![part("short", 60), part("long", 140)],
+        select: vec![part("sel_a", 80), part("sel_b", 100)],
+        progress: false,
+    };
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let s = uv_rl::job::run(&job, robot.clone(), tcp, &stop).unwrap();
+    // learning starts at 300 env steps: at least one evaluation at 400
+    assert!(s.env_steps >= 400, "{s:?}");
+    let table = |f: &str| -> Vec<Vec<String>> {
+        std::fs::read_to_string(dir.join(f))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_owned).collect())
+            .collect()
+    };
+    let parts = table("eval_parts.csv");
+    let evals = table("eval.csv");
+    assert!(!evals.is_empty());
+    assert_eq!(parts.len(), 2 * evals.len());
+    for (k, e) in evals.iter().enumerate() {
+        let (a, b) = (&parts[2 * k], &parts[2 * k + 1]);
+        assert_eq!((a[2].as_str(), b[2].as_str()), ("sel_a", "sel_b"));
+        // the evaluation's figure is the worst part's
+        let worst = a[3].parse::<f64>().unwrap().max(b[3].parse().unwrap());
+        assert!(
+            (e[3].parse::<f64>().unwrap() - worst).abs() < 1e-3,
+            "{e:?} {a:?} {b:?}"
+        );
+    }
+    let best: uv_rl::train::EvalRecord =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("best/eval.json")).unwrap())
+            .unwrap();
+    let g = best.parts_geomean_max_error_mm.unwrap();
+    assert!(g <= best.max_error_mm + 1e-12, "{best:?}");
+    let meta = uv_rl::plan::PrintPolicy::load(&dir.join("policy.safetensors"))
+        .unwrap()
+        .meta;
+    assert_eq!(meta.reference, "short + long");
+    assert_eq!(meta.print.observation, uv_rl::params::Observation::Relative);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -24,7 +24,8 @@
 //! policy in docs/rl.md.
 //!
 //! **State** s_t = (P_t, D_t, AH_t) in 34 normalised values (all in `base_link`):
-//! * P_t, the TCP pose: (p − c) / 0.5 m with c the reference's centroid (3), and the
+//! * P_t, the TCP pose: (p − c) / 0.5 m with c the reference's centroid (3; all 0 with
+//!   `print.observation: relative`, which carries nothing part-specific), and the
 //!   first two columns of the rotation matrix (6) — a continuous representation without
 //!   Euler-angle wrap-around;
 //! * D_t, the reference pose the step aims at (point i+1; on a path that is followed this is
@@ -61,7 +62,7 @@ use uv_toolpath::ReferencePath;
 
 use super::{Env, Step};
 use crate::error::{Result, RlError};
-use crate::params::PrintParams;
+use crate::params::{Observation, PrintParams};
 use crate::rng::Rng;
 
 pub const OBS_DIM: usize = 34;
@@ -290,7 +291,12 @@ impl PrintMdp {
         let bound = self.bound(st.i);
         let mut o: Vec<f32> = Vec::with_capacity(OBS_DIM);
         let p = pose.translation.vector;
-        o.extend(((p - self.task.centroid_m) / 0.5).iter().map(|v| *v as f32));
+        match self.params.observation {
+            Observation::Absolute => {
+                o.extend(((p - self.task.centroid_m) / 0.5).iter().map(|v| *v as f32))
+            }
+            Observation::Relative => o.extend([0.0f32; 3]),
+        }
         let r = pose.rotation.to_rotation_matrix();
         let m = r.matrix();
         for c in 0..2 {
@@ -384,10 +390,13 @@ impl PrintMdp {
     }
 }
 
-/// The printing environment (training windows over the reference path).
+/// The printing environment (training windows over the reference path, or over several
+/// parts: each episode then draws its part uniformly).
 #[derive(Debug, Clone)]
 pub struct PrintEnv {
     pub mdp: PrintMdp,
+    /// The parts episodes are drawn from (`mdp.task` is the current one).
+    tasks: Vec<Arc<PrintTask>>,
     rng: Rng,
     st: TrackState,
     i0: usize,
@@ -466,8 +475,22 @@ impl PrintMdp {
 impl PrintEnv {
     /// The task must hold expert joints (start states).
     pub fn new(task: Arc<PrintTask>, params: PrintParams, seed: u64) -> Result<Self> {
-        if task.expert_q.len() != task.len() {
-            return Err(RlError::Expert { reason: "the printing environment needs expert joints for every reference point (start states)".into() });
+        Self::with_tasks(vec![task], params, seed)
+    }
+
+    /// Episodes over several parts: each reset draws one uniformly (a part, not a point,
+    /// is the unit, so a short part is trained as often as a long one). With one task
+    /// nothing extra is drawn, so single-part runs keep their random streams.
+    pub fn with_tasks(tasks: Vec<Arc<PrintTask>>, params: PrintParams, seed: u64) -> Result<Self> {
+        let Some(task) = tasks.first().cloned() else {
+            return Err(RlError::Reference {
+                reason: "the printing environment needs at least one part".into(),
+            });
+        };
+        for t in &tasks {
+            if t.expert_q.len() != t.len() {
+                return Err(RlError::Expert { reason: "the printing environment needs expert joints for every reference point (start states)".into() });
+            }
         }
         let st = TrackState {
             i: 0,
@@ -477,6 +500,7 @@ impl PrintEnv {
         };
         Ok(PrintEnv {
             mdp: PrintMdp { task, params },
+            tasks,
             rng: Rng::new(seed),
             st,
             i0: 0,
@@ -510,6 +534,9 @@ impl Env for PrintEnv {
         if let Some(s) = seed {
             self.rng = Rng::new(s);
         }
+        if self.tasks.len() > 1 {
+            self.mdp.task = self.tasks[self.rng.below(self.tasks.len())].clone();
+        }
         let h = self.mdp.window_len(self.mdp.params.horizon);
         let i0 = self.mdp.window_start(h, &mut self.rng);
         self.i0 = i0;
@@ -542,6 +569,75 @@ impl Env for PrintEnv {
             truncated,
             success: truncated,
             achieved_goal: None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn task(n: usize) -> PrintTask {
+        let (robot, tcp) = crate::testing::robot();
+        let (reference, traj) = crate::testing::synthetic_path(&robot, tcp, n);
+        PrintTask::new(robot, tcp, &reference, Some(&traj)).unwrap()
+    }
+
+    #[test]
+    fn the_relative_observation_does_not_name_the_part() {
+        let a = task(50);
+        // the same points seen as part of a part elsewhere: only the centroid differs
+        let mut b = a.clone();
+        b.centroid_m += Vector3::new(0.7, -0.4, 0.2);
+        let obs = |t: &PrintTask, observation| {
+            let mdp = PrintMdp {
+                task: Arc::new(t.clone()),
+                params: PrintParams {
+                    observation,
+                    ..PrintParams::default()
+                },
+            };
+            mdp.observe(&mdp.expert_state(&t.expert_q, 10, true))
+        };
+        let (ra, rb) = (
+            obs(&a, Observation::Relative),
+            obs(&b, Observation::Relative),
+        );
+        assert_eq!(ra, rb);
+        assert_eq!(&ra[..3], &[0.0; 3]);
+        let (aa, ab) = (
+            obs(&a, Observation::Absolute),
+            obs(&b, Observation::Absolute),
+        );
+        assert_ne!(aa[..3], ab[..3]);
+        // everything else is the same in both forms
+        assert_eq!(aa[3..], ra[3..]);
+    }
+
+    #[test]
+    fn a_corpus_environment_draws_every_part() {
+        let parts = vec![Arc::new(task(40)), Arc::new(task(90))];
+        let mut env = PrintEnv::with_tasks(parts, PrintParams::default(), 3).unwrap();
+        let mut seen = std::collections::BTreeSet::new();
+        for _ in 0..40 {
+            env.reset(None);
+            seen.insert(env.mdp.task.len());
+            let (i0, i_end) = env.window();
+            assert!(i_end < env.mdp.task.len() && i0 < i_end);
+        }
+        assert_eq!(seen.into_iter().collect::<Vec<_>>(), [40, 90]);
+        let e = PrintEnv::with_tasks(Vec::new(), PrintParams::default(), 3).unwrap_err();
+        assert!(e.to_string().contains("at least one part"), "{e}");
+    }
+
+    #[test]
+    fn one_part_draws_what_it_always_drew() {
+        let t = Arc::new(task(60));
+        let mut one = PrintEnv::new(t.clone(), PrintParams::default(), 5).unwrap();
+        let mut list = PrintEnv::with_tasks(vec![t], PrintParams::default(), 5).unwrap();
+        for _ in 0..10 {
+            assert_eq!(one.reset(None), list.reset(None));
+            assert_eq!(one.window(), list.window());
         }
     }
 }

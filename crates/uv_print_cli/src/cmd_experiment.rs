@@ -1,0 +1,756 @@
+//! `uv_print train --experiment DIR`: every stage of a training recipe from one command
+//! (issue 21, item 4), on a set of corpus parts, resumable after any interruption, ending
+//! in a shipped policy with its lineage, logs and a per-part report.
+//!
+//! `DIR/experiment.yaml` names the algorithm, the seeds, a base recipe, an optional
+//! policy to start from, the parts (training, selection, test: disjoint by part) and the
+//! ordered stages, each an overlay on the base recipe and a number of episodes:
+//!
+//! ```yaml
+//! name: general_gail_sac        # ships as policies/<name>/
+//! algo: gail-sac
+//! seeds: [1, 2, 3]
+//! recipe: base.yaml             # relative to DIR
+//! from: policies/windshield_gail_sac.safetensors   # optional, relative to the repository
+//! parts:
+//!   train: [windshield, flat_plate, flat_plate@other]
+//!   select: [long_strip]
+//!   test: [half_pipe]
+//! stages:
+//!   - {name: corpus, overlay: corpus.yaml, episodes: 4000}
+//! ```
+//!
+//! A part is a corpus name (`parts/`, plus `windshield`), at its default placement or, with
+//! `@other`, at its other one. Its reference is imported with its own `toolpath.yaml` and its
+//! expert planned with `optimal` once; both are kept in `RUN/experts/`.
+//!
+//! **Where it goes on.** Each seed's stage runs in `RUN/seed<S>/<stage>/` (RUN: `--out`, or
+//! `DIR/run`). A stage with `done.json` is finished; one with a checkpoint resumes from it up
+//! to the episode count recorded in its `stage.json`; otherwise it starts from the previous
+//! stage's best checkpoint (its last one when no evaluation ran), the first stage from
+//! `from` (or from scratch). Ctrl-C or SIGTERM checkpoints and stops; the same command goes
+//! on from there.
+//!
+//! **Selection** (written down, and only on the selection parts): within a stage, `best/` is
+//! the policy whose whole-path evaluation over the selection parts is best by the recipe's
+//! `train.select` (uv_rl `PathEval`; `parts_geometric_mean` in the shipped experiment). The
+//! shipped policy is the last stage's best of the seed whose best is best by the same rule.
+//! The test parts take part in nothing but the final report.
+//!
+//! **Shipping.** When every stage of every seed is done (or with `--finish-now`, which says
+//! so in the lineage), `policies/<name>/` receives `policy.safetensors` + `.json`, the whole
+//! agent at that policy (`checkpoint/`, for `--from`), `lineage.json` (every stage of every
+//! seed: source, episodes, env steps, wall time, best selection error), every stage's
+//! `rewards.csv` / `eval.csv` / `eval_parts.csv` under `logs/`, and `report.md` / `report.json`:
+//! every seed's best policy planned (pure, from the closed-form IK nearest the expert's first
+//! joints, as `uv_print plan` does) over every part, with its role.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use anyhow::{bail, ensure, Context as _};
+use serde::{Deserialize, Serialize};
+use uv_kinematics::{FrameId, Robot};
+use uv_metrics::JointTrajectory;
+use uv_planning::{Method, PlannerConfig};
+use uv_rl::job::{EnvKind, Job, PrintJob};
+use uv_rl::plan::PrintPolicy;
+use uv_rl::train::{Algo, EvalRecord};
+use uv_rl::RlParams;
+use uv_toolpath::{FrameId as RefFrame, ReferencePath};
+
+/// `DIR/experiment.yaml`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// The policy ships as `policies/<name>/`.
+    pub name: String,
+    /// `sac`, `gail-sac` or `bc-sac` (the printing MDP).
+    pub algo: String,
+    pub seeds: Vec<u64>,
+    /// Base recipe, relative to the experiment directory.
+    pub recipe: PathBuf,
+    /// Start the first stage from this policy's checkpoint (relative to the repository).
+    #[serde(default)]
+    pub from: Option<PathBuf>,
+    pub parts: PartSets,
+    pub stages: Vec<Stage>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PartSets {
+    pub train: Vec<String>,
+    pub select: Vec<String>,
+    #[serde(default)]
+    pub test: Vec<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stage {
+    pub name: String,
+    /// Overlay on the base recipe (relative to the experiment directory): only the keys it
+    /// changes.
+    #[serde(default)]
+    pub overlay: Option<PathBuf>,
+    pub episodes: usize,
+}
+
+/// A part name without its placement (`flat_plate@other` → `flat_plate`).
+fn part_of(name: &str) -> &str {
+    name.split_once('@').map_or(name, |(p, _)| p)
+}
+
+impl Experiment {
+    pub fn load(dir: &Path) -> anyhow::Result<Self> {
+        let file = dir.join("experiment.yaml");
+        let text = std::fs::read_to_string(&file)
+            .with_context(|| format!("reading {}", file.display()))?;
+        let e: Experiment =
+            serde_yaml::from_str(&text).with_context(|| format!("{}", file.display()))?;
+        e.validate()
+            .with_context(|| format!("{}", file.display()))?;
+        Ok(e)
+    }
+
+    fn validate(&self) -> anyhow::Result<()> {
+        ensure!(
+            !self.name.is_empty()
+                && self
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-'),
+            "name: `{}` must be letters, digits, _ or - (it names policies/<name>/)",
+            self.name
+        );
+        ensure!(!self.seeds.is_empty(), "seeds: at least one");
+        ensure!(!self.stages.is_empty(), "stages: at least one");
+        ensure!(
+            !self.parts.train.is_empty(),
+            "parts.train: at least one part"
+        );
+        ensure!(
+            !self.parts.select.is_empty(),
+            "parts.select: at least one part (the best policy is chosen on them, never on the test parts)"
+        );
+        let mut seen: BTreeMap<&str, &str> = BTreeMap::new();
+        for (role, names) in [
+            ("train", &self.parts.train),
+            ("select", &self.parts.select),
+            ("test", &self.parts.test),
+        ] {
+            for n in names {
+                if let Some(other) = seen.insert(part_of(n), role) {
+                    ensure!(
+                        other == role,
+                        "parts: `{}` is in both {other} and {role}; a part (at any placement) belongs to one set",
+                        part_of(n)
+                    );
+                }
+            }
+        }
+        let mut stages = std::collections::BTreeSet::new();
+        for s in &self.stages {
+            ensure!(stages.insert(s.name.as_str()), "stages: `{}` twice", s.name);
+            ensure!(s.episodes > 0, "stages.{}: episodes must be > 0", s.name);
+        }
+        algo(&self.algo)?;
+        Ok(())
+    }
+
+    /// Every part with its role, training parts first.
+    fn roles(&self) -> Vec<(String, &'static str)> {
+        let mut v = Vec::new();
+        for (role, names) in [
+            ("train", &self.parts.train),
+            ("select", &self.parts.select),
+            ("test", &self.parts.test),
+        ] {
+            v.extend(names.iter().map(|n| (n.clone(), role)));
+        }
+        v
+    }
+}
+
+fn algo(name: &str) -> anyhow::Result<Algo> {
+    Ok(match name {
+        "sac" => Algo::Sac,
+        "gail-sac" => Algo::GailSac,
+        "bc-sac" => Algo::BcSac,
+        other => bail!("algo: `{other}` is not one of sac, gail-sac, bc-sac"),
+    })
+}
+
+/// Overlay `top` on `base`: mappings merge key by key, anything else is replaced.
+pub fn merge_yaml(base: &mut serde_yaml::Value, top: serde_yaml::Value) {
+    match (base, top) {
+        (serde_yaml::Value::Mapping(b), serde_yaml::Value::Mapping(t)) => {
+            for (k, v) in t {
+                match b.get_mut(&k) {
+                    Some(slot) => merge_yaml(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+/// The recipe of a stage: the base with the stage's overlay on top.
+fn stage_params(dir: &Path, exp: &Experiment, stage: &Stage) -> anyhow::Result<RlParams> {
+    let read = |rel: &Path| -> anyhow::Result<serde_yaml::Value> {
+        let f = dir.join(rel);
+        let text =
+            std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
+        serde_yaml::from_str(&text).with_context(|| format!("{}", f.display()))
+    };
+    let mut v = read(&exp.recipe)?;
+    let mut name = exp.recipe.display().to_string();
+    if let Some(o) = &stage.overlay {
+        merge_yaml(&mut v, read(o)?);
+        name = format!("{name} + {}", o.display());
+    }
+    let text = serde_yaml::to_string(&v)?;
+    Ok(RlParams::from_yaml_str(
+        &format!("{} ({name})", dir.display()),
+        &text,
+    )?)
+}
+
+/// A part's reference and expert, imported and planned once into `RUN/experts/<part>/`.
+fn part_job(
+    robot: &Robot,
+    tcp: FrameId,
+    run: &Path,
+    name: &str,
+    cfg: &PlannerConfig,
+) -> anyhow::Result<PrintJob> {
+    let (part, placement) = match name.split_once('@') {
+        None => (name, "default"),
+        Some((p, "other")) => (p, "other"),
+        Some((_, pl)) => bail!("part `{name}`: placement `{pl}` is not `other`"),
+    };
+    let dir = run.join("experts").join(name);
+    let (ref_file, expert_file) = (dir.join("ref.json"), dir.join("expert.json"));
+    if !(ref_file.is_file() && expert_file.is_file()) {
+        let cases =
+            crate::cmd_parts::cases(&crate::cmd_parts::repo().join("parts"), &[part.to_owned()])?;
+        let case = cases
+            .iter()
+            .find(|c| c.placement == placement)
+            .with_context(|| format!("part `{name}`: no such corpus part (see parts/README.md)"))?;
+        ensure!(
+            case.expect == uv_toolpath::corpus::Expect::Printable,
+            "part `{name}`: its {placement} placement is out of reach"
+        );
+        let reference =
+            uv_toolpath::import_file(&case.program, None, &case.params, RefFrame::BaseLink)
+                .with_context(|| format!("part `{name}`: importing {}", case.program.display()))?
+                .reference;
+        eprintln!("experiment: planning the expert of {name} with optimal");
+        let planned = uv_planning::plan(robot, tcp, &reference, Method::Optimal, cfg)
+            .with_context(|| format!("part `{name}`: planning its expert"))?;
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        reference.save(&ref_file)?;
+        planned.trajectory.save(&expert_file)?;
+    }
+    Ok(PrintJob {
+        reference: ReferencePath::load(&ref_file)?,
+        reference_name: name.to_owned(),
+        expert: JointTrajectory::load(&expert_file)?,
+        window: None,
+    })
+}
+
+/// `RUN/seed<S>/<stage>/stage.json`: what a stage started from, written when it starts.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct StageStart {
+    /// Checkpoint it started from (none: from scratch).
+    source: Option<PathBuf>,
+    start_episode: usize,
+    /// The episode count it runs to.
+    target_episodes: usize,
+}
+
+/// `done.json` and one stage of `lineage.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StageRecord {
+    pub seed: u64,
+    pub stage: String,
+    pub overlay: Option<PathBuf>,
+    pub source: Option<PathBuf>,
+    pub start_episode: usize,
+    pub end_episode: usize,
+    pub env_steps: usize,
+    /// Wall time of the whole lineage up to the end of this stage (all resumes), s.
+    pub wall_s: f64,
+    pub steps_per_s: f64,
+    /// The stage's best evaluation on the selection parts (worst part counting).
+    pub best: Option<EvalRecord>,
+    /// Finished (`false`: stopped early by `--finish-now`).
+    pub complete: bool,
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(f: &Path) -> anyhow::Result<T> {
+    let text = std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}", f.display()))
+}
+
+fn write_json<T: Serialize>(f: &Path, v: &T) -> anyhow::Result<()> {
+    std::fs::write(f, serde_json::to_string_pretty(v)? + "\n")
+        .with_context(|| format!("writing {}", f.display()))
+}
+
+/// The checkpoint a finished stage hands on: its best, else its last.
+fn handed_on(stage_dir: &Path) -> PathBuf {
+    let best = stage_dir.join("best").join("checkpoint");
+    if best.join("state.json").is_file() {
+        best
+    } else {
+        stage_dir.join("checkpoint")
+    }
+}
+
+fn checkpoint_episode(dir: &Path) -> anyhow::Result<usize> {
+    let v: serde_json::Value = read_json(&dir.join("state.json"))?;
+    v["episode"]
+        .as_u64()
+        .and_then(|e| usize::try_from(e).ok())
+        .with_context(|| format!("{}: no `episode`", dir.join("state.json").display()))
+}
+
+pub struct ExperimentArgs<'a> {
+    pub dir: &'a Path,
+    pub out: Option<PathBuf>,
+    pub finish_now: bool,
+    /// The policy ships to `<policies>/<name>/` (default: the repository's policies/).
+    pub policies: Option<PathBuf>,
+    pub robot: Robot,
+}
+
+pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
+    let exp = Experiment::load(a.dir)?;
+    let algo = algo(&exp.algo)?;
+    let run_dir = a.out.clone().unwrap_or_else(|| a.dir.join("run"));
+    std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
+    let tcp = a.robot.frame("tcp")?;
+    let cfg = PlannerConfig::from_yaml_file(&PlannerConfig::default_path())?;
+    let mut jobs: BTreeMap<String, PrintJob> = BTreeMap::new();
+    for (name, _) in exp.roles() {
+        let j = part_job(&a.robot, tcp, &run_dir, &name, &cfg)?;
+        jobs.insert(name, j);
+    }
+    let pick = |names: &[String]| -> Vec<PrintJob> {
+        names.iter().filter_map(|n| jobs.get(n).cloned()).collect()
+    };
+    let robot = Arc::new(a.robot.clone());
+    let mut records: Vec<StageRecord> = Vec::new();
+    'seeds: for &seed in &exp.seeds {
+        let seed_dir = run_dir.join(format!("seed{seed}"));
+        for (k, stage) in exp.stages.iter().enumerate() {
+            let sd = seed_dir.join(&stage.name);
+            let done = sd.join("done.json");
+            if done.is_file() {
+                records.push(read_json(&done)?);
+                continue;
+            }
+            if a.finish_now {
+                // the stage in progress (if any) counts as the last, marked incomplete
+                if sd.join("stage.json").is_file() {
+                    let start: StageStart = read_json(&sd.join("stage.json"))?;
+                    let ck = sd.join("checkpoint");
+                    let st: serde_json::Value = read_json(&ck.join("state.json"))?;
+                    records.push(StageRecord {
+                        seed,
+                        stage: stage.name.clone(),
+                        overlay: stage.overlay.clone(),
+                        source: start.source,
+                        start_episode: start.start_episode,
+                        end_episode: checkpoint_episode(&ck)?,
+                        env_steps: st["env_steps"].as_u64().unwrap_or(0) as usize,
+                        wall_s: st["wall_s"].as_f64().unwrap_or(0.0),
+                        steps_per_s: 0.0,
+                        best: best_eval(&sd)?,
+                        complete: false,
+                    });
+                }
+                continue 'seeds;
+            }
+            let params = stage_params(a.dir, &exp, stage)?;
+            let own = sd.join("checkpoint");
+            let start: StageStart = if own.join("state.json").is_file() {
+                read_json(&sd.join("stage.json"))?
+            } else {
+                let source = if k == 0 {
+                    exp.from
+                        .as_ref()
+                        .map(|f| -> anyhow::Result<PathBuf> {
+                            Ok(crate::cmd_train::from_checkpoint(
+                                &crate::cmd_parts::repo().join(f),
+                            )?
+                            .dir)
+                        })
+                        .transpose()?
+                } else {
+                    Some(handed_on(&seed_dir.join(&exp.stages[k - 1].name)))
+                };
+                let start_episode = source
+                    .as_deref()
+                    .map(checkpoint_episode)
+                    .transpose()?
+                    .unwrap_or(0);
+                let s = StageStart {
+                    source,
+                    start_episode,
+                    target_episodes: start_episode + stage.episodes,
+                };
+                std::fs::create_dir_all(&sd)
+                    .with_context(|| format!("creating {}", sd.display()))?;
+                write_json(&sd.join("stage.json"), &s)?;
+                s
+            };
+            let resume = if own.join("state.json").is_file() {
+                Some(own)
+            } else {
+                start.source.clone()
+            };
+            eprintln!(
+                "experiment {}: seed {seed}, stage {} ({}/{}), episodes {} → {}{}",
+                exp.name,
+                stage.name,
+                k + 1,
+                exp.stages.len(),
+                start.start_episode,
+                start.target_episodes,
+                resume
+                    .as_ref()
+                    .map(|r| format!(", from {}", r.display()))
+                    .unwrap_or_default()
+            );
+            let job = Job {
+                env: EnvKind::Print,
+                algo,
+                episodes: start.target_episodes,
+                seed,
+                params,
+                params_name: format!("{} stage {} (seed {seed})", a.dir.display(), stage.name),
+                out: sd.clone(),
+                resume,
+                init_actor: None,
+                print: pick(&exp.parts.train),
+                select: pick(&exp.parts.select),
+                progress: true,
+            };
+            let s = uv_rl::job::run(&job, robot.clone(), tcp, stop)?;
+            if s.interrupted {
+                eprintln!(
+                    "experiment {}: interrupted in seed {seed}, stage {} at episode {}; the same command goes on from there",
+                    exp.name, stage.name, s.episodes
+                );
+                return Ok(());
+            }
+            let rec = StageRecord {
+                seed,
+                stage: stage.name.clone(),
+                overlay: stage.overlay.clone(),
+                source: start.source,
+                start_episode: start.start_episode,
+                end_episode: s.episodes,
+                env_steps: s.env_steps,
+                wall_s: s.wall_s,
+                steps_per_s: s.steps_per_s,
+                best: best_eval(&sd)?,
+                complete: true,
+            };
+            write_json(&done, &rec)?;
+            records.push(rec);
+        }
+    }
+    let last_stage = exp.stages.last().context("no stage")?;
+    let rule = stage_params(a.dir, &exp, last_stage)?.train.select;
+    let policies = a
+        .policies
+        .clone()
+        .unwrap_or_else(crate::plan_rl::RlMethod::policies_dir);
+    finish(
+        &exp,
+        &run_dir,
+        &Ship {
+            dir: policies.join(&exp.name),
+            rule,
+        },
+        &jobs,
+        &records,
+        robot,
+        tcp,
+    )
+}
+
+fn best_eval(stage_dir: &Path) -> anyhow::Result<Option<EvalRecord>> {
+    let f = stage_dir.join("best").join("eval.json");
+    f.is_file().then(|| read_json(&f)).transpose()
+}
+
+/// One row of the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReportRow {
+    pub seed: u64,
+    pub part: String,
+    pub role: &'static str,
+    pub points: usize,
+    pub max_error_mm: f64,
+    pub print_max_error_mm: f64,
+    pub rms_error_mm: f64,
+    pub max_orientation_error_deg: f64,
+}
+
+/// Where the policy ships and the rule that picks its seed.
+struct Ship {
+    dir: PathBuf,
+    rule: uv_rl::params::EvalSelection,
+}
+
+fn finish(
+    exp: &Experiment,
+    run_dir: &Path,
+    ship: &Ship,
+    jobs: &BTreeMap<String, PrintJob>,
+    records: &[StageRecord],
+    robot: Arc<Robot>,
+    tcp: FrameId,
+) -> anyhow::Result<()> {
+    // each seed's last stage reached
+    let mut last: BTreeMap<u64, &StageRecord> = BTreeMap::new();
+    for r in records {
+        last.insert(r.seed, r);
+    }
+    ensure!(
+        !last.is_empty(),
+        "experiment {}: no stage has run yet",
+        exp.name
+    );
+    let policy_of = |r: &StageRecord| {
+        let sd = run_dir.join(format!("seed{}", r.seed)).join(&r.stage);
+        let best = sd.join("best").join("policy.safetensors");
+        if best.is_file() {
+            best
+        } else {
+            sd.join("policy.safetensors")
+        }
+    };
+    let mut rows = Vec::new();
+    for r in last.values() {
+        let pf = policy_of(r);
+        let policy = PrintPolicy::load(&pf).with_context(|| format!("loading {}", pf.display()))?;
+        for (name, role) in exp.roles() {
+            let Some(job) = jobs.get(&name) else { continue };
+            let q0 = job
+                .expert
+                .points
+                .first()
+                .map(|p| p.positions_rad)
+                .unwrap_or_default();
+            let (mdp, roll) =
+                uv_rl::plan::plan_with_policy(robot.clone(), tcp, &job.reference, &policy, &q0)
+                    .with_context(|| format!("planning {name} with {}", pf.display()))?;
+            rows.push(ReportRow {
+                seed: r.seed,
+                part: name.clone(),
+                role,
+                points: mdp.task.len(),
+                max_error_mm: roll.max_position_error_mm(),
+                print_max_error_mm: roll.max_position_error_where(&mdp.task.print),
+                rms_error_mm: roll.rms_position_error_mm(),
+                max_orientation_error_deg: roll.max_orientation_error_deg(),
+            });
+        }
+    }
+    // the shipped seed: the best last-stage evaluation on the selection parts by the
+    // recipe's own rule (the test parts play no part); a seed without one ranks last
+    let mut chosen: Option<&StageRecord> = None;
+    for r in last.values() {
+        let better = match (chosen.and_then(|c| c.best), r.best) {
+            (_, None) => chosen.is_none(),
+            (None, Some(_)) => true,
+            (Some(c), Some(b)) => b.better_than(&c, ship.rule),
+        };
+        if better {
+            chosen = Some(r);
+        }
+    }
+    let chosen = chosen.context("no seed")?;
+    let ship = ship.dir.as_path();
+    if ship.exists() {
+        std::fs::remove_dir_all(ship).with_context(|| format!("replacing {}", ship.display()))?;
+    }
+    std::fs::create_dir_all(ship.join("logs"))?;
+    let pf = policy_of(chosen);
+    let dest = ship.join("policy.safetensors");
+    std::fs::copy(&pf, &dest).with_context(|| format!("copying {}", pf.display()))?;
+    let mut meta = PrintPolicy::load(&pf)?.meta;
+    let ck = pf.with_file_name("checkpoint");
+    if ck.join("state.json").is_file() {
+        copy_dir(&ck, &ship.join("checkpoint"))?;
+        meta.checkpoint = Some("checkpoint".into());
+    } else {
+        meta.checkpoint = None;
+    }
+    meta.recipe = format!(
+        "experiments/{} (seed {}, stage {}{}; lineage.json)",
+        exp.name,
+        chosen.seed,
+        chosen.stage,
+        if chosen.complete {
+            ""
+        } else {
+            ", stopped early"
+        }
+    );
+    uv_rl::plan::write_meta(&meta, &dest)?;
+    write_json(&ship.join("lineage.json"), &records)?;
+    for r in records {
+        let sd = run_dir.join(format!("seed{}", r.seed)).join(&r.stage);
+        for f in ["rewards.csv", "eval.csv", "eval_parts.csv"] {
+            if sd.join(f).is_file() {
+                std::fs::copy(
+                    sd.join(f),
+                    ship.join("logs")
+                        .join(format!("seed{}_{}_{f}", r.seed, r.stage)),
+                )?;
+            }
+        }
+    }
+    write_json(&ship.join("report.json"), &rows)?;
+    let md = report_markdown(exp, records, &rows, chosen);
+    std::fs::write(ship.join("report.md"), &md)?;
+    println!("{md}");
+    eprintln!("experiment {}: wrote {}", exp.name, ship.display());
+    Ok(())
+}
+
+fn copy_dir(from: &Path, to: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for e in std::fs::read_dir(from)? {
+        let e = e?;
+        if e.file_type()?.is_file() {
+            std::fs::copy(e.path(), to.join(e.file_name()))?;
+        }
+    }
+    Ok(())
+}
+
+fn report_markdown(
+    exp: &Experiment,
+    records: &[StageRecord],
+    rows: &[ReportRow],
+    chosen: &StageRecord,
+) -> String {
+    let mut s = format!(
+        "# {}\n\nShipped: seed {} (the lowest error on the selection parts; test parts take no part in any choice). \
+         Pure policy, planned as `uv_print plan` does (closed-form IK nearest the expert's first joints, then the policy alone).\n\n\
+         ## Stages\n\n| seed | stage | episodes | env steps | wall s (lineage) | steps/s | best on selection parts, mm | complete |\n|---:|---|---|---:|---:|---:|---:|---|\n",
+        exp.name, chosen.seed
+    );
+    for r in records {
+        s.push_str(&format!(
+            "| {} | {} | {} → {} | {} | {:.0} | {:.0} | {} | {} |\n",
+            r.seed,
+            r.stage,
+            r.start_episode,
+            r.end_episode,
+            r.env_steps,
+            r.wall_s,
+            r.steps_per_s,
+            r.best
+                .map_or_else(|| "—".into(), |b| format!("{:.3}", b.max_error_mm)),
+            if r.complete {
+                "yes"
+            } else {
+                "no (stopped early)"
+            }
+        ));
+    }
+    s.push_str(
+        "\n## Per part\n\n| seed | part | role | points | max error mm | max error, print points mm | RMS mm | max orientation error ° |\n|---:|---|---|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |\n",
+            r.seed,
+            r.part,
+            r.role,
+            r.points,
+            r.max_error_mm,
+            r.print_max_error_mm,
+            r.rms_error_mm,
+            r.max_orientation_error_deg
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overlays_merge_key_by_key() {
+        let mut base: serde_yaml::Value =
+            serde_yaml::from_str("sac: {lr_actor: 0.1, batch_size: 8}\ntrain: {n_envs: 2}\n")
+                .unwrap();
+        let top: serde_yaml::Value =
+            serde_yaml::from_str("sac: {lr_actor: 0.2}\nprint: {horizon: 9}\n").unwrap();
+        merge_yaml(&mut base, top);
+        let want: serde_yaml::Value = serde_yaml::from_str(
+            "sac: {lr_actor: 0.2, batch_size: 8}\ntrain: {n_envs: 2}\nprint: {horizon: 9}\n",
+        )
+        .unwrap();
+        assert_eq!(base, want);
+    }
+
+    fn exp(yaml: &str) -> anyhow::Result<Experiment> {
+        let e: Experiment = serde_yaml::from_str(yaml)?;
+        e.validate()?;
+        Ok(e)
+    }
+
+    #[test]
+    fn a_part_belongs_to_one_set_at_any_placement() {
+        let ok = "name: x\nalgo: gail-sac\nseeds: [1]\nrecipe: base.yaml\nparts: {train: [a, a@other], select: [b], test: [c]}\nstages: [{name: s, episodes: 1}]\n";
+        assert!(exp(ok).is_ok());
+        let leak = ok.replace("test: [c]", "test: [a@other]");
+        let e = format!("{:#}", exp(&leak).unwrap_err());
+        assert!(e.contains("`a` is in both train and test"), "{e}");
+        let no_select = ok.replace("select: [b]", "select: []");
+        let e = format!("{:#}", exp(&no_select).unwrap_err());
+        assert!(e.contains("parts.select"), "{e}");
+        let bad_algo = ok.replace("gail-sac", "her-sac");
+        assert!(format!("{:#}", exp(&bad_algo).unwrap_err()).contains("her-sac"));
+        let twice = ok.replace(
+            "[{name: s, episodes: 1}]",
+            "[{name: s, episodes: 1}, {name: s, episodes: 2}]",
+        );
+        assert!(format!("{:#}", exp(&twice).unwrap_err()).contains("`s` twice"));
+    }
+
+    #[test]
+    fn the_shipped_experiment_file_is_valid() {
+        let dir = crate::cmd_parts::repo().join("experiments/general_gail_sac");
+        let e = Experiment::load(&dir).unwrap();
+        for s in &e.stages {
+            stage_params(&dir, &e, s).unwrap();
+        }
+        assert_eq!(
+            stage_params(&dir, &e, &e.stages[0])
+                .unwrap()
+                .print
+                .observation,
+            uv_rl::params::Observation::Relative
+        );
+    }
+}
