@@ -1,7 +1,11 @@
 //! FK and all-solutions IK on the shipped KR210 model.
 //! Targets (issue 2): FK ≤ 0.3 µs, IK (8 solutions) ≤ 2 µs per pose.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
+// std's black_box, not criterion 0.5's: that one is a volatile read of the whole value,
+// byte by byte, which for an ~800-byte IkSolutions cost ~0.4 µs per call by itself. The
+// routines below return (), so criterion's own per-iteration black_box costs nothing.
+use std::hint::black_box;
 use uv_kinematics::{default_robot_params_path, load_robot, IkOptions};
 
 fn bench(c: &mut Criterion) {
@@ -18,15 +22,25 @@ fn bench(c: &mut Criterion) {
         8
     );
 
-    c.bench_function("fk_tcp", |b| b.iter(|| robot.fk(black_box(&q_rad), tcp)));
+    c.bench_function("fk_tcp", |b| {
+        b.iter(|| {
+            black_box(robot.fk(black_box(&q_rad), tcp));
+        })
+    });
     c.bench_function("jacobian_tcp", |b| {
-        b.iter(|| robot.jacobian(black_box(&q_rad), tcp))
+        b.iter(|| {
+            black_box(robot.jacobian(black_box(&q_rad), tcp));
+        })
     });
     c.bench_function("ik_all_8_solutions", |b| {
-        b.iter(|| ik.solve(&robot, tcp, black_box(&target), &opts))
+        b.iter(|| {
+            let _ = black_box(ik.solve(&robot, tcp, black_box(&target), &opts));
+        })
     });
     c.bench_function("ik_within_limits_with_turns", |b| {
-        b.iter(|| ik.solve_within_limits(&robot, tcp, black_box(&target), &opts))
+        b.iter(|| {
+            let _ = black_box(ik.solve_within_limits(&robot, tcp, black_box(&target), &opts));
+        })
     });
 }
 

@@ -21,7 +21,7 @@
 //! Branches within tolerance of a singularity (where the solution stops being isolated or
 //! numerically meaningful) are dropped; when none is left the pose gets a typed error.
 
-use nalgebra::{Isometry3, Rotation3, Unit, Vector3};
+use nalgebra::{Isometry3, Vector3};
 
 use crate::error::{KinematicsError, SingularityKind};
 use crate::robot::{FrameId, Joints, Robot, N_JOINTS};
@@ -147,22 +147,53 @@ impl Default for IkOptions {
 }
 
 /// Up to eight IK solutions, stored inline (no allocation on the solve path).
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct IkSolutions {
-    items: [Option<IkSolution>; 8],
+    /// The first `len` entries are the solutions; the rest are [`IkSolutions::UNUSED`]
+    /// fillers (a plain array, not `Option`s, so that moving the result is one memcpy).
+    items: [IkSolution; 8],
     len: usize,
 }
 
+impl std::fmt::Debug for IkSolutions {
+    /// Same text as the former `[Option<IkSolution>; 8]` storage printed: `Some(..)` for
+    /// the solutions, `None` for the unused slots.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let items: [Option<&IkSolution>; 8] =
+            std::array::from_fn(|i| self.items[..self.len].get(i));
+        f.debug_struct("IkSolutions")
+            .field("items", &items)
+            .field("len", &self.len)
+            .finish()
+    }
+}
+
 impl IkSolutions {
+    /// Filler of the unused slots; never handed out.
+    const UNUSED: IkSolution = IkSolution {
+        q_rad: [0.0; N_JOINTS],
+        config: Config {
+            shoulder: Shoulder::Front,
+            elbow: Elbow::Up,
+            wrist: Wrist::NoFlip,
+        },
+        singularity: SingularityMeasures {
+            shoulder_m: 0.0,
+            elbow: 0.0,
+            wrist: 0.0,
+        },
+        turns: [0; N_JOINTS],
+    };
     fn new() -> Self {
         IkSolutions {
-            items: [None; 8],
+            items: [Self::UNUSED; 8],
             len: 0,
         }
     }
+    #[inline]
     fn push(&mut self, s: IkSolution) {
         if self.len < self.items.len() {
-            self.items[self.len] = Some(s);
+            self.items[self.len] = s;
             self.len += 1;
         }
     }
@@ -173,7 +204,7 @@ impl IkSolutions {
         self.len == 0
     }
     pub fn iter(&self) -> impl Iterator<Item = &IkSolution> {
-        self.items[..self.len].iter().flatten()
+        self.items[..self.len].iter()
     }
     pub fn to_vec(&self) -> Vec<IkSolution> {
         self.iter().copied().collect()
@@ -183,17 +214,8 @@ impl IkSolutions {
 /// Geometry of an ortho-parallel arm, derived from the robot's URDF at load.
 #[derive(Debug, Clone)]
 pub struct OpwSolver {
-    omega: [Vector3<f64>; N_JOINTS],
-    p1: Vector3<f64>,
-    /// Point of axis 2 in the arm plane (the plane through the wrist centre ⊥ axis 2).
-    p2: Vector3<f64>,
-    p3: Vector3<f64>,
-    /// Wrist centre at the zero configuration, root frame.
-    w0: Vector3<f64>,
     /// Wrist centre in link 6.
     wrist_in_link6: Vector3<f64>,
-    /// Rotation of link 6 at the zero configuration.
-    rot_link6_zero: Rotation3<f64>,
     /// Right-hand side of the joint-1 equation: (w0 − p1)·ω2.
     lateral_offset: f64,
     /// In-plane vectors of the elbow triangle at zero: u = w0 − p3, v = p2 − p3 (⊥ ω3).
@@ -202,23 +224,143 @@ pub struct OpwSolver {
     psi: f64,
     /// Joint-3 value at which the arm is stretched (KUKA's φ).
     stretched_q3: f64,
-    /// Unit vector ⊥ ω6, for joint 6.
-    x6: Vector3<f64>,
-    /// Direction from axis 1 to the wrist centre at zero, ⊥ ω1 ("front").
-    front: Vector3<f64>,
     limits: [(f64, f64); N_JOINTS],
     scale_m: f64,
+    /// Constants of the solve path, as plain arrays.
+    hot: HotGeometry,
+}
+
+/// A 3-vector as plain f64s (the solve path's own representation, free of nalgebra).
+type V3 = [f64; 3];
+
+/// The load-time constants [`OpwSolver::solve_link6`] needs, precomputed once so that a
+/// solve does no trig of constants and no matrix products. Indices are 0-based joints
+/// (`omega[0]` is axis 1); all vectors in the root frame at the zero configuration.
+#[derive(Debug, Clone)]
+struct HotGeometry {
+    /// Joint axes, unit.
+    omega: [V3; N_JOINTS],
+    /// Point of axis 1.
+    p1: V3,
+    /// Point of axis 2 in the arm plane (the plane through the wrist centre ⊥ axis 2).
+    p2: V3,
+    /// ω1 · ω2.
+    k12: f64,
+    /// ω1 × ω2.
+    om0_cross_om1: V3,
+    /// ω4 · ω5, 1 − (ω4 · ω5)², ω4 × ω5 and its squared norm (wrist sub-problem 2).
+    k45: f64,
+    den45: f64,
+    cr45: V3,
+    cr45_norm2: f64,
+    /// ω5 · ω6.
+    om4_dot_om5: f64,
+    /// cos ψ, sin ψ of the elbow-triangle offset angle.
+    cos_psi: f64,
+    sin_psi: f64,
+    /// w0 − p3 split for Rodrigues about ω3: p3 + its part along ω3, its part across ω3,
+    /// and ω3 × (w0 − p3).
+    p3_plus_w0p3_along: V3,
+    w0p3_across: V3,
+    om2_cross_w0p3: V3,
+    /// R_M^T ω6 and R_M^T x6 (R_M: rotation of link 6 at zero), link-6 frame.
+    m_inv_omega6: V3,
+    m_inv_x6: V3,
+    /// Unit vector ⊥ ω6, for joint 6.
+    x6: V3,
+    /// Direction from axis 1 to the wrist centre at zero, ⊥ ω1 ("front").
+    front: V3,
+    /// ω4 ⊥ ω5, ω5 ⊥ ω6 and ω4 ∥ ω6 (to [`FLIP_SHORTCUT_TOL`]), as on KUKA/ABB/Fanuc
+    /// wrists. Then the two wrist roots of sub-problem 2 are mirror images,
+    /// cvec₋ = −cvec₊ across ω4, and the flip solution is exactly (q4 + π, −q5, q6 + π):
+    /// R4(π) R5(−q5) R6(π) = R5(q5) because the half turn about ω4 (= ±ω6) reverses ω5.
+    /// The solver then takes it from the no-flip root instead of three more atan2s; the
+    /// result agrees with the general formula to rounding (the axes' deviation from the
+    /// ideal geometry, at most the tolerance, bounds the difference in radians).
+    flip_is_half_turn: bool,
+}
+
+/// Tolerance on |ω4·ω5|, |ω5·ω6| and |ω4×ω6| for the wrist-flip shortcut.
+const FLIP_SHORTCUT_TOL: f64 = 1e-13;
+
+#[inline(always)]
+fn from_na(v: &Vector3<f64>) -> V3 {
+    [v.x, v.y, v.z]
+}
+#[inline(always)]
+fn to_na(v: &V3) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
+}
+#[inline(always)]
+fn dot(a: &V3, b: &V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline(always)]
+fn cross(a: &V3, b: &V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline(always)]
+fn add(a: &V3, b: &V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+#[inline(always)]
+fn sub(a: &V3, b: &V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline(always)]
+fn norm(a: &V3) -> f64 {
+    dot(a, a).sqrt()
+}
+/// `v` without its component along the unit `axis`.
+#[inline(always)]
+fn perp_a(v: &V3, axis: &V3) -> V3 {
+    let k = dot(axis, v);
+    [v[0] - axis[0] * k, v[1] - axis[1] * k, v[2] - axis[2] * k]
+}
+/// Rotate `v` about the unit `axis` by the angle whose cosine and sine are `c`, `s`
+/// (Rodrigues): v c + (ω × v) s + ω (ω · v)(1 − c).
+#[inline(always)]
+fn rotate(axis: &V3, c: f64, s: f64, v: &V3) -> V3 {
+    let k = dot(axis, v) * (1.0 - c);
+    let w = cross(axis, v);
+    [
+        v[0] * c + w[0] * s + axis[0] * k,
+        v[1] * c + w[1] * s + axis[1] * k,
+        v[2] * c + w[2] * s + axis[2] * k,
+    ]
+}
+/// Signed angle that rotates `a` onto `b` about the unit `axis` (both projected ⊥ axis).
+#[inline(always)]
+fn signed_angle(a: &V3, b: &V3, axis: &V3) -> f64 {
+    let a = perp_a(a, axis);
+    let b = perp_a(b, axis);
+    dot(axis, &cross(&a, &b)).atan2(dot(&a, &b))
+}
+/// [`signed_angle`] with its cosine and sine, taken from the same two numbers that go
+/// into atan2 (no sin/cos call). When they are both zero (atan2 gives 0) or not finite,
+/// cos/sin come from the angle itself, exactly as a sin/cos of it would.
+#[inline(always)]
+fn signed_angle_cs(a: &V3, b: &V3, axis: &V3) -> (f64, f64, f64) {
+    let a = perp_a(a, axis);
+    let b = perp_a(b, axis);
+    let y = dot(axis, &cross(&a, &b));
+    let x = dot(&a, &b);
+    let angle = y.atan2(x);
+    let len = (x * x + y * y).sqrt();
+    if len > 0.0 && len.is_finite() {
+        (angle, x / len, y / len)
+    } else {
+        let (s, c) = angle.sin_cos();
+        (angle, c, s)
+    }
 }
 
 fn perp(v: Vector3<f64>, axis: &Vector3<f64>) -> Vector3<f64> {
     v - axis * axis.dot(&v)
-}
-
-/// Signed angle that rotates `a` onto `b` about `axis` (both projected ⊥ axis).
-fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
-    let a = perp(*a, axis);
-    let b = perp(*b, axis);
-    axis.dot(&a.cross(&b)).atan2(a.dot(&b))
 }
 
 /// Wrap an angle to (−π, π].
@@ -241,10 +383,6 @@ pub fn wrap_pi(a: f64) -> f64 {
         x += TAU;
     }
     x
-}
-
-fn rot(axis: &Vector3<f64>, angle: f64) -> Rotation3<f64> {
-    Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), angle)
 }
 
 /// Closest points of two lines (p + s·u, q + t·v); None if parallel.
@@ -357,23 +495,46 @@ impl OpwSolver {
         for (l, j) in limits.iter_mut().zip(robot.joints()) {
             *l = (j.lower_rad, j.upper_rad);
         }
+        let rot_link6_zero = m.rotation.to_rotation_matrix();
+        let front = front.normalize();
+        let w0p3 = w0 - p3;
+        let w0p3_along = o3 * o3.dot(&w0p3);
+        let cr45 = omega[3].cross(&omega[4]);
+        let k45 = omega[3].dot(&omega[4]);
+        let hot = HotGeometry {
+            omega: omega.map(|w| from_na(&w)),
+            p1: from_na(&p1),
+            p2: from_na(&p2),
+            k12: omega[0].dot(&omega[1]),
+            om0_cross_om1: from_na(&omega[0].cross(&omega[1])),
+            k45,
+            den45: 1.0 - k45 * k45,
+            cr45: from_na(&cr45),
+            cr45_norm2: cr45.norm_squared(),
+            om4_dot_om5: omega[4].dot(&omega[5]),
+            cos_psi: psi.cos(),
+            sin_psi: psi.sin(),
+            p3_plus_w0p3_along: from_na(&(p3 + w0p3_along)),
+            w0p3_across: from_na(&(w0p3 - w0p3_along)),
+            om2_cross_w0p3: from_na(&o3.cross(&w0p3)),
+            m_inv_omega6: from_na(&(rot_link6_zero.inverse() * omega[5])),
+            m_inv_x6: from_na(&(rot_link6_zero.inverse() * x6)),
+            x6: from_na(&x6),
+            front: from_na(&front),
+            flip_is_half_turn: k45.abs() < FLIP_SHORTCUT_TOL
+                && omega[4].dot(&omega[5]).abs() < FLIP_SHORTCUT_TOL
+                && omega[3].cross(&omega[5]).norm() < FLIP_SHORTCUT_TOL,
+        };
         Ok(OpwSolver {
-            omega,
-            p1,
-            p2,
-            p3,
-            w0,
             wrist_in_link6,
-            rot_link6_zero: m.rotation.to_rotation_matrix(),
             lateral_offset: (w0 - p1).dot(&o2),
             u_norm,
             v_norm,
             psi,
             stretched_q3,
-            x6,
-            front: front.normalize(),
             limits,
             scale_m,
+            hot,
         })
     }
 
@@ -424,22 +585,29 @@ impl OpwSolver {
                 });
             }
         }
-        let om = &self.omega;
-        let w = base_from_link6
-            .transform_point(&self.wrist_in_link6.into())
-            .coords;
-        // R4 R5 R6 = (R1 R2 R3)^T · R_target · R_M^T: the right-hand product is branch-free
-        let target_times_m_inv =
-            base_from_link6.rotation.to_rotation_matrix() * self.rot_link6_zero.inverse();
+        // Everything below works on plain f64 arrays with the constants of `self.hot`; the
+        // rotations of the chain are applied to the two vectors the wrist needs, never built
+        // as matrices (see `HotGeometry`).
+        let h = &self.hot;
+        let om = &h.omega;
+        let wrist_in_base = from_na(
+            &base_from_link6
+                .transform_point(&self.wrist_in_link6.into())
+                .coords,
+        );
+        // (R_target · R_M^T) applied to ω6 and x6: the branch-free right-hand side of
+        // R4 R5 R6 = (R1 R2 R3)^T · R_target · R_M^T, restricted to what the wrist uses
+        let target_omega6 = from_na(&(base_from_link6.rotation * to_na(&h.m_inv_omega6)));
+        let target_x6 = from_na(&(base_from_link6.rotation * to_na(&h.m_inv_x6)));
 
         // --- joint 1: (w − p1)·R1(q1)ω2 = lateral offset
-        let d = w - self.p1;
-        let k12 = om[0].dot(&om[1]);
-        let a = d.dot(&om[1]) - d.dot(&om[0]) * k12;
-        let b = d.dot(&om[0].cross(&om[1]));
-        let c = self.lateral_offset - d.dot(&om[0]) * k12;
+        let d = sub(&wrist_in_base, &h.p1);
+        let d_om0 = dot(&d, &om[0]);
+        let a = dot(&d, &om[1]) - d_om0 * h.k12;
+        let b = dot(&d, &h.om0_cross_om1);
+        let c = self.lateral_offset - d_om0 * h.k12;
         let r = a.hypot(b);
-        let shoulder_m = perp(d, &om[0]).norm();
+        let shoulder_m = norm(&perp_a(&d, &om[0]));
         if shoulder_m < opts.shoulder_tolerance_m {
             return Err(KinematicsError::Singular {
                 kind: SingularityKind::Shoulder,
@@ -456,7 +624,32 @@ impl OpwSolver {
             });
         }
         let alpha = b.atan2(a);
-        let beta = (c / r).clamp(-1.0, 1.0).acos();
+        let cos_beta = (c / r).clamp(-1.0, 1.0);
+        let beta = cos_beta.acos();
+        // cos/sin of q1 = α ± β from the sides of the triangle (no trig calls); sin β ≥ 0
+        // because acos ∈ [0, π]. A degenerate r (only for non-finite geometry) falls back
+        // to the angles themselves.
+        let q1_cs: [(f64, f64, f64); 2] = if r > 0.0 && r.is_finite() {
+            let (cos_alpha, sin_alpha) = (a / r, b / r);
+            let sin_beta = (1.0 - cos_beta * cos_beta).max(0.0).sqrt();
+            [
+                (
+                    alpha + beta,
+                    cos_alpha * cos_beta - sin_alpha * sin_beta,
+                    sin_alpha * cos_beta + cos_alpha * sin_beta,
+                ),
+                (
+                    alpha - beta,
+                    cos_alpha * cos_beta + sin_alpha * sin_beta,
+                    sin_alpha * cos_beta - cos_alpha * sin_beta,
+                ),
+            ]
+        } else {
+            [alpha + beta, alpha - beta].map(|q1| {
+                let (s, c) = q1.sin_cos();
+                (q1, c, s)
+            })
+        };
 
         let mut out = IkSolutions::new();
         let mut closest_singular: Option<(SingularityKind, f64, f64)> = None;
@@ -466,64 +659,111 @@ impl OpwSolver {
             }
         };
         let mut reach_evidence: Option<f64> = None;
+        let two_uv = 2.0 * self.u_norm * self.v_norm;
+        let uu_vv = self.u_norm * self.u_norm + self.v_norm * self.v_norm;
 
-        for q1 in [alpha + beta, alpha - beta] {
-            let r1 = rot(&om[0], q1);
-            let w1 = r1.inverse() * d + self.p1; // wrist centre with joint 1 undone
-                                                 // --- joint 3 from the elbow triangle
-            let delta2 = (w1 - self.p2).norm_squared();
-            let kappa = (self.u_norm * self.u_norm + self.v_norm * self.v_norm - delta2)
-                / (2.0 * self.u_norm * self.v_norm);
+        for (q1, cos_q1, sin_q1) in q1_cs {
+            // wrist centre with joint 1 undone
+            let w1 = add(&rotate(&om[0], cos_q1, -sin_q1, &d), &h.p1);
+            // --- joint 3 from the elbow triangle
+            let w1_from_p2 = sub(&w1, &h.p2);
+            let delta2 = dot(&w1_from_p2, &w1_from_p2);
+            let kappa = (uu_vv - delta2) / two_uv;
             if kappa.abs() > 1.0 + 1e-12 {
                 reach_evidence = Some(delta2.sqrt());
                 continue;
             }
             let kappa = kappa.clamp(-1.0, 1.0);
             let gamma = kappa.acos();
+            // = sin γ (γ ∈ [0, π])
             let elbow = (1.0 - kappa * kappa).max(0.0).sqrt();
             if elbow < opts.elbow_tolerance {
                 note_singular(SingularityKind::Elbow, elbow, opts.elbow_tolerance);
                 // both elbow roots coincide here; still skip the degenerate branch
                 continue;
             }
-            let shoulder = if (w1 - self.p1).dot(&self.front) >= 0.0 {
+            let shoulder = if dot(&sub(&w1, &h.p1), &h.front) >= 0.0 {
                 Shoulder::Front
             } else {
                 Shoulder::Back
             };
-            for q3 in [self.psi + gamma, self.psi - gamma] {
-                let r3 = rot(&om[2], q3);
-                let x = self.p3 + r3 * (self.w0 - self.p3);
-                let q2 = signed_angle(&(x - self.p2), &(w1 - self.p2), &om[1]);
-                let r123 = r1 * rot(&om[1], q2) * r3;
-                // --- wrist: R4 R5 R6 = G
-                let g = r123.inverse() * target_times_m_inv;
-                let v = om[5];
-                let u = g * v;
-                let k45 = om[3].dot(&om[4]);
-                let den = 1.0 - k45 * k45;
-                let al = (om[3].dot(&u) - k45 * om[4].dot(&v)) / den;
-                let be = (om[4].dot(&v) - k45 * om[3].dot(&u)) / den;
-                let cr = om[3].cross(&om[4]);
-                let g2 = (1.0 - al * al - be * be - 2.0 * al * be * k45) / cr.norm_squared();
+            // R1^T applied to the wrist's right-hand side vectors
+            let g1_omega6 = rotate(&om[0], cos_q1, -sin_q1, &target_omega6);
+            let g1_x6 = rotate(&om[0], cos_q1, -sin_q1, &target_x6);
+            let (cos_psi, sin_psi) = (h.cos_psi, h.sin_psi);
+            for (q3, cos_q3, sin_q3) in [
+                (
+                    self.psi + gamma,
+                    cos_psi * kappa - sin_psi * elbow,
+                    sin_psi * kappa + cos_psi * elbow,
+                ),
+                (
+                    self.psi - gamma,
+                    cos_psi * kappa + sin_psi * elbow,
+                    sin_psi * kappa - cos_psi * elbow,
+                ),
+            ] {
+                // wrist centre after joint 3 alone: p3 + R3 (w0 − p3), Rodrigues on the
+                // precomputed split of w0 − p3 along/across/around ω3
+                let x = [0, 1, 2].map(|k| {
+                    h.p3_plus_w0p3_along[k]
+                        + cos_q3 * h.w0p3_across[k]
+                        + sin_q3 * h.om2_cross_w0p3[k]
+                });
+                let (q2, cos_q2, sin_q2) = signed_angle_cs(&sub(&x, &h.p2), &w1_from_p2, &om[1]);
+                // g = (R1 R2 R3)^T (R_target R_M^T), applied to ω6 and x6
+                let u = rotate(
+                    &om[2],
+                    cos_q3,
+                    -sin_q3,
+                    &rotate(&om[1], cos_q2, -sin_q2, &g1_omega6),
+                );
+                let g_x6 = rotate(
+                    &om[2],
+                    cos_q3,
+                    -sin_q3,
+                    &rotate(&om[1], cos_q2, -sin_q2, &g1_x6),
+                );
+                // --- wrist: R4 R5 R6 = g
+                let v = &om[5];
+                let om3_u = dot(&om[3], &u);
+                let al = (om3_u - h.k45 * h.om4_dot_om5) / h.den45;
+                let be = (h.om4_dot_om5 - h.k45 * om3_u) / h.den45;
+                let g2 = (1.0 - al * al - be * be - 2.0 * al * be * h.k45) / h.cr45_norm2;
                 let ga = g2.max(0.0).sqrt();
                 let elbow_cfg = if wrap_pi(q3 - self.stretched_q3) >= 0.0 {
                     Elbow::Up
                 } else {
                     Elbow::Down
                 };
+                // (q4, q5, q6) of the first (no-flip) root, for the flip shortcut
+                let mut first_root: Option<(f64, f64, f64)> = None;
                 for sgn in [1.0, -1.0] {
-                    let cvec = om[3] * al + om[4] * be + cr * (ga * sgn);
-                    let wrist_m = perp(cvec, &om[3]).norm();
+                    let gs = ga * sgn;
+                    let cvec = [0, 1, 2].map(|k| om[3][k] * al + om[4][k] * be + h.cr45[k] * gs);
+                    let wrist_m = norm(&perp_a(&cvec, &om[3]));
                     if wrist_m < opts.wrist_tolerance {
                         note_singular(SingularityKind::Wrist, wrist_m, opts.wrist_tolerance);
                         continue;
                     }
-                    let q5 = signed_angle(&v, &cvec, &om[4]);
-                    let q4 = signed_angle(&cvec, &u, &om[3]);
-                    let r45 = rot(&om[3], q4) * rot(&om[4], q5);
-                    let y = r45.inverse() * (g * self.x6);
-                    let q6 = signed_angle(&self.x6, &y, &om[5]);
+                    let (q4, q5, q6) = match first_root {
+                        // see `HotGeometry::flip_is_half_turn`
+                        Some((q4, q5, q6)) if h.flip_is_half_turn => (q4 + PI, -q5, q6 + PI),
+                        _ => {
+                            let (q5, cos_q5, sin_q5) = signed_angle_cs(v, &cvec, &om[4]);
+                            let (q4, cos_q4, sin_q4) = signed_angle_cs(&cvec, &u, &om[3]);
+                            // y = (R4 R5)^T g x6
+                            let y = rotate(
+                                &om[4],
+                                cos_q5,
+                                -sin_q5,
+                                &rotate(&om[3], cos_q4, -sin_q4, &g_x6),
+                            );
+                            let q6 = signed_angle(&h.x6, &y, &om[5]);
+                            (q4, q5, q6)
+                        }
+                    };
+                    first_root.get_or_insert((q4, q5, q6));
                     let q_rad = [
                         wrap_pi(q1),
                         wrap_pi(q2),

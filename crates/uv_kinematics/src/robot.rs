@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use nalgebra::{
-    Isometry3, Matrix3, Matrix6, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
+    Isometry3, Matrix3, Matrix6, Quaternion, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
 };
 
 use crate::error::KinematicsError;
@@ -84,6 +84,11 @@ pub struct Robot {
     parent_from_joint: [Isometry3<f64>; N_JOINTS],
     /// Joint axis in the joint frame (URDF `<axis>`), unit length.
     axis_in_joint: [Unit<Vector3<f64>>; N_JOINTS],
+    /// Rotation of joint i's motion `parent_from_joint[i].rotation ⊗ (cos(q/2), a sin(q/2))`
+    /// is linear in cos(q/2) and sin(q/2): these are the two coefficient quaternions,
+    /// `parent_from_joint[i].rotation` and `parent_from_joint[i].rotation ⊗ (0, a)`.
+    joint_rot_cos: [Quaternion<f64>; N_JOINTS],
+    joint_rot_sin: [Quaternion<f64>; N_JOINTS],
     frames: Vec<Frame>,
     ik: Result<OpwSolver, String>,
 }
@@ -287,12 +292,18 @@ impl Robot {
             });
         }
 
+        let joint_rot_cos = parent_from_joint.map(|t| t.rotation.into_inner());
+        let joint_rot_sin = std::array::from_fn(|i| {
+            joint_rot_cos[i] * Quaternion::from_parts(0.0, axis_in_joint[i].into_inner())
+        });
         let mut robot = Robot {
             name: urdf.name.clone(),
             root,
             joints,
             parent_from_joint,
             axis_in_joint,
+            joint_rot_cos,
+            joint_rot_sin,
             frames,
             ik: Err(String::new()),
         };
@@ -424,19 +435,38 @@ impl Robot {
             .try_for_each(|(j, &q)| j.check(q))
     }
 
+    /// Rotation of joint i's frame in its parent link at joint value `q_rad`:
+    /// `parent_from_joint[i].rotation ⊗ from_axis_angle(axis, q_rad)`, as one sin/cos of
+    /// the half angle and a linear combination of two precomputed quaternions.
+    #[inline]
+    fn joint_rotation(&self, i: usize, q_rad: f64) -> UnitQuaternion<f64> {
+        let (sin_half, cos_half) = (0.5 * q_rad).sin_cos();
+        UnitQuaternion::new_unchecked(
+            self.joint_rot_cos[i] * cos_half + self.joint_rot_sin[i] * sin_half,
+        )
+    }
+
     #[inline]
     fn joint_motion(&self, i: usize, q_rad: f64) -> Isometry3<f64> {
-        self.parent_from_joint[i] * UnitQuaternion::from_axis_angle(&self.axis_in_joint[i], q_rad)
+        Isometry3::from_parts(
+            self.parent_from_joint[i].translation,
+            self.joint_rotation(i, q_rad),
+        )
     }
 
     /// Pose of `frame` in the root frame (`base_link`) at joint values `q_rad`.
     pub fn fk(&self, q_rad: &Joints, frame: FrameId) -> Isometry3<f64> {
         let f = &self.frames[frame.0];
-        let mut t = Isometry3::identity();
-        for (i, q) in q_rad.iter().enumerate().take(f.after_joints) {
-            t *= self.joint_motion(i, *q);
+        let n = f.after_joints.min(N_JOINTS);
+        if n == 0 {
+            return f.link_from_frame;
         }
-        t * f.link_from_frame
+        // the first joint's motion is the pose itself (no product with the identity)
+        let mut link_in_base = self.joint_motion(0, q_rad[0]);
+        for i in 1..n {
+            link_in_base *= self.joint_motion(i, q_rad[i]);
+        }
+        link_in_base * f.link_from_frame
     }
 
     /// Poses of the six joint frames (after each joint's rotation) in the root frame.

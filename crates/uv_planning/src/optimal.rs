@@ -31,8 +31,8 @@ use uv_metrics::trajectory::{JointTrajectory, TrajectoryPoint};
 use uv_toolpath::reference::ReferencePath;
 
 use crate::timing::{
-    enforce_discrete_limits_detailed, parameterize, parameterize_swaths, swath_ranges, OverLimit,
-    TimingLimits, TimingParams,
+    enforce_discrete_limits_detailed, parameterize, parameterize_swaths, print_runs, swath_ranges,
+    OverLimit, TimingLimits, TimingParams,
 };
 use crate::{
     reference_in_base, Plan, PlanError, PlannerParams, PointDiagnostic, PointIssue,
@@ -400,7 +400,10 @@ fn time_path(
         hold_tolerance: opt.speed_hold_tolerance,
     };
     let mut timing = parameterize(q_path, &s_mm, &print, &limits, &tparams);
+    // the print points of each swath (notes) and its moves (speeds, segments): from the
+    // point before its first print point, whose move arriving there prints
     let swaths = swath_ranges(&print);
+    let runs = print_runs(&print);
     // what each swath is asked for: the requested speed, or the lowest any swath holds
     let mut asked: Vec<f64> = vec![params.print_speed_mm_s; swaths.len()];
     if opt.uniform_print_speed && !timing.lowered_swaths.is_empty() {
@@ -436,13 +439,13 @@ fn time_path(
         if over.is_empty() || round == 7 {
             break;
         }
-        let held: Vec<f64> = swaths
+        let held: Vec<f64> = runs
             .iter()
             .map(|&(first, last)| held_mm_s(&timing.speed_mm_s, first, last))
             .collect();
         let mut worst: Vec<Option<OverLimit>> = vec![None; swaths.len()];
         for o in &over {
-            if let Some(w) = swaths
+            if let Some(w) = runs
                 .iter()
                 .position(|&(a, b)| a <= o.segment && o.segment < b)
             {
@@ -473,7 +476,7 @@ fn time_path(
     let mut notes: Vec<String> = Vec::new();
     // one note per swath printed below the requested speed, naming what binds
     for (w, &(first, last)) in swaths.iter().enumerate() {
-        let speed = held_mm_s(&timing.speed_mm_s, first, last);
+        let speed = held_mm_s(&timing.speed_mm_s, runs[w].0, runs[w].1);
         // (a NaN speed, no interior point, counts as held)
         if speed.is_nan() || speed >= params.print_speed_mm_s * (1.0 - opt.speed_hold_tolerance) {
             continue;

@@ -9,7 +9,8 @@
 //!
 //! The profile comes from the classic forward/backward pass over the discretised path
 //! (x_{k+1} = x_k + 2·u_k·Δs_k), starting and ending at rest. A print swath should run at
-//! one constant speed; when the constraints keep any of its interior points below the
+//! one constant speed — every move that prints, the one arriving at its first print point
+//! included ([`print_runs`]); when the constraints keep any of its interior points below the
 //! swath speed, the swath speed is lowered (bisection) until the whole swath can be held,
 //! and the reduction is reported. Swath ends are reached at full speed only if the path
 //! has lead-in/lead-out moves; otherwise the speed is held from the first to the last
@@ -71,7 +72,9 @@ pub struct Timing {
     /// TCP path speed at each point, mm/s.
     pub speed_mm_s: Vec<f64>,
     pub lowered_swaths: Vec<SwathSpeed>,
-    /// Print points whose speed is below the swath speed (beyond `hold_tolerance`).
+    /// Points of a print run ([`print_runs`]: the print points and the point each swath's
+    /// first print move leaves from) whose speed is below the swath speed (beyond
+    /// `hold_tolerance`).
     pub not_held: Vec<usize>,
 }
 
@@ -102,6 +105,18 @@ pub fn swath_ranges(print: &[bool]) -> Vec<(usize, usize)> {
         k += 1;
     }
     swaths
+}
+
+/// The point ranges whose moves print, one per swath in [`swath_ranges`] order: from the
+/// point before the swath's first print point to its last print point. The move arriving
+/// at a print point prints (ref.json: `print` is "the move arriving here prints", and the
+/// evaluator's speed CV counts it), so the swath's speed holds from the point before its
+/// first drop; a swath starting at the path's first point has no such move.
+pub fn print_runs(print: &[bool]) -> Vec<(usize, usize)> {
+    swath_ranges(print)
+        .into_iter()
+        .map(|(a, b)| (a.saturating_sub(1), b))
+        .collect()
 }
 
 /// The interior points of the swath `first..=last`: without its two ends, or all of it for
@@ -174,8 +189,10 @@ fn parameterize_with(
     let amax: Joints =
         std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor);
 
-    // swaths: maximal runs of print points
-    let swaths = swath_ranges(print);
+    // swaths: the moves of each maximal run of print points (from the point before its
+    // first print point: the move arriving there prints); reported by their print points
+    let swaths = print_runs(print);
+    let print_points = swath_ranges(print);
     let mut swath_speed: Vec<f64> = match asked_mm_s {
         Some(v) if v.len() == swaths.len() => v.to_vec(),
         _ => vec![p.print_speed_mm_s; swaths.len()],
@@ -381,8 +398,8 @@ fn parameterize_with(
             }
         }
         lowered.push(SwathSpeed {
-            first: a,
-            last: b,
+            first: print_points[w].0,
+            last: print_points[w].1,
             speed_mm_s: swath_speed[w],
             requested_mm_s: requested,
             binding: binding.filter(|bd| bd.allows_mm_s < requested * (1.0 - 1e-6)),
@@ -545,9 +562,12 @@ pub fn enforce_discrete_limits_detailed(
                 }
             }
             if r > 1.0 + 1e-9 {
-                // only segments that are not print segments (both ends printing) are
-                // stretched: a print segment's time is the swath's constant speed
-                let stretchable = |m: usize| m < dt.len() && !(print[m] && print[m + 1]);
+                // only segments that do not print are stretched: a print segment's time
+                // is the swath's constant speed. Segment m → m + 1 prints when it arrives at
+                // a print point ([`print_runs`]; before session 10 it took both ends
+                // printing, and the move into each swath's first drop was stretched to
+                // ~0.5 s: the windshield's 6.3 % speed CV)
+                let stretchable = |m: usize| m < dt.len() && !print[m + 1];
                 if !stretchable(k - 1) {
                     remaining.push(OverLimit {
                         segment: k - 1,
@@ -631,6 +651,51 @@ mod tests {
         }
         assert_eq!(t.speed_mm_s[0], 0.0);
         assert_eq!(t.speed_mm_s[n - 1], 0.0);
+        // the move arriving at the first drop prints too: it starts at the swath speed
+        assert!(
+            (t.speed_mm_s[99] - 200.0).abs() < 1e-9,
+            "{}",
+            t.speed_mm_s[99]
+        );
+    }
+
+    /// The move into a swath's first print point is a print move (ref.json, and what the
+    /// evaluator's speed CV counts): the check as sampled never stretches it, so every
+    /// print interval takes Δs / v. Before session 10 that one interval per swath was
+    /// stretched to ~0.5 s on the windshield (speed CV 6.3 %).
+    #[test]
+    fn the_move_into_the_first_drop_runs_at_the_swath_speed_as_sampled() {
+        let n = 301;
+        let s: Vec<f64> = (0..n).map(|k| 2.5 * k as f64).collect();
+        // a lead-in that bends into the swath: curvature in joint space just before it
+        let q: Vec<Joints> = s
+            .iter()
+            .map(|&x| {
+                let bend = if x < 250.0 {
+                    0.02 * ((250.0 - x) / 25.0).powi(2)
+                } else {
+                    0.0
+                };
+                [0.001 * x, bend, 0.0, 0.0, 0.0, 0.0]
+            })
+            .collect();
+        let print: Vec<bool> = (0..n).map(|k| (100..=200).contains(&k)).collect();
+        assert_eq!(print_runs(&print), [(99, 200)]);
+        let p = params(200.0);
+        let mut t = parameterize(&q, &s, &print, &lim(), &p);
+        enforce_discrete_limits(&q, &mut t.t_s, &print, &lim(), &p, 400);
+        let speeds: Vec<f64> = (100..=200)
+            .map(|k| (s[k] - s[k - 1]) / (t.t_s[k] - t.t_s[k - 1]))
+            .collect();
+        let v0 = speeds[0];
+        assert!(v0 > 1.0, "{v0}");
+        for (i, v) in speeds.iter().enumerate() {
+            assert!(
+                (v - v0).abs() < 1e-6 * v0,
+                "interval into {}: {v} vs {v0}",
+                100 + i
+            );
+        }
     }
 
     /// Property: on random joint paths with several swaths (some lowered by the velocity
