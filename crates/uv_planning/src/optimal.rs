@@ -70,6 +70,20 @@ pub struct OptimalParams {
     /// keeps the dot pitch at any constant swath speed; a head fired at a fixed frequency
     /// needs `true` for a uniform density.
     pub uniform_print_speed: bool,
+    /// Half-width of the window, mm along the path, over which the head orientation of the
+    /// link moves (retract / return / approach: the points outside the print runs and
+    /// outside a margin of 3 points around each) is smoothed before the timing; 0 = off.
+    /// The importer slerps the orientation uniformly within each G-code block, so the
+    /// head's rate of turn per mm steps at every block boundary, the joints (A6 most) kink
+    /// there, and at link speeds the bridge's cubic through the samples sees accelerations
+    /// that slowed the links to 25–140 mm/s. Each link point is re-solved on its branch with
+    /// the Hann-weighted mean of its neighbours' orientations (raised-cosine blend from
+    /// the reference at the margin over one half-width); the TCP positions stay exact, the
+    /// print swaths and the move into each first drop are untouched, and the orientation
+    /// of a link point leaves the reference by up to a few degrees (the plan's notes say
+    /// how far). Length on a turn without travel: degrees · `link_speed_mm_s` /
+    /// `link_rotation_speed_deg_s`.
+    pub link_orientation_smoothing_mm: f64,
 }
 
 impl Default for OptimalParams {
@@ -86,6 +100,7 @@ impl Default for OptimalParams {
             position_tolerance_mm: 0.02,
             orientation_tolerance_deg: 0.05,
             uniform_print_speed: false,
+            link_orientation_smoothing_mm: 30.0,
         }
     }
 }
@@ -286,6 +301,17 @@ pub fn plan_optimal(
 
     // --- 2. smooth δ inside swaths, re-solve on the same branch
     smooth_rotation(robot, tcp, &targets, reference, &mut chosen, &ik_opts);
+    // --- 2b. smooth the head orientation on the link moves, re-solve on the same branch
+    let link = smooth_link_orientation(
+        robot,
+        tcp,
+        &targets,
+        reference,
+        params,
+        &mut chosen,
+        &ik_opts,
+        opt.link_orientation_smoothing_mm,
+    );
 
     // fill unreachable points by holding the previous (or next) joint values
     let mut q_path: Vec<Joints> = Vec::with_capacity(n);
@@ -306,7 +332,13 @@ pub fn plan_optimal(
     }
 
     // --- 3. time parameterization
-    let (timing, extra_notes) = time_path(&q_path, pts, vmax, amax, params, opt);
+    let (timing, mut extra_notes) = time_path(&q_path, pts, vmax, amax, params, opt);
+    if link.smoothed + link.kept > 0 {
+        extra_notes.push(format!(
+            "link moves: head orientation smoothed on {} points (at most {:.2}° from the reference), {} kept (no solution on their branch)",
+            link.smoothed, link.max_deviation_deg, link.kept
+        ));
+    }
     for sw in &timing.lowered_swaths {
         diag[sw.first].push(PointIssue::SpeedLowered {
             swath_first: sw.first,
@@ -661,6 +693,167 @@ fn smooth_rotation(
             }
         }
     }
+}
+
+/// Points on either side of a print run (from the point before its first drop to its last)
+/// whose orientation the link smoothing leaves as the reference has it.
+const LINK_SMOOTHING_MARGIN_POINTS: usize = 3;
+
+/// What [`smooth_link_orientation`] did.
+#[derive(Debug, Clone, Copy, Default)]
+struct LinkSmoothing {
+    /// Link points re-solved with a smoothed orientation.
+    smoothed: usize,
+    /// Link points whose smoothed pose had no solution on their branch (kept as they were).
+    kept: usize,
+    /// Largest angle between a re-solved point's head orientation and its reference
+    /// orientation (free rotation δ included), degrees.
+    max_deviation_deg: f64,
+}
+
+/// Hann window on [−1, 1]: 1 at 0, falling smoothly (C¹) to 0 at ±1.
+fn hann(x: f64) -> f64 {
+    if x.abs() >= 1.0 {
+        0.0
+    } else {
+        0.5 * (1.0 + (std::f64::consts::PI * x).cos())
+    }
+}
+
+/// Smooth the head orientation on the link moves (retract / return / approach) and re-solve
+/// each of their points on the branch and turns it had; the TCP positions stay exact.
+///
+/// The importer slerps the orientation uniformly within each G-code block, so its rate per
+/// mm steps at every block boundary; the joints kink there, and at link speeds the bridge's
+/// cubic through the samples sees an acceleration that slows the links down. Each link
+/// point's orientation `R_k` (free rotation δ included) becomes `R_k · exp(α_k · r̄_k)`,
+/// `r̄_k` the Hann-weighted mean (half-width `half_width_mm` of link-equivalent length) of
+/// the rotation vectors `log(R_kᵀ R_m)` of its neighbours; `α_k` ramps from 0 to 1 (raised
+/// cosine) over `half_width_mm` away from the protected points: every print run and
+/// [`LINK_SMOOTHING_MARGIN_POINTS`] points on either side keep their orientation.
+///
+/// The length along the path, mm, is the TCP arc length, or for a turn on the spot the turn
+/// at the link rotation speed (degrees · `link_speed_mm_s` / `link_rotation_speed_deg_s`),
+/// whichever is more, so that a reorientation without travel is smoothed too.
+#[allow(clippy::too_many_arguments)]
+fn smooth_link_orientation(
+    robot: &Robot,
+    tcp: FrameId,
+    targets: &[Isometry3<f64>],
+    reference: &ReferencePath,
+    params: &PlannerParams,
+    chosen: &mut [Option<Candidate>],
+    ik_opts: &IkOptions,
+    half_width_mm: f64,
+) -> LinkSmoothing {
+    let mut out = LinkSmoothing::default();
+    let n = chosen.len();
+    if half_width_mm.is_nan() || half_width_mm <= 0.0 || n < 3 || targets.len() != n {
+        return out;
+    }
+    let Ok(ik) = robot.ik() else { return out };
+    let pts = &reference.points;
+    let print: Vec<bool> = pts.iter().map(|p| p.print).collect();
+    let mut protected = vec![false; n];
+    for (first, last) in print_runs(&print) {
+        let a = first.saturating_sub(LINK_SMOOTHING_MARGIN_POINTS);
+        let b = (last + LINK_SMOOTHING_MARGIN_POINTS).min(n - 1);
+        protected[a..=b].iter_mut().for_each(|p| *p = true);
+    }
+    if protected.iter().all(|&p| p) {
+        return out;
+    }
+    // the head orientation each point has now (in base_link): reference · Rz(δ)
+    let head_in_base: Vec<UnitQuaternion<f64>> = (0..n)
+        .map(|k| {
+            let delta_rad = chosen[k].map(|c| c.delta_rad).unwrap_or(0.0);
+            targets[k].rotation * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), delta_rad)
+        })
+        .collect();
+    // link-equivalent length along the path, mm
+    let mm_per_deg = params.link_speed_mm_s / params.link_rotation_speed_deg_s;
+    let mut u_mm = vec![0.0; n];
+    for k in 1..n {
+        let ds_mm = ((pts[k].s_m - pts[k - 1].s_m) * 1000.0).max(0.0);
+        let turn_deg = head_in_base[k - 1].angle_to(&head_in_base[k]).to_degrees();
+        u_mm[k] = u_mm[k - 1] + ds_mm.max(turn_deg * mm_per_deg);
+    }
+    // the length each sample stands for (the weights integrate over the path)
+    let spacing_mm: Vec<f64> = (0..n)
+        .map(|k| 0.5 * (u_mm[(k + 1).min(n - 1)] - u_mm[k.saturating_sub(1)]))
+        .collect();
+    // distance to the nearest protected point, mm (none: unbounded)
+    let mut to_protected_mm = vec![f64::INFINITY; n];
+    let mut last_protected: Option<f64> = None;
+    for k in 0..n {
+        if protected[k] {
+            last_protected = Some(u_mm[k]);
+        }
+        if let Some(u) = last_protected {
+            to_protected_mm[k] = u_mm[k] - u;
+        }
+    }
+    let mut next_protected: Option<f64> = None;
+    for k in (0..n).rev() {
+        if protected[k] {
+            next_protected = Some(u_mm[k]);
+        }
+        if let Some(u) = next_protected {
+            to_protected_mm[k] = to_protected_mm[k].min(u - u_mm[k]);
+        }
+    }
+    for k in 0..n {
+        if protected[k] {
+            continue;
+        }
+        let Some(c) = chosen[k] else { continue };
+        // Hann-weighted mean of the neighbours' rotation vectors seen from this point
+        let (mut sum_rad, mut sum_w) = (Vector3::zeros(), 0.0);
+        let mut m = k;
+        while m > 0 && u_mm[k] - u_mm[m - 1] < half_width_mm {
+            m -= 1;
+        }
+        while m < n && u_mm[m] - u_mm[k] < half_width_mm {
+            let w = hann((u_mm[m] - u_mm[k]) / half_width_mm) * spacing_mm[m];
+            sum_rad += (head_in_base[k].inverse() * head_in_base[m]).scaled_axis() * w;
+            sum_w += w;
+            m += 1;
+        }
+        if sum_w <= 0.0 {
+            continue;
+        }
+        let ramp = 0.5 * (1.0 - (std::f64::consts::PI * (to_protected_mm[k] / half_width_mm).min(1.0)).cos());
+        let correction_rad = sum_rad * (ramp / sum_w);
+        if correction_rad.norm() < 1e-12 {
+            continue;
+        }
+        let head = head_in_base[k] * UnitQuaternion::from_scaled_axis(correction_rad);
+        let pose = Isometry3::from_parts(targets[k].translation, head);
+        let Ok(sols) = ik.solve_within_limits(robot, tcp, &pose, ik_opts) else {
+            out.kept += 1;
+            continue;
+        };
+        // same configuration branch, nearest joint values (as the δ smoothing does)
+        match sols
+            .iter()
+            .filter(|s| s.config == c.sol.config)
+            .min_by(|a, b| l1(&a.q_rad, &c.q).total_cmp(&l1(&b.q_rad, &c.q)))
+        {
+            Some(s) if l1(&s.q_rad, &c.q) < 0.2 => {
+                chosen[k] = Some(Candidate {
+                    q: s.q_rad,
+                    delta_rad: c.delta_rad,
+                    sol: *s,
+                });
+                out.smoothed += 1;
+                out.max_deviation_deg = out
+                    .max_deviation_deg
+                    .max(targets[k].rotation.angle_to(&head).to_degrees());
+            }
+            _ => out.kept += 1,
+        }
+    }
+    out
 }
 
 fn l1(a: &Joints, b: &Joints) -> f64 {

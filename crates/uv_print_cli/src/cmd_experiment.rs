@@ -499,7 +499,9 @@ fn best_eval(stage_dir: &Path) -> anyhow::Result<Option<EvalRecord>> {
 /// One row of the report.
 #[derive(Debug, Clone, Serialize)]
 pub struct ReportRow {
-    pub seed: u64,
+    /// `seed N` (that seed's last-stage best), or `start (from)`: the policy the experiment
+    /// started from, planned the same way (the baseline).
+    pub policy: String,
     pub part: String,
     pub role: &'static str,
     pub points: usize,
@@ -543,10 +545,17 @@ fn finish(
             sd.join("policy.safetensors")
         }
     };
+    // every seed's policy, and the one the experiment started from (`from`) as the baseline
+    let mut policies: Vec<(String, PathBuf)> = last
+        .values()
+        .map(|r| (format!("seed {}", r.seed), policy_of(r)))
+        .collect();
+    if let Some(f) = &exp.from {
+        policies.push(("start (from)".into(), crate::cmd_parts::repo().join(f)));
+    }
     let mut rows = Vec::new();
-    for r in last.values() {
-        let pf = policy_of(r);
-        let policy = PrintPolicy::load(&pf).with_context(|| format!("loading {}", pf.display()))?;
+    for (label, pf) in &policies {
+        let policy = PrintPolicy::load(pf).with_context(|| format!("loading {}", pf.display()))?;
         for (name, role) in exp.roles() {
             let Some(job) = jobs.get(&name) else { continue };
             let q0 = job
@@ -559,7 +568,7 @@ fn finish(
                 uv_rl::plan::plan_with_policy(robot.clone(), tcp, &job.reference, &policy, &q0)
                     .with_context(|| format!("planning {name} with {}", pf.display()))?;
             rows.push(ReportRow {
-                seed: r.seed,
+                policy: label.clone(),
                 part: name.clone(),
                 role,
                 points: mdp.task.len(),
@@ -676,12 +685,12 @@ fn report_markdown(
         ));
     }
     s.push_str(
-        "\n## Per part\n\n| seed | part | role | points | max error mm | max error, print points mm | RMS mm | max orientation error ° |\n|---:|---|---|---:|---:|---:|---:|---:|\n",
+        "\n## Per part\n\nOrientation error: the RMS of the rotation vector's components, as the MDP and the planner's reply state it.\n\n| policy | part | role | points | max error mm | max error, print points mm | RMS mm | max orientation error ° |\n|---|---|---|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         s.push_str(&format!(
             "| {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |\n",
-            r.seed,
+            r.policy,
             r.part,
             r.role,
             r.points,
