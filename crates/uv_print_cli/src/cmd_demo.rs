@@ -9,12 +9,13 @@ use std::time::Instant;
 
 use anyhow::Context;
 use serde::Serialize;
+use uv_methods::{MethodId, Planner as _, PolicyFiles, Registry};
 use uv_metrics::metrics::{Evaluation, Evaluator, Metrics};
 use uv_metrics::plot::{write_figures, Run};
-use uv_planning::{plan, Method, PlannerConfig};
+use uv_planning::PlannerConfig;
 use uv_toolpath::{import_file, FrameId, ImportParams};
 
-use crate::plan_rl::{plan_rl, RlMethod};
+use crate::plan_rl::learned_planner;
 use crate::robot_args::RobotArgs;
 
 #[derive(clap::Args, Debug)]
@@ -120,7 +121,11 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     reference.save(&a.out.join("ref.json"))?;
     let evaluator = Evaluator::new(&robot, tcp, &reference)?;
 
-    let methods = [Method::Move, Method::Ga, Method::Pso, Method::Optimal];
+    // the classical methods of the registry (uv_methods), then the learned ones below
+    let methods: Vec<MethodId> = MethodId::ALL
+        .into_iter()
+        .filter(|m| !m.is_learned())
+        .collect();
     let mut evaluations: Vec<(String, Evaluation)> = Vec::new();
     let mut rows = Vec::new();
     let mut notes = Vec::new();
@@ -132,7 +137,9 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             m.name()
         );
         let t0 = Instant::now();
-        let p = plan(&robot, tcp, &reference, *m, &cfg)
+        let planner = Registry::with(&[*m], &PolicyFiles::default());
+        let p = planner
+            .plan(m.name(), &robot, tcp, &reference, &cfg)
             .with_context(|| format!("planning with {}", m.name()))?;
         let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
         let traj_path = a.out.join(format!("traj_{}.json", m.name()));
@@ -163,8 +170,10 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     // The learned methods: the shipped policy of each, else an experimental one (table
     // only: its figures would swamp the plots), else a note.
     let mut plotted = evaluations.len();
-    for m in [RlMethod::Sac, RlMethod::Bc, RlMethod::GailSac] {
-        let shipped = m.default_policy();
+    for m in [MethodId::Sac, MethodId::Bc, MethodId::GailSac] {
+        let Some(shipped) = m.default_policy() else {
+            continue;
+        };
         let stem = shipped
             .file_stem()
             .and_then(|f| f.to_str())
@@ -187,7 +196,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         };
         eprintln!("[demo] planning with {label} ({}) …", policy.display());
         let t0 = Instant::now();
-        let p = plan_rl(&robot, tcp, &reference, m, Some(&policy), None, &cfg)?;
+        let p = learned_planner(m, Some(&policy), None)?.plan(&robot, tcp, &reference, &cfg)?;
         let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
         let traj_path = a.out.join(format!("traj_{}.json", m.name()));
         p.trajectory.save(&traj_path)?;
@@ -200,7 +209,13 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             notes.push(format!("{label}: {n}"));
         }
         let paper = PAPER.iter().find(|r| r.method == m.name());
-        rows.push(row(&label, plan_ms, &ev.metrics, 0, paper));
+        rows.push(row(
+            &label,
+            plan_ms,
+            &ev.metrics,
+            p.diagnostics.len(),
+            paper,
+        ));
         let err_mm = ev.metrics.max_position_error_mm;
         if label == m.name() && err_mm <= PLOT_MAX_ERROR_MM {
             evaluations.insert(plotted, (label, ev));
@@ -278,7 +293,7 @@ const TRAINING_FIGURES: [(&str, &str, usize, &[&str]); 2] = [
 ];
 
 fn training_figures(dir: &Path, notes: &mut Vec<String>) -> anyhow::Result<Vec<PathBuf>> {
-    let training = RlMethod::policies_dir().join("training");
+    let training = uv_methods::policies_dir().join("training");
     let mut out = Vec::new();
     for (file, title, window, runs) in TRAINING_FIGURES {
         let mut curves = Vec::new();

@@ -473,10 +473,7 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
     }
     let last_stage = exp.stages.last().context("no stage")?;
     let rule = stage_params(a.dir, &exp, last_stage)?.train.select;
-    let policies = a
-        .policies
-        .clone()
-        .unwrap_or_else(crate::plan_rl::RlMethod::policies_dir);
+    let policies = a.policies.clone().unwrap_or_else(uv_methods::policies_dir);
     finish(
         &exp,
         &run_dir,

@@ -24,7 +24,6 @@ use uv_toolpath::params::PlacementParams;
 use uv_toolpath::{FrameId, ImportParams, ReferencePath};
 
 use crate::cmd_plan::PlanMethodArg;
-use crate::plan_rl::plan_rl;
 use crate::robot_args::RobotArgs;
 
 #[derive(clap::Args, Debug)]
@@ -326,16 +325,10 @@ fn plan_one(
     method: PlanMethodArg,
     cfg: &PlannerConfig,
 ) -> anyhow::Result<Planned> {
-    if let Some(m) = method.classical() {
-        let p = uv_planning::plan(robot, tcp, reference, m, cfg)?;
-        return Ok((p.trajectory, p.diagnostics, p.notes));
-    }
-    let m = method
-        .learned()
-        .ok_or_else(|| anyhow::anyhow!("method {} is not implemented", method_name(method)))?;
-    let p = plan_rl(robot, tcp, reference, m, None, None, cfg)?;
-    let (checked, _) = uv_planning::check_plan(robot, tcp, reference, &p.trajectory, &cfg.plan);
-    Ok((p.trajectory, checked, p.notes))
+    let p = method
+        .planner(None, None)?
+        .plan(robot, tcp, reference, cfg)?;
+    Ok((p.trajectory, p.diagnostics, p.notes))
 }
 
 fn cell(v: Option<f64>, decimals: usize) -> String {

@@ -5,10 +5,11 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::ValueEnum as _;
-use uv_planning::{plan, Method, PlannerConfig};
+use uv_methods::{Classical, MethodId, Planner};
+use uv_planning::{Method, PlannerConfig};
 use uv_toolpath::reference::ReferencePath;
 
-use crate::plan_rl::{plan_rl, RlMethod};
+use crate::plan_rl::learned_planner;
 use crate::robot_args::RobotArgs;
 
 /// Planning methods of `uv_print plan`.
@@ -44,22 +45,31 @@ pub enum PlanMethodArg {
 }
 
 impl PlanMethodArg {
-    pub(crate) fn classical(self) -> Option<Method> {
-        match self {
-            PlanMethodArg::Move => Some(Method::Move),
-            PlanMethodArg::Ga => Some(Method::Ga),
-            PlanMethodArg::Pso => Some(Method::Pso),
-            PlanMethodArg::Optimal => Some(Method::Optimal),
-            _ => None,
-        }
+    /// The method's name on the command line (`gail-sac`, …).
+    pub(crate) fn name(self) -> String {
+        self.to_possible_value()
+            .map(|v| v.get_name().to_string())
+            .unwrap_or_default()
     }
-    pub(crate) fn learned(self) -> Option<RlMethod> {
-        match self {
-            PlanMethodArg::Sac => Some(RlMethod::Sac),
-            PlanMethodArg::GailSac => Some(RlMethod::GailSac),
-            PlanMethodArg::Bc => Some(RlMethod::Bc),
-            _ => None,
-        }
+
+    /// The method in the registry (`uv_methods`); every value of this enum is one.
+    pub(crate) fn id(self) -> anyhow::Result<MethodId> {
+        let name = self.name();
+        MethodId::parse(&name).with_context(|| format!("method {name} is not implemented"))
+    }
+
+    /// Its planner: a classical one, or the learned one with `policy` (default: shipped)
+    /// and the optional `--refine` correction.
+    pub(crate) fn planner(
+        self,
+        policy: Option<&std::path::Path>,
+        refine_max_deg: Option<f64>,
+    ) -> anyhow::Result<Box<dyn Planner>> {
+        let id = self.id()?;
+        Ok(match id.classical() {
+            Some(m) => Box::new(Classical(m)),
+            None => Box::new(learned_planner(id, policy, refine_max_deg)?),
+        })
     }
 }
 
@@ -132,44 +142,24 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     }
     let reference = ReferencePath::load(&a.reference)?;
     let t0 = Instant::now();
-    let name = a
-        .method
-        .to_possible_value()
-        .map(|v| v.get_name().to_string())
-        .unwrap_or_default();
-    let (trajectory, diagnostics, notes) = if let Some(m) = a.method.classical() {
-        let p = plan(&robot, tcp, &reference, m, &cfg)
-            .with_context(|| format!("planning {} with {name}", a.reference.display()))?;
-        (p.trajectory, Some(p.diagnostics), p.notes)
-    } else if let Some(m) = a.method.learned() {
-        let p = plan_rl(
-            &robot,
-            tcp,
-            &reference,
-            m,
-            a.policy.as_deref(),
-            a.refine,
-            &cfg,
-        )?;
-        if let Some(r) = &p.refined {
-            let path = a
-                .refined_out
-                .clone()
-                .unwrap_or_else(|| a.out.with_extension("refined.json"));
-            r.save(&path)
-                .with_context(|| format!("writing {}", path.display()))?;
-            eprintln!(
-                "plan: --refine output (not the pure policy) in {}",
-                path.display()
-            );
-        }
-        // the check every plan gets: forward kinematics against the reference
-        let (checked, _) =
-            uv_planning::check_plan(&robot, tcp, &reference, &p.trajectory, &cfg.plan);
-        (p.trajectory, Some(checked), p.notes)
-    } else {
-        anyhow::bail!("method {name} is not implemented");
-    };
+    let name = a.method.name();
+    let planner = a.method.planner(a.policy.as_deref(), a.refine)?;
+    let p = planner
+        .plan(&robot, tcp, &reference, &cfg)
+        .with_context(|| format!("planning {} with {name}", a.reference.display()))?;
+    if let Some(r) = &p.refined {
+        let path = a
+            .refined_out
+            .clone()
+            .unwrap_or_else(|| a.out.with_extension("refined.json"));
+        r.save(&path)
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!(
+            "plan: --refine output (not the pure policy) in {}",
+            path.display()
+        );
+    }
+    let (trajectory, diagnostics, notes) = (p.trajectory, Some(p.diagnostics), p.notes);
     let took = t0.elapsed();
     // points with a defect (diagnostics also list facts such as a lowered swath speed)
     let defects = diagnostics.as_deref().and_then(|d| {

@@ -6,11 +6,12 @@
 //!   just after its `planned_trajectory_info` (uv_print_msgs/PlanInfo: same stamp, the method
 //!   and the summary), so the evaluator's `path_metrics` name the method.
 //!
-//! Methods, every one `uv_print plan` has: `move` (the paper's baseline), `ga`, `pso` (the
-//! paper's metaheuristics) and `optimal` (the print-grade planner), from `uv_planning`; and the
-//! learned policies `gail-sac` (`policy_file`), `sac` (`sac_policy_file`) and `bc`
-//! (`bc_policy_file`; `bc-sac` is the same), each loaded once at start-up and rolled out over
-//! the reference by `uv_rl::plan` — the pure policy, timed like the other planners
+//! Methods, every one `uv_print plan` has, through the same registry (`uv_methods`): `move`
+//! (the paper's baseline), `ga`, `pso` (the paper's metaheuristics) and `optimal` (the
+//! print-grade planner), from `uv_planning`; and the learned policies `gail-sac`
+//! (`policy_file`), `sac` (`sac_policy_file`) and `bc` (`bc_policy_file`; `bc-sac` is the
+//! same), each loaded once at start-up and rolled out over the reference by `uv_rl::plan` —
+//! the pure policy, timed like the other planners
 //! (`timing`); its max position/orientation error is in the reply's `message`. A method whose
 //! policy file is missing is answered `success = false` with the reason.
 //! Every plan is checked by forward kinematics against its reference: one whose points are
@@ -34,7 +35,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use uv_kinematics::{FrameId, Robot};
-use uv_planning::{Method, PlannerConfig};
+use uv_methods::{Classical, Learned, MethodId, Registry};
+use uv_planning::PlannerConfig;
 use uv_print_msgs::builtin_interfaces::Time;
 use uv_print_msgs::nav_msgs::Path as PathMsg;
 use uv_print_msgs::trajectory_msgs::JointTrajectory as JointTrajectoryMsg;
@@ -44,59 +46,32 @@ use uv_ros_common::node::{qos_default, qos_latched};
 use uv_ros_common::{convert, CommonParams, NodeSpec, RosNode, Waiter};
 use uv_toolpath::reference::ReferencePath;
 
-const METHODS: [&str; 7] = [
-    PlanPathRequest::METHOD_MOVE,
-    PlanPathRequest::METHOD_GA,
-    PlanPathRequest::METHOD_PSO,
-    PlanPathRequest::METHOD_OPTIMAL,
-    PlanPathRequest::METHOD_GAIL_SAC,
-    PlanPathRequest::METHOD_SAC,
-    PlanPathRequest::METHOD_BC,
-];
-
-/// A method name as requested → its canonical name (`bc-sac`, the name `uv_print train`
-/// uses, is `bc`).
-fn canonical(method: &str) -> &str {
-    if method == "bc-sac" {
-        PlanPathRequest::METHOD_BC
-    } else {
-        method
-    }
-}
-
-/// A learned method: its policy file and the policy, or why there is none.
-struct Learned {
-    method: &'static str,
-    file: PathBuf,
-    policy: Result<uv_rl::plan::PrintPolicy, String>,
-}
-
 /// The learned methods: (method, file parameter, shipped policy).
-const LEARNED: [(&str, &str, &str); 3] = [
+const LEARNED: [(MethodId, &str, &str); 3] = [
     (
-        PlanPathRequest::METHOD_GAIL_SAC,
+        MethodId::GailSac,
         "policy_file",
         "policies/windshield_gail_sac.safetensors",
     ),
     (
-        PlanPathRequest::METHOD_SAC,
+        MethodId::Sac,
         "sac_policy_file",
         "policies/windshield_sac.safetensors",
     ),
     (
-        PlanPathRequest::METHOD_BC,
+        MethodId::Bc,
         "bc_policy_file",
         "policies/windshield_bc_sac.safetensors",
     ),
 ];
 
 struct Planner {
-    robot: std::sync::Arc<Robot>,
+    robot: Robot,
     tcp: FrameId,
     params: PlannerConfig,
     default_method: String,
-    /// gail-sac, sac, bc.
-    learned: Vec<Learned>,
+    /// Every method (uv_methods): the classical ones and the learned policies.
+    methods: Registry,
 }
 
 impl Planner {
@@ -105,82 +80,47 @@ impl Planner {
         method: &str,
         reference: &ReferencePath,
     ) -> Result<(JointTrajectoryMsg, String, String), String> {
-        let method = canonical(if method.is_empty() {
+        let requested = if method.is_empty() {
             self.default_method.as_str()
         } else {
             method
-        });
-        if let Some(m) = Method::parse(method) {
-            let t0 = Instant::now();
-            let plan = uv_planning::plan(&self.robot, self.tcp, reference, m, &self.params)
-                .map_err(|e| format!("{method}: {e}"))?;
-            if let Some(refusal) = refusal(reference, &plan.diagnostics) {
-                return Err(format!("{method}: {refusal}"));
-            }
-            let traj = &plan.trajectory;
-            let duration_s = traj.points.last().map_or(0.0, |p| p.t_s);
-            let mut summary = format!(
-                "{method}: {} points, {duration_s:.2} s, {} points with diagnostics, planned in {:.1} ms",
-                traj.points.len(),
-                plan.diagnostics.len(),
-                t0.elapsed().as_secs_f64() * 1e3
-            );
-            for n in &plan.notes {
-                summary.push_str("; ");
-                summary.push_str(n);
-            }
-            Ok((
-                convert::trajectory_to_msg(traj, Time::now()),
-                summary,
-                method.to_owned(),
-            ))
-        } else if let Some(learned) = self.learned.iter().find(|l| l.method == method) {
-            let policy = learned
-                .policy
-                .as_ref()
-                .map_err(|why| format!("{method}: {why}"))?;
-            let t0 = Instant::now();
-            let plan = uv_rl::plan::plan_timed(
-                &self.robot,
-                self.tcp,
-                reference,
-                policy,
-                &learned.file.display().to_string(),
-                None,
-                &self.params,
-            )
-            .map_err(|e| format!("{method}: {e}"))?;
-            // verified by forward kinematics before anyone streams it
-            let (off, _) = uv_planning::check_plan(
-                &self.robot,
-                self.tcp,
-                reference,
-                &plan.trajectory,
-                &self.params.plan,
-            );
-            if let Some(refusal) = refusal(reference, &off) {
-                return Err(format!("{method}: {refusal}"));
-            }
-            let traj = &plan.trajectory;
-            let duration_s = traj.points.last().map_or(0.0, |p| p.t_s);
-            let summary = format!(
-                "{method}: {} points, {duration_s:.2} s, pure policy max position error {:.3} mm, max orientation error {:.4}°, planned in {:.1} ms",
-                traj.points.len(),
-                plan.max_position_error_mm,
-                plan.max_orientation_error_deg,
-                t0.elapsed().as_secs_f64() * 1e3
-            );
-            Ok((
-                convert::trajectory_to_msg(traj, Time::now()),
-                summary,
-                method.to_owned(),
-            ))
-        } else {
-            Err(format!(
-                "unknown method `{method}`; expected one of {}",
-                METHODS.join(", ")
-            ))
+        };
+        let planner = self.methods.get(requested).map_err(|e| e.to_string())?;
+        let method = planner.id().name();
+        let t0 = Instant::now();
+        let plan = planner
+            .plan(&self.robot, self.tcp, reference, &self.params)
+            .map_err(|e| e.to_string())?;
+        // verified by forward kinematics before anyone streams it
+        if let Some(refusal) = refusal(reference, &plan.diagnostics) {
+            return Err(format!("{method}: {refusal}"));
         }
+        let traj = &plan.trajectory;
+        let duration_s = traj.points.last().map_or(0.0, |p| p.t_s);
+        let took_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let summary = match plan.policy_errors {
+            Some((position_mm, orientation_deg)) => format!(
+                "{method}: {} points, {duration_s:.2} s, pure policy max position error {position_mm:.3} mm, max orientation error {orientation_deg:.4}°, planned in {took_ms:.1} ms",
+                traj.points.len(),
+            ),
+            None => {
+                let mut s = format!(
+                    "{method}: {} points, {duration_s:.2} s, {} points with diagnostics, planned in {took_ms:.1} ms",
+                    traj.points.len(),
+                    plan.diagnostics.len(),
+                );
+                for n in &plan.notes {
+                    s.push_str("; ");
+                    s.push_str(n);
+                }
+                s
+            }
+        };
+        Ok((
+            convert::trajectory_to_msg(traj, Time::now()),
+            summary,
+            method.to_owned(),
+        ))
     }
 }
 
@@ -212,10 +152,9 @@ fn refusal(
 
 /// `default_method` at start-up and at run time.
 fn check_method(m: &str) -> Result<(), String> {
-    if METHODS.contains(&canonical(m)) {
-        Ok(())
-    } else {
-        Err(format!("expected one of {}", METHODS.join(", ")))
+    match MethodId::parse(m) {
+        Some(_) => Ok(()),
+        None => Err(format!("expected one of {}", MethodId::names())),
     }
 }
 
@@ -311,7 +250,7 @@ fn main_inner() -> anyhow::Result<()> {
         PlanPathRequest::METHOD_GAIL_SAC.to_owned(),
         |m: &String| check_method(m),
     )?;
-    let policy_files: Vec<(&'static str, &'static str, PathBuf)> = LEARNED
+    let policy_files: Vec<(MethodId, &'static str, PathBuf)> = LEARNED
         .iter()
         .map(|(method, param, shipped)| {
             params
@@ -354,7 +293,8 @@ fn main_inner() -> anyhow::Result<()> {
                 .map_err(|e| params.invalid(param, e.to_string()))?)
         } else {
             Err(format!(
-                "the {method} policy file {} is missing; use move, ga, pso or optimal, or set {param}",
+                "the {} policy file {} is missing; use move, ga, pso or optimal, or set {param}",
+                method.name(),
                 file.display()
             ))
         };
@@ -362,6 +302,7 @@ fn main_inner() -> anyhow::Result<()> {
             method,
             file,
             policy,
+            refine_max_rad: None,
         });
     }
     // what a run-time `ros2 param set` may change: the next plan's default method and timing
@@ -377,29 +318,67 @@ fn main_inner() -> anyhow::Result<()> {
         match &l.policy {
             Ok(p) => log::info!(
                 "{} policy {} ({})",
-                l.method,
+                l.method.name(),
                 l.file.display(),
                 uv_rl::plan::describe(&p.meta)
             ),
-            Err(why) if canonical(&default_method) == l.method => {
-                log::warn!("default_method {}: {why}", l.method)
+            Err(why) if MethodId::parse(&default_method) == Some(l.method) => {
+                log::warn!("default_method {}: {why}", l.method.name())
             }
             Err(_) => {}
         }
     }
+    let mut planners: Vec<Box<dyn uv_methods::Planner>> = uv_planning::Method::ALL
+        .into_iter()
+        .map(|m| Box::new(Classical(m)) as Box<dyn uv_methods::Planner>)
+        .collect();
+    planners.extend(
+        learned
+            .into_iter()
+            .map(|l| Box::new(l) as Box<dyn uv_methods::Planner>),
+    );
     let node = RosNode::start(spec, common, declared).context("start the node")?;
     run(
         node,
         Planner {
-            robot: std::sync::Arc::new(robot),
+            robot,
             tcp,
             params: planner_params,
             default_method,
-            learned,
+            methods: Registry::from_planners(planners),
         },
     )
 }
 
 fn main() -> std::process::ExitCode {
     uv_ros_common::exit_on_error("planner", main_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_plan_path_method_constant_names_a_registered_method() {
+        let constants = [
+            PlanPathRequest::METHOD_MOVE,
+            PlanPathRequest::METHOD_GA,
+            PlanPathRequest::METHOD_PSO,
+            PlanPathRequest::METHOD_OPTIMAL,
+            PlanPathRequest::METHOD_GAIL_SAC,
+            PlanPathRequest::METHOD_SAC,
+            PlanPathRequest::METHOD_BC,
+        ];
+        let ids: Vec<MethodId> = constants
+            .iter()
+            .map(|c| MethodId::parse(c).expect("a method"))
+            .collect();
+        assert_eq!(ids, MethodId::ALL);
+        assert!(check_method("bc-sac").is_ok());
+        let e = check_method("dance").unwrap_err();
+        assert_eq!(
+            e,
+            "expected one of move, ga, pso, optimal, gail-sac, sac, bc"
+        );
+    }
 }

@@ -1,0 +1,439 @@
+//! # uv_methods
+//!
+//! Every planning method of the project behind one interface ([`Planner`]) and one
+//! registry of them ([`Registry`]), which `uv_print plan`, `uv_print parts`, `uv_print demo`
+//! and the planner node all go through (issue 22, item 2):
+//!
+//! * `move`, `ga`, `pso` and `optimal` from `uv_planning`;
+//! * the learned policies `gail-sac`, `sac` and `bc` (`bc-sac`, the name `uv_print train`
+//!   uses, is the same method) from `uv_rl`, each a policy file loaded once.
+//!
+//! Every method returns the same [`PlannedPath`]: the timed trajectory, the per-point
+//! diagnostics of the check every plan gets (forward kinematics against the reference, reach,
+//! branches, held speed; `uv_planning::check_plan`) and the notes. Timing follows the
+//! planner parameters' `common.timing` for every method (the print-grade planner is always
+//! timed within the limits).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use uv_kinematics::{FrameId, Robot};
+use uv_metrics::JointTrajectory;
+use uv_planning::{Method, PlannerConfig, PointDiagnostic};
+use uv_rl::plan::PrintPolicy;
+use uv_toolpath::ReferencePath;
+
+/// One planning method, by its name on the command line and over ROS.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum MethodId {
+    Move,
+    Ga,
+    Pso,
+    Optimal,
+    GailSac,
+    Sac,
+    Bc,
+}
+
+impl MethodId {
+    /// Every method, in the order the tools list them.
+    pub const ALL: [MethodId; 7] = [
+        MethodId::Move,
+        MethodId::Ga,
+        MethodId::Pso,
+        MethodId::Optimal,
+        MethodId::GailSac,
+        MethodId::Sac,
+        MethodId::Bc,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodId::Move => "move",
+            MethodId::Ga => "ga",
+            MethodId::Pso => "pso",
+            MethodId::Optimal => "optimal",
+            MethodId::GailSac => "gail-sac",
+            MethodId::Sac => "sac",
+            MethodId::Bc => "bc",
+        }
+    }
+
+    /// A name as users write it: [`MethodId::name`], or `bc-sac` for `bc`.
+    pub fn parse(name: &str) -> Option<MethodId> {
+        match name {
+            "bc-sac" => Some(MethodId::Bc),
+            _ => MethodId::ALL.into_iter().find(|m| m.name() == name),
+        }
+    }
+
+    /// The `uv_planning` method, for the classical planners.
+    pub fn classical(self) -> Option<Method> {
+        match self {
+            MethodId::Move => Some(Method::Move),
+            MethodId::Ga => Some(Method::Ga),
+            MethodId::Pso => Some(Method::Pso),
+            MethodId::Optimal => Some(Method::Optimal),
+            _ => None,
+        }
+    }
+
+    /// Whether the method is a learned policy (needs a policy file).
+    pub fn is_learned(self) -> bool {
+        self.classical().is_none()
+    }
+
+    /// The shipped policy of a learned method (`policies/windshield_<method>.safetensors`).
+    pub fn default_policy(self) -> Option<PathBuf> {
+        let file = match self {
+            MethodId::GailSac => "windshield_gail_sac.safetensors",
+            MethodId::Sac => "windshield_sac.safetensors",
+            MethodId::Bc => "windshield_bc_sac.safetensors",
+            _ => return None,
+        };
+        Some(policies_dir().join(file))
+    }
+
+    /// Every method name, comma-separated (for messages).
+    pub fn names() -> String {
+        MethodId::ALL
+            .iter()
+            .map(|m| m.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// The repository's `policies/` folder.
+pub fn policies_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../policies")
+}
+
+/// Why a method could not plan.
+#[derive(Debug, thiserror::Error)]
+pub enum MethodError {
+    #[error("unknown method `{name}`; expected one of {expected}")]
+    Unknown { name: String, expected: String },
+    #[error("{method}: {reason}")]
+    NoPolicy {
+        method: &'static str,
+        reason: String,
+    },
+    #[error("{method}: {source}")]
+    Plan {
+        method: &'static str,
+        #[source]
+        source: uv_planning::PlanError,
+    },
+    #[error("{method}: {source}")]
+    Policy {
+        method: &'static str,
+        #[source]
+        source: uv_rl::RlError,
+    },
+}
+
+/// What every method returns.
+#[derive(Debug, Clone)]
+pub struct PlannedPath {
+    pub method: MethodId,
+    /// The timed trajectory (for a learned method: the pure policy's).
+    pub trajectory: JointTrajectory,
+    /// The points with at least one issue or fact (`uv_planning::check_plan` for every
+    /// method, plus the planner's own).
+    pub diagnostics: Vec<PointDiagnostic>,
+    /// One-line facts about the run.
+    pub notes: Vec<String>,
+    /// Learned methods: the pure policy's largest position (mm) and orientation (degrees,
+    /// the RMS of the rotation vector's components) errors over the reference.
+    pub policy_errors: Option<(f64, f64)>,
+    /// Learned methods with `refine`: the bounded correction's trajectory, reported apart.
+    pub refined: Option<JointTrajectory>,
+}
+
+/// One planning method.
+pub trait Planner {
+    fn id(&self) -> MethodId;
+    /// Plan `reference` on `robot` (tool frame `tcp`) with the planner parameters `cfg`.
+    fn plan(
+        &self,
+        robot: &Robot,
+        tcp: FrameId,
+        reference: &ReferencePath,
+        cfg: &PlannerConfig,
+    ) -> Result<PlannedPath, MethodError>;
+}
+
+/// MOVE, GA, PSO or the print-grade planner.
+#[derive(Debug, Clone, Copy)]
+pub struct Classical(pub Method);
+
+impl Planner for Classical {
+    fn id(&self) -> MethodId {
+        match self.0 {
+            Method::Move => MethodId::Move,
+            Method::Ga => MethodId::Ga,
+            Method::Pso => MethodId::Pso,
+            Method::Optimal => MethodId::Optimal,
+        }
+    }
+
+    fn plan(
+        &self,
+        robot: &Robot,
+        tcp: FrameId,
+        reference: &ReferencePath,
+        cfg: &PlannerConfig,
+    ) -> Result<PlannedPath, MethodError> {
+        let method = self.id();
+        let p = uv_planning::plan(robot, tcp, reference, self.0, cfg).map_err(|source| {
+            MethodError::Plan {
+                method: method.name(),
+                source,
+            }
+        })?;
+        Ok(PlannedPath {
+            method,
+            trajectory: p.trajectory,
+            diagnostics: p.diagnostics,
+            notes: p.notes,
+            policy_errors: None,
+            refined: None,
+        })
+    }
+}
+
+/// A learned policy, loaded once from its file.
+#[derive(Debug)]
+pub struct Learned {
+    pub method: MethodId,
+    pub file: PathBuf,
+    /// The policy, or why it could not be loaded (answered to every request for it).
+    pub policy: Result<PrintPolicy, String>,
+    /// Also write the bounded `--refine` correction (at most this much per joint, rad).
+    pub refine_max_rad: Option<f64>,
+}
+
+impl Learned {
+    /// Load the policy of `method` from `file`; a missing or unreadable file is kept as
+    /// the reason, so that the other methods still work.
+    pub fn load(method: MethodId, file: &Path) -> Self {
+        let policy = if file.exists() {
+            // batch-1 inference: one libtorch thread is fastest
+            uv_rl::set_torch_threads(1);
+            PrintPolicy::load(file).map_err(|e| format!("loading {}: {e}", file.display()))
+        } else {
+            Err(format!(
+                "no policy file at {} (train one: uv_print train --env print --algo {} --reference ref.json --out DIR)",
+                file.display(),
+                if method == MethodId::Bc { "bc-sac" } else { method.name() }
+            ))
+        };
+        Learned {
+            method,
+            file: file.to_path_buf(),
+            policy,
+            refine_max_rad: None,
+        }
+    }
+}
+
+impl Planner for Learned {
+    fn id(&self) -> MethodId {
+        self.method
+    }
+
+    fn plan(
+        &self,
+        robot: &Robot,
+        tcp: FrameId,
+        reference: &ReferencePath,
+        cfg: &PlannerConfig,
+    ) -> Result<PlannedPath, MethodError> {
+        let name = self.method.name();
+        let policy = self
+            .policy
+            .as_ref()
+            .map_err(|reason| MethodError::NoPolicy {
+                method: name,
+                reason: reason.clone(),
+            })?;
+        let p = uv_rl::plan::plan_timed(
+            &Arc::new(robot.clone()),
+            tcp,
+            reference,
+            policy,
+            &self.file.display().to_string(),
+            self.refine_max_rad,
+            cfg,
+        )
+        .map_err(|source| MethodError::Policy {
+            method: name,
+            source,
+        })?;
+        // the check every plan gets: forward kinematics against the reference
+        let (diagnostics, _) =
+            uv_planning::check_plan(robot, tcp, reference, &p.trajectory, &cfg.plan);
+        Ok(PlannedPath {
+            method: self.method,
+            trajectory: p.trajectory,
+            diagnostics,
+            notes: p.notes,
+            policy_errors: Some((p.max_position_error_mm, p.max_orientation_error_deg)),
+            refined: p.refined,
+        })
+    }
+}
+
+/// The policy file of each learned method (`None`: the shipped one).
+#[derive(Debug, Clone, Default)]
+pub struct PolicyFiles {
+    pub gail_sac: Option<PathBuf>,
+    pub sac: Option<PathBuf>,
+    pub bc: Option<PathBuf>,
+}
+
+impl PolicyFiles {
+    fn get(&self, m: MethodId) -> Option<PathBuf> {
+        match m {
+            MethodId::GailSac => self.gail_sac.clone(),
+            MethodId::Sac => self.sac.clone(),
+            MethodId::Bc => self.bc.clone(),
+            _ => None,
+        }
+        .or_else(|| m.default_policy())
+    }
+}
+
+/// Every method, ready to plan.
+pub struct Registry {
+    planners: Vec<Box<dyn Planner>>,
+}
+
+impl std::fmt::Debug for Registry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list()
+            .entries(self.planners.iter().map(|p| p.id().name()))
+            .finish()
+    }
+}
+
+impl Registry {
+    /// All seven methods, the learned ones with their policy files (loaded now).
+    pub fn new(files: &PolicyFiles) -> Self {
+        Self::with(&MethodId::ALL, files)
+    }
+
+    /// Only `methods` (a learned method's policy is loaded only when asked for).
+    pub fn with(methods: &[MethodId], files: &PolicyFiles) -> Self {
+        let planners = methods
+            .iter()
+            .map(|&m| -> Box<dyn Planner> {
+                match (m.classical(), files.get(m)) {
+                    (Some(c), _) => Box::new(Classical(c)),
+                    (None, Some(f)) => Box::new(Learned::load(m, &f)),
+                    // every learned method has a default policy path
+                    (None, None) => Box::new(Learned {
+                        method: m,
+                        file: PathBuf::new(),
+                        policy: Err("no policy file".into()),
+                        refine_max_rad: None,
+                    }),
+                }
+            })
+            .collect();
+        Registry { planners }
+    }
+
+    /// A registry of the given planners (tests, a single policy with `--refine`).
+    pub fn from_planners(planners: Vec<Box<dyn Planner>>) -> Self {
+        Registry { planners }
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = &dyn Planner> {
+        self.planners.iter().map(|p| p.as_ref())
+    }
+
+    /// The planner of a method name ([`MethodId::parse`]).
+    pub fn get(&self, name: &str) -> Result<&dyn Planner, MethodError> {
+        let unknown = || MethodError::Unknown {
+            name: name.to_owned(),
+            expected: MethodId::names(),
+        };
+        let id = MethodId::parse(name).ok_or_else(unknown)?;
+        self.iter().find(|p| p.id() == id).ok_or_else(unknown)
+    }
+
+    /// Plan with the method called `name`.
+    pub fn plan(
+        &self,
+        name: &str,
+        robot: &Robot,
+        tcp: FrameId,
+        reference: &ReferencePath,
+        cfg: &PlannerConfig,
+    ) -> Result<PlannedPath, MethodError> {
+        self.get(name)?.plan(robot, tcp, reference, cfg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_bc_sac_is_bc() {
+        for m in MethodId::ALL {
+            assert_eq!(MethodId::parse(m.name()), Some(m));
+        }
+        assert_eq!(MethodId::parse("bc-sac"), Some(MethodId::Bc));
+        assert_eq!(MethodId::parse("her-sac"), None);
+        assert_eq!(
+            MethodId::names(),
+            "move, ga, pso, optimal, gail-sac, sac, bc"
+        );
+        for m in MethodId::ALL {
+            assert_eq!(m.is_learned(), m.default_policy().is_some(), "{m:?}");
+        }
+    }
+
+    #[test]
+    fn the_registry_plans_with_every_method_or_says_why_not() {
+        let robot = uv_kinematics::load_robot(uv_kinematics::default_robot_params_path()).unwrap();
+        let tcp = robot.frame("tcp").unwrap();
+        let (reference, _) = uv_rl::testing::synthetic_path(&robot, tcp, 60);
+        let mut cfg = PlannerConfig::default();
+        cfg.ga.generations = 2;
+        cfg.pso.iterations = 2;
+        let missing = PolicyFiles {
+            sac: Some(PathBuf::from("/nonexistent/sac.safetensors")),
+            ..PolicyFiles::default()
+        };
+        let reg = Registry::new(&missing);
+        assert_eq!(reg.iter().count(), 7);
+        for m in MethodId::ALL {
+            let r = reg.plan(m.name(), &robot, tcp, &reference, &cfg);
+            match m {
+                MethodId::Sac => {
+                    let e = r.unwrap_err().to_string();
+                    assert!(e.starts_with("sac: no policy file at /nonexistent"), "{e}");
+                }
+                _ => {
+                    let p = r.unwrap();
+                    assert_eq!(p.method, m);
+                    assert_eq!(p.trajectory.points.len(), reference.points.len());
+                    assert_eq!(p.policy_errors.is_some(), m.is_learned());
+                }
+            }
+        }
+        let e = reg
+            .plan("dance", &robot, tcp, &reference, &cfg)
+            .unwrap_err();
+        assert!(e.to_string().contains("expected one of move, ga"), "{e}");
+        // a registry of some methods only answers for those
+        let one = Registry::with(&[MethodId::Move], &PolicyFiles::default());
+        assert!(one.get("optimal").is_err());
+        assert!(one.get("move").is_ok());
+    }
+}
