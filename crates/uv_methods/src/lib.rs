@@ -119,17 +119,17 @@ pub enum MethodError {
         method: &'static str,
         reason: String,
     },
-    #[error("{method}: {source}")]
+    // the inner error's text is part of the message (not a `source`, which anyhow's `{:#}`
+    // would print a second time)
+    #[error("{method}: {error}")]
     Plan {
         method: &'static str,
-        #[source]
-        source: uv_planning::PlanError,
+        error: uv_planning::PlanError,
     },
-    #[error("{method}: {source}")]
+    #[error("{method}: {error}")]
     Policy {
         method: &'static str,
-        #[source]
-        source: uv_rl::RlError,
+        error: uv_rl::RlError,
     },
 }
 
@@ -186,10 +186,10 @@ impl Planner for Classical {
         cfg: &PlannerConfig,
     ) -> Result<PlannedPath, MethodError> {
         let method = self.id();
-        let p = uv_planning::plan(robot, tcp, reference, self.0, cfg).map_err(|source| {
+        let p = uv_planning::plan(robot, tcp, reference, self.0, cfg).map_err(|error| {
             MethodError::Plan {
                 method: method.name(),
-                source,
+                error,
             }
         })?;
         Ok(PlannedPath {
@@ -267,9 +267,9 @@ impl Planner for Learned {
             self.refine_max_rad,
             cfg,
         )
-        .map_err(|source| MethodError::Policy {
+        .map_err(|error| MethodError::Policy {
             method: name,
-            source,
+            error,
         })?;
         // the check every plan gets: forward kinematics against the reference
         let (diagnostics, _) =

@@ -17,6 +17,8 @@
 //!    chosen branch is low-pass filtered inside each swath and every point is solved again
 //!    on the same branch; the TCP position stays exact at every reference point (the
 //!    evaluator measures it), the orientation deviates from the reference only by δ.
+//!    Optionally (`link_orientation_smoothing_mm` > 0, off by default) the head orientation
+//!    of the link moves is smoothed too and their points re-solved the same way.
 //! 3. **Time parameterization** under the joint speed and acceleration limits with a
 //!    constant TCP speed on each print swath ([`crate::timing`]): each swath at the
 //!    requested speed or the most its joints allow, the binding joint, limit and point
@@ -82,7 +84,10 @@ pub struct OptimalParams {
     /// print swaths and the move into each first drop are untouched, and the orientation
     /// of a link point leaves the reference by up to a few degrees (the plan's notes say
     /// how far). Length on a turn without travel: degrees · `link_speed_mm_s` /
-    /// `link_rotation_speed_deg_s`.
+    /// `link_rotation_speed_deg_s`. Off by default: on the windshield 30 mm (0.52° at most
+    /// from the reference) cut the job from 226 s to 215 s, but the sampled-limit
+    /// stretching (`timing::enforce_discrete_limits_detailed`), not the kinks, holds the
+    /// smoothed links at ~120 mm/s, and three corpus cases printed 1–2 % slower.
     pub link_orientation_smoothing_mm: f64,
 }
 
@@ -100,7 +105,7 @@ impl Default for OptimalParams {
             position_tolerance_mm: 0.02,
             orientation_tolerance_deg: 0.05,
             uniform_print_speed: false,
-            link_orientation_smoothing_mm: 30.0,
+            link_orientation_smoothing_mm: 0.0,
         }
     }
 }
@@ -822,7 +827,8 @@ fn smooth_link_orientation(
         if sum_w <= 0.0 {
             continue;
         }
-        let ramp = 0.5 * (1.0 - (std::f64::consts::PI * (to_protected_mm[k] / half_width_mm).min(1.0)).cos());
+        let ramp = 0.5
+            * (1.0 - (std::f64::consts::PI * (to_protected_mm[k] / half_width_mm).min(1.0)).cos());
         let correction_rad = sum_rad * (ramp / sum_w);
         if correction_rad.norm() < 1e-12 {
             continue;
@@ -858,4 +864,154 @@ fn smooth_link_orientation(
 
 fn l1(a: &Joints, b: &Joints) -> f64 {
     (0..N_JOINTS).map(|j| (a[j] - b[j]).abs()).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use nalgebra::Matrix3;
+    use uv_kinematics::{default_robot_params_path, load_robot};
+    use uv_toolpath::reference::{FrameId as RefFrame, Placement, ReferencePoint};
+
+    fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+        [
+            [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+            [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+            [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+        ]
+    }
+
+    /// Two swaths joined by a link (retract, return, approach) whose head tilt is slerped
+    /// per block of 4 points at alternating rates, as the importer does: the rate of turn
+    /// steps at every block boundary. The turn per mm is small enough (as on the
+    /// windshield's links) that the TCP travel, not the turn, sets the smoothing length.
+    fn blocky_link_reference() -> ReferencePath {
+        let down = Matrix3::from_columns(&[Vector3::y(), Vector3::x(), -Vector3::z()]);
+        let down = UnitQuaternion::from_matrix(&down);
+        let tilt =
+            |deg: f64| down * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), deg.to_radians());
+        // (position in base_link, m; tilt, degrees; print)
+        let mut pts: Vec<(Vector3<f64>, f64, bool)> = Vec::new();
+        let block_rate_deg_per_mm = |k: usize| if (k / 4) % 2 == 0 { 0.02 } else { 0.06 };
+        for (swath, x) in [1.70, 1.75].iter().enumerate() {
+            for k in 0..=260 {
+                let y = -0.13 + k as f64 * 0.001;
+                pts.push((Vector3::new(*x, y, 0.9), 0.0, (30..=230).contains(&k)));
+            }
+            if swath == 0 {
+                let mut tilt_deg = 0.0;
+                for k in 0..48 {
+                    tilt_deg += block_rate_deg_per_mm(k);
+                    let z = 0.9 + (k + 1) as f64 * 0.001;
+                    pts.push((Vector3::new(1.70, 0.13, z), tilt_deg, false));
+                }
+                for k in 0..48 {
+                    tilt_deg -= block_rate_deg_per_mm(k);
+                    let f = (k + 1) as f64 / 48.0;
+                    let p = Vector3::new(1.70 + 0.05 * f, 0.13 - 0.26 * f, 0.948);
+                    pts.push((p, tilt_deg, false));
+                }
+                for k in 1..48 {
+                    let z = 0.948 - k as f64 * 0.001;
+                    pts.push((Vector3::new(1.75, -0.13, z), 0.0, false));
+                }
+            }
+        }
+        let mut s = 0.0;
+        let mut prev: Option<Vector3<f64>> = None;
+        let points = pts
+            .iter()
+            .enumerate()
+            .map(|(i, (p, tilt_deg, print))| {
+                if let Some(q) = prev {
+                    s += (p - q).norm();
+                }
+                prev = Some(*p);
+                ReferencePoint {
+                    position_m: [p.x, p.y, p.z],
+                    rotation: rows(tilt(*tilt_deg).to_rotation_matrix().matrix()),
+                    s_m: s,
+                    print: *print,
+                    source_line: i as u32 + 1,
+                }
+            })
+            .collect();
+        ReferencePath {
+            frame_id: RefFrame::BaseLink,
+            base_from_workpiece: Placement {
+                position_m: [0.0; 3],
+                rotation: rows(&Matrix3::identity()),
+            },
+            points,
+        }
+    }
+
+    #[test]
+    fn link_orientation_smoothing_keeps_positions_and_swaths_and_smooths_the_joints() {
+        let robot = load_robot(default_robot_params_path()).unwrap();
+        let tcp = robot.frame("tcp").unwrap();
+        let reference = blocky_link_reference();
+        let targets = reference_in_base(&reference);
+        let params = PlannerParams::default();
+        let off = OptimalParams {
+            link_orientation_smoothing_mm: 0.0,
+            ..OptimalParams::default()
+        };
+        let on = OptimalParams {
+            link_orientation_smoothing_mm: 10.0,
+            ..OptimalParams::default()
+        };
+        let plan_off = plan_optimal(&robot, tcp, &reference, &params, &off).unwrap();
+        let plan_on = plan_optimal(&robot, tcp, &reference, &params, &on).unwrap();
+        let (a, b) = (&plan_off.trajectory.points, &plan_on.trajectory.points);
+        let print: Vec<bool> = reference.points.iter().map(|p| p.print).collect();
+        let mut protected = vec![false; print.len()];
+        for (first, last) in print_runs(&print) {
+            let lo = first.saturating_sub(LINK_SMOOTHING_MARGIN_POINTS);
+            let hi = (last + LINK_SMOOTHING_MARGIN_POINTS).min(print.len() - 1);
+            protected[lo..=hi].iter_mut().for_each(|p| *p = true);
+        }
+        let mut max_err_mm: f64 = 0.0;
+        let mut max_dev_deg: f64 = 0.0;
+        for k in 0..b.len() {
+            let pose = robot.fk(&b[k].positions_rad, tcp);
+            max_err_mm = max_err_mm
+                .max((pose.translation.vector - targets[k].translation.vector).norm() * 1e3);
+            max_dev_deg =
+                max_dev_deg.max(pose.rotation.angle_to(&targets[k].rotation).to_degrees());
+            if protected[k] {
+                assert_eq!(a[k].positions_rad, b[k].positions_rad, "point {k} moved");
+            }
+        }
+        assert!(max_err_mm < 1e-6, "{max_err_mm} mm");
+        assert!(max_dev_deg < 5.0, "{max_dev_deg}°");
+        assert!(plan_on.notes.iter().any(|n| n.contains("link moves")));
+        // the largest second difference of a joint over the link points on straight legs
+        // (a corner of the TCP path, which the smoothing keeps, and its neighbours aside)
+        let corner = |k: usize| -> bool {
+            k == 0
+                || k + 1 >= targets.len()
+                || (targets[k + 1].translation.vector - 2.0 * targets[k].translation.vector
+                    + targets[k - 1].translation.vector)
+                    .norm()
+                    > 1e-9
+        };
+        let kink = |p: &[TrajectoryPoint]| -> f64 {
+            (2..p.len() - 2)
+                .filter(|&k| !protected[k - 1] && !protected[k] && !protected[k + 1])
+                .filter(|&k| !corner(k - 1) && !corner(k) && !corner(k + 1))
+                .flat_map(|k| {
+                    (0..N_JOINTS).map(move |j| {
+                        (p[k + 1].positions_rad[j] - 2.0 * p[k].positions_rad[j]
+                            + p[k - 1].positions_rad[j])
+                            .abs()
+                    })
+                })
+                .fold(0.0, f64::max)
+        };
+        assert!(kink(b) < 0.7 * kink(a), "{} vs {}", kink(b), kink(a));
+        // (the job time is not asserted: here it grows 10.69 s -> 10.95 s; the sampled-limit
+        // stretching of the timing, not the kinks, sets the link speeds)
+    }
 }

@@ -325,9 +325,12 @@ fn plan_one(
     method: PlanMethodArg,
     cfg: &PlannerConfig,
 ) -> anyhow::Result<Planned> {
-    let p = method
-        .planner(None, None)?
-        .plan(robot, tcp, reference, cfg)?;
+    let p = match method.planner(None, None)?.plan(robot, tcp, reference, cfg) {
+        Ok(p) => p,
+        // the table's method column names the method already
+        Err(uv_methods::MethodError::Plan { error, .. }) => return Err(error.into()),
+        Err(e) => return Err(e.into()),
+    };
     Ok((p.trajectory, p.diagnostics, p.notes))
 }
 

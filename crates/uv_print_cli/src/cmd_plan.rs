@@ -146,7 +146,7 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     let planner = a.method.planner(a.policy.as_deref(), a.refine)?;
     let p = planner
         .plan(&robot, tcp, &reference, &cfg)
-        .with_context(|| format!("planning {} with {name}", a.reference.display()))?;
+        .with_context(|| format!("planning {}", a.reference.display()))?;
     if let Some(r) = &p.refined {
         let path = a
             .refined_out
