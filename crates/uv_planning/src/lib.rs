@@ -22,11 +22,11 @@ pub mod timing;
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 use uv_kinematics::{FrameId, IkOptions, Joints, KinematicsError, Robot, N_JOINTS};
 use uv_metrics::trajectory::{JointTrajectory, TrajectoryPoint};
-use uv_toolpath::reference::{FrameId as RefFrame, ReferencePath};
+use uv_toolpath::reference::ReferencePath;
 
 /// Errors of the planners.
 #[derive(Debug, thiserror::Error)]
@@ -493,30 +493,10 @@ pub fn merge_diagnostics(diagnostics: &mut Vec<PointDiagnostic>, extra: Vec<Poin
     }
 }
 
-/// Reference poses of the TCP in the robot base frame.
+/// Reference poses of the TCP in the robot base frame
+/// ([`ReferencePath::poses_in_base`], the one definition).
 pub fn reference_in_base(reference: &ReferencePath) -> Vec<Isometry3<f64>> {
-    let b = &reference.base_from_workpiece;
-    let base_from_frame = match reference.frame_id {
-        RefFrame::BaseLink => Isometry3::identity(),
-        RefFrame::Workpiece => iso(&b.rotation, &b.position_m),
-    };
-    reference
-        .points
-        .iter()
-        .map(|p| base_from_frame * iso(&p.rotation, &p.position_m))
-        .collect()
-}
-
-fn iso(r: &[[f64; 3]; 3], t: &[f64; 3]) -> Isometry3<f64> {
-    let m = Matrix3::new(
-        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
-    );
-    // ReferencePath::check has verified orthonormality; re-orthonormalise the rounding away.
-    let rot = Rotation3::from_matrix_eps(&m, 1e-12, 50, Rotation3::identity());
-    Isometry3::from_parts(
-        Translation3::from(Vector3::from(*t)),
-        UnitQuaternion::from_rotation_matrix(&rot),
-    )
+    reference.poses_in_base()
 }
 
 fn weighted_distance(a: &Joints, b: &Joints, w: &[f64; N_JOINTS]) -> f64 {

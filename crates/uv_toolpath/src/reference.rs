@@ -96,7 +96,37 @@ impl ReferencePoint {
     }
 }
 
+/// A pose from a row-major rotation and a translation (m), the rotation re-orthonormalised
+/// ([`ReferencePath::check`] has verified it is one; this takes the rounding away).
+fn isometry(r: &[[f64; 3]; 3], t: &[f64; 3]) -> nalgebra::Isometry3<f64> {
+    let rot = nalgebra::Rotation3::from_matrix_eps(
+        &matrix(r),
+        1e-12,
+        50,
+        nalgebra::Rotation3::identity(),
+    );
+    nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::from(Vector3::from(*t)),
+        nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
+    )
+}
+
 impl ReferencePath {
+    /// The TCP pose of every point in `base_link` (`base_from_workpiece` applied when the
+    /// points are in the workpiece frame): the one conversion of the reference into poses,
+    /// which the planners, the RL environment and the evaluator's checks share.
+    pub fn poses_in_base(&self) -> Vec<nalgebra::Isometry3<f64>> {
+        let b = &self.base_from_workpiece;
+        let base_from_frame = match self.frame_id {
+            FrameId::BaseLink => nalgebra::Isometry3::identity(),
+            FrameId::Workpiece => isometry(&b.rotation, &b.position_m),
+        };
+        self.points
+            .iter()
+            .map(|p| base_from_frame * isometry(&p.rotation, &p.position_m))
+            .collect()
+    }
+
     /// Writes `ref.json` (compact), naming the file in errors.
     pub fn save(&self, path: &Path) -> Result<()> {
         let file = path.display().to_string();

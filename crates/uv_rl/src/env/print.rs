@@ -195,28 +195,10 @@ impl PrintTask {
     }
 }
 
-/// Reference TCP poses in `base_link` (the workpiece placement applied when the points are
-/// in the workpiece frame); rotations re-orthonormalised.
+/// Reference TCP poses in `base_link` ([`ReferencePath::poses_in_base`], the one
+/// definition).
 pub fn reference_in_base(reference: &ReferencePath) -> Vec<Isometry3<f64>> {
-    let iso = |r: &[[f64; 3]; 3], t: &[f64; 3]| {
-        let m = uv_toolpath::reference::matrix(r);
-        let rot =
-            nalgebra::Rotation3::from_matrix_eps(&m, 1e-12, 50, nalgebra::Rotation3::identity());
-        Isometry3::from_parts(
-            nalgebra::Translation3::from(Vector3::from(*t)),
-            nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
-        )
-    };
-    let b = &reference.base_from_workpiece;
-    let base_from_frame = match reference.frame_id {
-        uv_toolpath::FrameId::BaseLink => Isometry3::identity(),
-        uv_toolpath::FrameId::Workpiece => iso(&b.rotation, &b.position_m),
-    };
-    reference
-        .points
-        .iter()
-        .map(|p| base_from_frame * iso(&p.rotation, &p.position_m))
-        .collect()
+    reference.poses_in_base()
 }
 
 /// Where the tracker is: at reference point `i` with joints `q`, having moved by `dq_last`
