@@ -202,7 +202,9 @@ pub enum PointIssue {
         speed_mm_s: f64,
         requested_mm_s: f64,
     },
-    /// This print point is passed below its swath speed (acceleration near the swath end).
+    /// This point of a print run (a print point, or the point the move into the swath's
+    /// first drop leaves from: `timing::print_runs`) is passed below its swath speed
+    /// (acceleration near the swath end).
     SpeedNotHeld { speed_mm_s: f64 },
     /// The planned joints put the TCP farther from this reference point than
     /// `plan.max_error_mm` (forward kinematics of the plan against the reference; the check

@@ -111,11 +111,12 @@ pub fn swath_ranges(print: &[bool]) -> Vec<(usize, usize)> {
 /// point before the swath's first print point to its last print point. The move arriving
 /// at a print point prints (ref.json: `print` is "the move arriving here prints", and the
 /// evaluator's speed CV counts it), so the swath's speed holds from the point before its
-/// first drop; a swath starting at the path's first point has no such move.
+/// first drop. A swath starting at the path's first or second point is not extended: the
+/// path starts at rest at point 0, so the move from there cannot be at any swath speed.
 pub fn print_runs(print: &[bool]) -> Vec<(usize, usize)> {
     swath_ranges(print)
         .into_iter()
-        .map(|(a, b)| (a.saturating_sub(1), b))
+        .map(|(a, b)| (if a >= 2 { a - 1 } else { a }, b))
         .collect()
 }
 
@@ -490,7 +491,7 @@ fn segment_accel(q: &[Joints], t_s: &[f64], k: usize) -> Joints {
 
 /// Make the discrete trajectory (samples at `t_s`, velocities by central differences)
 /// respect the joint speed and acceleration limits by stretching every segment that is not a
-/// print segment (both ends printing) where they are exceeded (print segments keep their timing: the swath speed was already chosen for
+/// print segment (one arriving at a print point, [`print_runs`]) where they are exceeded (print segments keep their timing: the swath speed was already chosen for
 /// them). Accelerations are those of the cubic a bridge interpolates through the samples
 /// ([`segment_accel`]), which on a joint path from IK is stricter than differences of
 /// central-difference velocities. Returns the velocities, the number of segments still
@@ -681,6 +682,12 @@ mod tests {
             .collect();
         let print: Vec<bool> = (0..n).map(|k| (100..=200).contains(&k)).collect();
         assert_eq!(print_runs(&print), [(99, 200)]);
+        // from the rest point 0 no move can be at speed: a swath from point 0 or 1 stays
+        assert_eq!(
+            print_runs(&[false, true, true, false, false, true]),
+            [(1, 2), (4, 5)]
+        );
+        assert_eq!(print_runs(&[true, true, false]), [(0, 1)]);
         let p = params(200.0);
         let mut t = parameterize(&q, &s, &print, &lim(), &p);
         enforce_discrete_limits(&q, &mut t.t_s, &print, &lim(), &p, 400);

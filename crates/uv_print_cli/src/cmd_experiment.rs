@@ -152,8 +152,24 @@ impl Experiment {
                 }
             }
         }
+        let mut seeds = std::collections::BTreeSet::new();
+        for s in &self.seeds {
+            ensure!(seeds.insert(*s), "seeds: {s} twice");
+        }
+        ensure!(
+            self.name != "training",
+            "name: `training` is policies/training/ (the shipped training logs); choose another"
+        );
         let mut stages = std::collections::BTreeSet::new();
         for s in &self.stages {
+            ensure!(
+                !s.name.is_empty()
+                    && s.name
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-'),
+                "stages: name `{}` must be letters, digits, _ or - (it names a directory)",
+                s.name
+            );
             ensure!(stages.insert(s.name.as_str()), "stages: `{}` twice", s.name);
             ensure!(s.episodes > 0, "stages.{}: episodes must be > 0", s.name);
         }
@@ -256,8 +272,15 @@ fn part_job(
         let planned = uv_planning::plan(robot, tcp, &reference, Method::Optimal, cfg)
             .with_context(|| format!("part `{name}`: planning its expert"))?;
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-        reference.save(&ref_file)?;
-        planned.trajectory.save(&expert_file)?;
+        // written beside and renamed into place: a stop mid-write leaves no half file that
+        // a later run would take for the expert
+        let (ref_tmp, expert_tmp) = (dir.join("ref.json.tmp"), dir.join("expert.json.tmp"));
+        reference.save(&ref_tmp)?;
+        planned.trajectory.save(&expert_tmp)?;
+        std::fs::rename(&ref_tmp, &ref_file)
+            .with_context(|| format!("writing {}", ref_file.display()))?;
+        std::fs::rename(&expert_tmp, &expert_file)
+            .with_context(|| format!("writing {}", expert_file.display()))?;
     }
     Ok(PrintJob {
         reference: ReferencePath::load(&ref_file)?,
@@ -290,7 +313,8 @@ pub struct StageRecord {
     /// Wall time of the whole lineage up to the end of this stage (all resumes), s.
     pub wall_s: f64,
     pub steps_per_s: f64,
-    /// The stage's best evaluation on the selection parts (worst part counting).
+    /// The stage's best evaluation on the selection parts (its record: the worst part's
+    /// errors and the geometric mean of the parts' maxima).
     pub best: Option<EvalRecord>,
     /// Finished (`false`: stopped early by `--finish-now`).
     pub complete: bool,
@@ -336,12 +360,28 @@ pub struct ExperimentArgs<'a> {
 pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
     let exp = Experiment::load(a.dir)?;
     let algo = algo(&exp.algo)?;
+    if let Some(f) = &exp.from {
+        let file = crate::cmd_parts::repo().join(f);
+        ensure!(
+            file.is_file() && uv_rl::plan::meta_path(&file).is_file(),
+            "{}: from: {} is not a policy file with its .json (a checkpoint directory does not name the policy the report starts from)",
+            a.dir.join("experiment.yaml").display(),
+            file.display()
+        );
+    }
     let run_dir = a.out.clone().unwrap_or_else(|| a.dir.join("run"));
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let tcp = a.robot.frame("tcp")?;
     let cfg = PlannerConfig::from_yaml_file(&PlannerConfig::default_path())?;
     let mut jobs: BTreeMap<String, PrintJob> = BTreeMap::new();
     for (name, _) in exp.roles() {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            eprintln!(
+                "experiment {}: interrupted while planning the experts; the same command goes on",
+                exp.name
+            );
+            return Ok(());
+        }
         let j = part_job(&a.robot, tcp, &run_dir, &name, &cfg)?;
         jobs.insert(name, j);
     }
@@ -360,10 +400,21 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
                 continue;
             }
             if a.finish_now {
-                // the stage in progress (if any) counts as the last, marked incomplete
-                if sd.join("stage.json").is_file() {
+                // the stage in progress counts as the last, marked incomplete, once it has a
+                // checkpoint and an evaluated best policy (its own files, of this attempt);
+                // before that the previous stage is the seed's last
+                let ck = sd.join("checkpoint");
+                let usable = sd.join("stage.json").is_file()
+                    && ck.join("state.json").is_file()
+                    && sd.join("best").join("policy.safetensors").is_file();
+                if !usable && sd.exists() {
+                    eprintln!(
+                        "experiment {}: seed {seed}, stage {} has no checkpoint with an evaluated policy yet; the stage before it ships",
+                        exp.name, stage.name
+                    );
+                }
+                if usable {
                     let start: StageStart = read_json(&sd.join("stage.json"))?;
-                    let ck = sd.join("checkpoint");
                     let st: serde_json::Value = read_json(&ck.join("state.json"))?;
                     records.push(StageRecord {
                         seed,
@@ -409,12 +460,19 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
                     start_episode,
                     target_episodes: start_episode + stage.episodes,
                 };
+                // an attempt that died before its first checkpoint leaves logs and a best
+                // policy of a run that is now thrown away: start the stage clean
+                if sd.exists() {
+                    std::fs::remove_dir_all(&sd)
+                        .with_context(|| format!("clearing {}", sd.display()))?;
+                }
                 std::fs::create_dir_all(&sd)
                     .with_context(|| format!("creating {}", sd.display()))?;
                 write_json(&sd.join("stage.json"), &s)?;
                 s
             };
-            let resume = if own.join("state.json").is_file() {
+            let from_own = own.join("state.json").is_file();
+            let resume = if from_own {
                 Some(own)
             } else {
                 start.source.clone()
@@ -445,6 +503,8 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
                 print: pick(&exp.parts.train),
                 select: pick(&exp.parts.select),
                 progress: true,
+                // from another run's checkpoint, each seed samples its own stream
+                reseed: !from_own,
             };
             let s = uv_rl::job::run(&job, robot.clone(), tcp, stop)?;
             if s.interrupted {
@@ -590,10 +650,20 @@ fn finish(
         }
     }
     let chosen = chosen.context("no seed")?;
-    let ship = ship.dir.as_path();
-    if ship.exists() {
-        std::fs::remove_dir_all(ship).with_context(|| format!("replacing {}", ship.display()))?;
+    let final_dir = ship.dir.as_path();
+    ensure!(
+        !final_dir.exists() || final_dir.join("lineage.json").is_file(),
+        "{} exists and is not a shipped experiment (no lineage.json): not replacing it",
+        final_dir.display()
+    );
+    // everything is written beside and renamed into place at the end, so a failure leaves
+    // the previous ship as it was
+    let building = PathBuf::from(format!("{}.tmp", final_dir.display()));
+    if building.exists() {
+        std::fs::remove_dir_all(&building)
+            .with_context(|| format!("clearing {}", building.display()))?;
     }
+    let ship = building.as_path();
     std::fs::create_dir_all(ship.join("logs"))?;
     let pf = policy_of(chosen);
     let dest = ship.join("policy.safetensors");
@@ -634,8 +704,14 @@ fn finish(
     write_json(&ship.join("report.json"), &rows)?;
     let md = report_markdown(exp, records, &rows, chosen);
     std::fs::write(ship.join("report.md"), &md)?;
+    if final_dir.exists() {
+        std::fs::remove_dir_all(final_dir)
+            .with_context(|| format!("replacing {}", final_dir.display()))?;
+    }
+    std::fs::rename(ship, final_dir)
+        .with_context(|| format!("moving {} into place", ship.display()))?;
     println!("{md}");
-    eprintln!("experiment {}: wrote {}", exp.name, ship.display());
+    eprintln!("experiment {}: wrote {}", exp.name, final_dir.display());
     Ok(())
 }
 
@@ -657,14 +733,14 @@ fn report_markdown(
     chosen: &StageRecord,
 ) -> String {
     let mut s = format!(
-        "# {}\n\nShipped: seed {} (the lowest error on the selection parts; test parts take no part in any choice). \
+        "# {}\n\nShipped: seed {} (its best is the best on the selection parts by the recipe's `train.select`; test parts take no part in any choice). \
          Pure policy, planned as `uv_print plan` does (closed-form IK nearest the expert's first joints, then the policy alone).\n\n\
-         ## Stages\n\n| seed | stage | episodes | env steps | wall s (lineage) | steps/s | best on selection parts, mm | complete |\n|---:|---|---|---:|---:|---:|---:|---|\n",
+         ## Stages\n\nBest on the selection parts: the geometric mean over them of each one's maximum error (what `parts_geometric_mean` selects on), and the worst part's maximum.\n\n| seed | stage | episodes | env steps | wall s (lineage) | steps/s | best: geometric mean mm | best: worst part mm | complete |\n|---:|---|---|---:|---:|---:|---:|---:|---|\n",
         exp.name, chosen.seed
     );
     for r in records {
         s.push_str(&format!(
-            "| {} | {} | {} → {} | {} | {:.0} | {:.0} | {} | {} |\n",
+            "| {} | {} | {} → {} | {} | {:.0} | {:.0} | {} | {} | {} |\n",
             r.seed,
             r.stage,
             r.start_episode,
@@ -672,6 +748,9 @@ fn report_markdown(
             r.env_steps,
             r.wall_s,
             r.steps_per_s,
+            r.best
+                .and_then(|b| b.parts_geomean_max_error_mm)
+                .map_or_else(|| "—".into(), |g| format!("{g:.3}")),
             r.best
                 .map_or_else(|| "—".into(), |b| format!("{:.3}", b.max_error_mm)),
             if r.complete {
@@ -742,6 +821,12 @@ mod tests {
             "[{name: s, episodes: 1}, {name: s, episodes: 2}]",
         );
         assert!(format!("{:#}", exp(&twice).unwrap_err()).contains("`s` twice"));
+        let seeds = ok.replace("seeds: [1]", "seeds: [1, 1]");
+        assert!(format!("{:#}", exp(&seeds).unwrap_err()).contains("seeds: 1 twice"));
+        let escape = ok.replace("{name: s,", "{name: ../s,");
+        assert!(format!("{:#}", exp(&escape).unwrap_err()).contains("names a directory"));
+        let training = ok.replace("name: x", "name: training");
+        assert!(format!("{:#}", exp(&training).unwrap_err()).contains("policies/training/"));
     }
 
     #[test]

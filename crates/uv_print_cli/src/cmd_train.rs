@@ -295,6 +295,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         print,
         select: Vec::new(),
         progress: true,
+        reseed: false,
     };
     let stop = stop_flag()?;
     let s = uv_rl::job::run(&job, Arc::new(robot), tcp, &stop)?;

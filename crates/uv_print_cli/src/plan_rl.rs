@@ -27,7 +27,8 @@ pub fn learned_planner(
     );
     let mut l = Learned::load(method, &path);
     if let Err(why) = &l.policy {
-        anyhow::bail!("loading policy {}: {why}", path.display());
+        // `why` names the file already
+        anyhow::bail!("{why}");
     }
     l.refine_max_rad = refine_max_deg.map(f64::to_radians);
     Ok(l)

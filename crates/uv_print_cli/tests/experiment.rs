@@ -49,9 +49,15 @@ fn run_to_end(dir: &Path, run: &Path, ship: &Path, extra: &[&str]) -> String {
     err
 }
 
-/// Start a run, wait for the line announcing `stage`, stop it with SIGTERM; returns that
-/// line and the whole stderr.
-fn run_and_stop_in(dir: &Path, run: &Path, ship: &Path, stage: &str) -> (String, String) {
+/// Start a run, wait for the line announcing `stage` and then `after`, stop it with
+/// SIGTERM; returns that line and the whole stderr.
+fn run_and_stop_in(
+    dir: &Path,
+    run: &Path,
+    ship: &Path,
+    stage: &str,
+    after: std::time::Duration,
+) -> (String, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_uv_print"))
         .args(args(dir, run, ship))
         .stderr(Stdio::piped())
@@ -69,6 +75,7 @@ fn run_and_stop_in(dir: &Path, run: &Path, ship: &Path, stage: &str) -> (String,
             break line.clone();
         }
     };
+    std::thread::sleep(after);
     let ok = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
@@ -147,18 +154,40 @@ fn stages_chain_resume_after_sigterm_and_ship_with_lineage() {
     // 2. a long third stage, stopped twice: it starts from b, then goes on from its own
     let three = format!("{two}  - {{name: c, episodes: 1000000}}\n");
     std::fs::write(dir.join("experiment.yaml"), experiment(&three)).unwrap();
-    let (line, all) = run_and_stop_in(&dir, &run, &ship, "c");
+    let at_once = std::time::Duration::ZERO;
+    let (line, all) = run_and_stop_in(&dir, &run, &ship, "c", at_once);
     assert!(
         line.contains(&format!("seed3{}b", std::path::MAIN_SEPARATOR)),
         "{line}"
     );
     assert!(all.contains("interrupted"), "{all}");
     assert!(!run.join("seed3/c/done.json").exists());
-    let (line, _) = run_and_stop_in(&dir, &run, &ship, "c");
+    let target = |l: &str| {
+        l.split('→')
+            .nth(1)
+            .map(|t| t.split(',').next().unwrap_or("").trim().to_owned())
+    };
+    let first_target = target(&line);
+    // stopped before any evaluation: shipping now ships b, and says why
+    let now = run_to_end(&dir, &run, &ship, &["--finish-now"]);
+    assert!(
+        now.contains("stage c has no checkpoint with an evaluated policy yet"),
+        "{now}"
+    );
+    assert_eq!(
+        json(&ship.join("tiny/lineage.json"))
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
+    // goes on from its own checkpoint, to the same episode count, and makes progress
+    let (line, _) = run_and_stop_in(&dir, &run, &ship, "c", std::time::Duration::from_secs(6));
     assert!(
         line.contains(&format!("c{}checkpoint", std::path::MAIN_SEPARATOR)),
         "{line}"
     );
+    assert_eq!(target(&line), first_target, "{line}");
 
     // 3. ship now: the stage in progress is the last, marked incomplete
     run_to_end(&dir, &run, &ship, &["--finish-now"]);
@@ -168,8 +197,27 @@ fn stages_chain_resume_after_sigterm_and_ship_with_lineage() {
     assert_eq!(c["complete"], false);
     let b_best = json(&run.join("seed3/b/best/checkpoint/state.json"))["episode"].clone();
     assert_eq!(c["start_episode"], b_best);
+    assert!(
+        c["end_episode"].as_u64() > c["start_episode"].as_u64(),
+        "{c}"
+    );
     let md = std::fs::read_to_string(ship.join("tiny/report.md")).unwrap();
     assert!(md.contains("stopped early"), "{md}");
+    // a folder that is not a shipped experiment is never replaced
+    std::fs::create_dir_all(ship.join("tiny2")).unwrap();
+    std::fs::write(
+        dir.join("experiment.yaml"),
+        experiment(&three).replace("name: tiny", "name: tiny2"),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+        .args(args(&dir, &run, &ship))
+        .arg("--finish-now")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("is not a shipped experiment"), "{err}");
     std::fs::remove_dir_all(&root).ok();
 }
 

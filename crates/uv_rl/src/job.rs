@@ -68,6 +68,10 @@ pub struct Job {
     pub select: Vec<PrintJob>,
     /// Progress line on stderr.
     pub progress: bool,
+    /// After loading `resume`, draw a new sampling stream for `seed` instead of the
+    /// checkpoint's (a stage starting from another run's checkpoint: several seeds from one
+    /// checkpoint would otherwise sample alike).
+    pub reseed: bool,
 }
 
 /// What a job did.
@@ -244,6 +248,9 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
     let ckpt = job.out.join("checkpoint");
     if let Some(dir) = &job.resume {
         let st = trainer.load_checkpoint(dir)?;
+        if job.reseed {
+            trainer.reseed(job.seed);
+        }
         if st.env != job.env.name() {
             return Err(RlError::Checkpoint {
                 file: dir.display().to_string(),

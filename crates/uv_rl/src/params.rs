@@ -357,9 +357,10 @@ pub struct TrainParams {
     /// (+ `.json`). 0 = off.
     pub eval_every_env_steps: usize,
     /// Which error of those evaluations picks `OUT/best`: `all_points` (the maximum over
-    /// every reference point, links included) or `print_points` (the maximum over the
+    /// every reference point, links included), `print_points` (the maximum over the
     /// printed swaths only, ties broken by all points: the head is off on the links, so the
-    /// print only sees the swaths).
+    /// print only sees the swaths) or `parts_geometric_mean` (corpus runs: the geometric
+    /// mean over the evaluated parts of each one's maximum over all points).
     pub select: EvalSelection,
 }
 

@@ -95,15 +95,25 @@ pub struct Rollout {
     pub orientation_error_deg: Vec<f64>,
 }
 
+/// The largest value; a non-finite one (a policy whose output went NaN) makes it infinite,
+/// never skipped (`f64::max` skips NaN, and a NaN rollout then scored its first point's
+/// error and could be selected as the best).
+fn max_or_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m: f64, x| {
+        if x.is_finite() {
+            m.max(*x)
+        } else {
+            f64::INFINITY
+        }
+    })
+}
+
 impl Rollout {
     pub fn max_position_error_mm(&self) -> f64 {
-        self.position_error_mm.iter().copied().fold(0.0, f64::max)
+        max_or_inf(&self.position_error_mm)
     }
     pub fn max_orientation_error_deg(&self) -> f64 {
-        self.orientation_error_deg
-            .iter()
-            .copied()
-            .fold(0.0, f64::max)
+        max_or_inf(&self.orientation_error_deg)
     }
     pub fn rms_position_error_mm(&self) -> f64 {
         let e = &self.position_error_mm;
@@ -111,12 +121,14 @@ impl Rollout {
     }
     /// Max position error over the points flagged in `mask` (e.g. print points).
     pub fn max_position_error_where(&self, mask: &[bool]) -> f64 {
-        self.position_error_mm
+        let masked: Vec<f64> = self
+            .position_error_mm
             .iter()
             .zip(mask)
             .filter(|(_, m)| **m)
             .map(|(e, _)| *e)
-            .fold(0.0, f64::max)
+            .collect();
+        max_or_inf(&masked)
     }
 }
 
@@ -342,4 +354,23 @@ pub fn describe(meta: &PolicyMeta) -> String {
         "{} on {} ({}; seed {}, {} episodes, reference {})",
         meta.algo, meta.env, meta.recipe, meta.seed, meta.episodes, meta.reference
     )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_nan_error_is_infinitely_far_not_skipped() {
+        let r = super::Rollout {
+            q: Vec::new(),
+            position_error_mm: vec![0.1, f64::NAN, 0.2],
+            orientation_error_deg: vec![0.0, 0.0, 0.0],
+        };
+        assert_eq!(r.max_position_error_mm(), f64::INFINITY);
+        assert_eq!(r.max_position_error_where(&[true, false, true]), 0.2);
+        assert_eq!(
+            r.max_position_error_where(&[false, true, false]),
+            f64::INFINITY
+        );
+        assert_eq!(r.max_orientation_error_deg(), 0.0);
+    }
 }

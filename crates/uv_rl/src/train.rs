@@ -620,6 +620,15 @@ impl Trainer {
         Ok(())
     }
 
+    /// A new sampling stream for `seed` (replay, expert and DAgger draws), mixed with the
+    /// episode count: a stage that starts from another run's checkpoint
+    /// ([`crate::job::Job::reseed`]) would otherwise draw the same stream for every seed.
+    pub fn reseed(&mut self, seed: u64) {
+        self.rng = Rng::new(
+            seed ^ 0xA5A5_A5A5 ^ (self.episode as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        );
+    }
+
     /// Resume from a checkpoint: networks, counters and the sampling generator. The replay
     /// buffer and Adam moments are not saved; learning restarts once the buffer holds a
     /// batch (no random warm-up).

@@ -454,6 +454,7 @@ fn a_corpus_job_trains_on_every_part_and_evaluates_each_selection_part() {
         print: vec![part("short", 60), part("long", 140)],
         select: vec![part("sel_a", 80), part("sel_b", 100)],
         progress: false,
+        reseed: false,
     };
     let stop = std::sync::atomic::AtomicBool::new(false);
     let s = uv_rl::job::run(&job, robot.clone(), tcp, &stop).unwrap();
