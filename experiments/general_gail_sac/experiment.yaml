@@ -28,4 +28,4 @@ stages:
     episodes: 6000
   - name: polish
     overlay: polish.yaml
-    episodes: 3000
+    episodes: 1500
