@@ -688,7 +688,19 @@ fn finish(
         }
     );
     uv_rl::plan::write_meta(&meta, &dest)?;
-    write_json(&ship.join("lineage.json"), &records)?;
+    // sources inside the repository are written relative to it (the file ships)
+    let repo = crate::cmd_parts::repo();
+    let shipped_records: Vec<StageRecord> = records
+        .iter()
+        .map(|r| StageRecord {
+            source: r.source.as_ref().map(|s| {
+                s.strip_prefix(&repo)
+                    .map_or_else(|_| s.clone(), Path::to_path_buf)
+            }),
+            ..r.clone()
+        })
+        .collect();
+    write_json(&ship.join("lineage.json"), &shipped_records)?;
     for r in records {
         let sd = run_dir.join(format!("seed{}", r.seed)).join(&r.stage);
         for f in ["rewards.csv", "eval.csv", "eval_parts.csv"] {
