@@ -78,6 +78,15 @@ impl MethodId {
         }
     }
 
+    /// The name `uv_print train --algo` trains a learned method's policy under (`bc-sac` for
+    /// `bc`).
+    pub fn train_algo(self) -> &'static str {
+        match self {
+            MethodId::Bc => "bc-sac",
+            m => m.name(),
+        }
+    }
+
     /// Whether the method is a learned policy (needs a policy file).
     pub fn is_learned(self) -> bool {
         self.classical().is_none()
@@ -170,6 +179,7 @@ pub struct Classical(pub Method);
 
 impl Planner for Classical {
     fn id(&self) -> MethodId {
+        // exhaustive: a new `Method` fails to compile here until it has its `MethodId`
         match self.0 {
             Method::Move => MethodId::Move,
             Method::Ga => MethodId::Ga,
@@ -226,7 +236,7 @@ impl Learned {
             Err(format!(
                 "no policy file at {} (train one: uv_print train --env print --algo {} --reference ref.json --out DIR)",
                 file.display(),
-                if method == MethodId::Bc { "bc-sac" } else { method.name() }
+                method.train_algo()
             ))
         };
         Learned {
@@ -329,16 +339,10 @@ impl Registry {
         let planners = methods
             .iter()
             .map(|&m| -> Box<dyn Planner> {
-                match (m.classical(), files.get(m)) {
-                    (Some(c), _) => Box::new(Classical(c)),
-                    (None, Some(f)) => Box::new(Learned::load(m, &f)),
+                match m.classical() {
+                    Some(c) => Box::new(Classical(c)),
                     // every learned method has a default policy path
-                    (None, None) => Box::new(Learned {
-                        method: m,
-                        file: PathBuf::new(),
-                        policy: Err("no policy file".into()),
-                        refine_max_rad: None,
-                    }),
+                    None => Box::new(Learned::load(m, &files.get(m).unwrap_or_default())),
                 }
             })
             .collect();
@@ -388,6 +392,8 @@ mod tests {
             assert_eq!(MethodId::parse(m.name()), Some(m));
         }
         assert_eq!(MethodId::parse("bc-sac"), Some(MethodId::Bc));
+        assert_eq!(MethodId::Bc.train_algo(), "bc-sac");
+        assert_eq!(MethodId::GailSac.train_algo(), "gail-sac");
         assert_eq!(MethodId::parse("her-sac"), None);
         assert_eq!(
             MethodId::names(),

@@ -678,26 +678,34 @@ fn smooth_rotation(
         if (delta[k] - c.delta_rad).abs() < 1e-12 {
             continue;
         }
-        let Ok(sols) =
-            ik.solve_within_limits(robot, tcp, &(targets[k] * head_rotation(delta[k])), ik_opts)
-        else {
-            continue;
-        };
-        // same configuration branch, nearest joint values
-        if let Some(s) = sols
-            .iter()
-            .filter(|s| s.config == c.sol.config)
-            .min_by(|a, b| l1(&a.q_rad, &c.q).total_cmp(&l1(&b.q_rad, &c.q)))
-        {
-            if l1(&s.q_rad, &c.q) < 0.2 {
-                chosen[k] = Some(Candidate {
-                    q: s.q_rad,
-                    delta_rad: delta[k],
-                    sol: *s,
-                });
-            }
+        let pose = targets[k] * head_rotation(delta[k]);
+        if let Some(s) = resolve_on_branch(ik, robot, tcp, &pose, ik_opts, &c) {
+            chosen[k] = Some(Candidate {
+                q: s.q_rad,
+                delta_rad: delta[k],
+                sol: s,
+            });
         }
     }
+}
+
+/// `pose` solved again on the configuration branch of `c`, nearest to its joint values,
+/// if that solution is within 0.2 rad (summed over the joints) of them: how both smoothing
+/// steps move a point without leaving its branch.
+fn resolve_on_branch(
+    ik: &uv_kinematics::OpwSolver,
+    robot: &Robot,
+    tcp: FrameId,
+    pose: &Isometry3<f64>,
+    ik_opts: &IkOptions,
+    c: &Candidate,
+) -> Option<IkSolution> {
+    let sols = ik.solve_within_limits(robot, tcp, pose, ik_opts).ok()?;
+    sols.iter()
+        .filter(|s| s.config == c.sol.config)
+        .min_by(|a, b| l1(&a.q_rad, &c.q).total_cmp(&l1(&b.q_rad, &c.q)))
+        .filter(|s| l1(&s.q_rad, &c.q) < 0.2)
+        .copied()
 }
 
 /// Points on either side of a print run (from the point before its first drop to its last)
@@ -772,7 +780,7 @@ fn smooth_link_orientation(
     let head_in_base: Vec<UnitQuaternion<f64>> = (0..n)
         .map(|k| {
             let delta_rad = chosen[k].map(|c| c.delta_rad).unwrap_or(0.0);
-            targets[k].rotation * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), delta_rad)
+            (targets[k] * head_rotation(delta_rad)).rotation
         })
         .collect();
     // link-equivalent length along the path, mm
@@ -835,21 +843,12 @@ fn smooth_link_orientation(
         }
         let head = head_in_base[k] * UnitQuaternion::from_scaled_axis(correction_rad);
         let pose = Isometry3::from_parts(targets[k].translation, head);
-        let Ok(sols) = ik.solve_within_limits(robot, tcp, &pose, ik_opts) else {
-            out.kept += 1;
-            continue;
-        };
-        // same configuration branch, nearest joint values (as the δ smoothing does)
-        match sols
-            .iter()
-            .filter(|s| s.config == c.sol.config)
-            .min_by(|a, b| l1(&a.q_rad, &c.q).total_cmp(&l1(&b.q_rad, &c.q)))
-        {
-            Some(s) if l1(&s.q_rad, &c.q) < 0.2 => {
+        match resolve_on_branch(ik, robot, tcp, &pose, ik_opts, &c) {
+            Some(s) => {
                 chosen[k] = Some(Candidate {
                     q: s.q_rad,
                     delta_rad: c.delta_rad,
-                    sol: *s,
+                    sol: s,
                 });
                 out.smoothed += 1;
                 out.max_deviation_deg = out
@@ -872,15 +871,7 @@ mod tests {
     use super::*;
     use nalgebra::Matrix3;
     use uv_kinematics::{default_robot_params_path, load_robot};
-    use uv_toolpath::reference::{FrameId as RefFrame, Placement, ReferencePoint};
-
-    fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-        [
-            [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-            [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-            [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-        ]
-    }
+    use uv_toolpath::reference::{rows, FrameId as RefFrame, Placement, ReferencePoint};
 
     /// Two swaths joined by a link (retract, return, approach) whose head tilt is slerped
     /// per block of 4 points at alternating rates, as the importer does: the rate of turn

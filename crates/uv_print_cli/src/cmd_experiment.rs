@@ -57,7 +57,7 @@ use uv_metrics::JointTrajectory;
 use uv_planning::{Method, PlannerConfig};
 use uv_rl::job::{EnvKind, Job, PrintJob};
 use uv_rl::plan::PrintPolicy;
-use uv_rl::train::{Algo, EvalRecord};
+use uv_rl::train::{Algo, EvalRecord, TrainState};
 use uv_rl::RlParams;
 use uv_toolpath::{FrameId as RefFrame, ReferencePath};
 
@@ -340,12 +340,9 @@ fn handed_on(stage_dir: &Path) -> PathBuf {
     }
 }
 
-fn checkpoint_episode(dir: &Path) -> anyhow::Result<usize> {
-    let v: serde_json::Value = read_json(&dir.join("state.json"))?;
-    v["episode"]
-        .as_u64()
-        .and_then(|e| usize::try_from(e).ok())
-        .with_context(|| format!("{}: no `episode`", dir.join("state.json").display()))
+/// A checkpoint's `state.json` (uv_rl's own type: episode, env steps, wall time, …).
+fn checkpoint_state(dir: &Path) -> anyhow::Result<TrainState> {
+    read_json(&dir.join("state.json"))
 }
 
 pub struct ExperimentArgs<'a> {
@@ -415,16 +412,16 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
                 }
                 if usable {
                     let start: StageStart = read_json(&sd.join("stage.json"))?;
-                    let st: serde_json::Value = read_json(&ck.join("state.json"))?;
+                    let st = checkpoint_state(&ck)?;
                     records.push(StageRecord {
                         seed,
                         stage: stage.name.clone(),
                         overlay: stage.overlay.clone(),
                         source: start.source,
                         start_episode: start.start_episode,
-                        end_episode: checkpoint_episode(&ck)?,
-                        env_steps: st["env_steps"].as_u64().unwrap_or(0) as usize,
-                        wall_s: st["wall_s"].as_f64().unwrap_or(0.0),
+                        end_episode: st.episode,
+                        env_steps: st.env_steps,
+                        wall_s: st.wall_s,
                         steps_per_s: 0.0,
                         best: best_eval(&sd)?,
                         complete: false,
@@ -434,7 +431,8 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
             }
             let params = stage_params(a.dir, &exp, stage)?;
             let own = sd.join("checkpoint");
-            let start: StageStart = if own.join("state.json").is_file() {
+            let from_own = own.join("state.json").is_file();
+            let start: StageStart = if from_own {
                 read_json(&sd.join("stage.json"))?
             } else {
                 let source = if k == 0 {
@@ -452,7 +450,7 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
                 };
                 let start_episode = source
                     .as_deref()
-                    .map(checkpoint_episode)
+                    .map(|d| checkpoint_state(d).map(|st| st.episode))
                     .transpose()?
                     .unwrap_or(0);
                 let s = StageStart {
@@ -471,7 +469,6 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
                 write_json(&sd.join("stage.json"), &s)?;
                 s
             };
-            let from_own = own.join("state.json").is_file();
             let resume = if from_own {
                 Some(own)
             } else {

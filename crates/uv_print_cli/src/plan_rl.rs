@@ -23,7 +23,7 @@ pub fn learned_planner(
         "no policy for --method {} at {} (train one: uv_print train --env print --algo {} --reference ref.json --out DIR, then --policy DIR/policy.safetensors)",
         method.name(),
         path.display(),
-        if method == MethodId::Bc { "bc-sac" } else { method.name() }
+        method.train_algo()
     );
     let mut l = Learned::load(method, &path);
     if let Err(why) = &l.policy {
