@@ -16,7 +16,8 @@ optimal:
   speed_hold_tolerance: 0.005
   position_tolerance_mm: 0.02  # half a 600 dpi dot
   orientation_tolerance_deg: 0.05
-  link_orientation_smoothing_mm: 0.0  # half-width (mm along the path) of a head-orientation smoothing on link moves, TCP positions exact; 0 = off (30: windshield 226 -> 215 s, links up to 0.52° from the reference, three corpus cases 1-2 % slower)
+  link_orientation_smoothing_mm: 0.0  # half-width (mm along the path) of a head-orientation smoothing on link moves, TCP positions exact; 0 = off (30: windshield 100.0 -> 92.8 s, links up to 0.52° from the reference, the saddle 3 % slower)
+  tangential_acceleration_share: 0.4  # share of the joint acceleration limits the speed-up / slow-down along the path may use; the rest is headroom for the bridge's cubic through the samples
   uniform_print_speed: false   # each swath at the requested speed or the most its joints allow (the limit named); true: one speed for the whole job (a head fired at a fixed frequency)
 fitness:                       # Eq. 28 weights (see crates/uv_planning/src/metaheuristic.rs)
   w_cartesian: 1.0

@@ -33,8 +33,8 @@ use uv_metrics::trajectory::{JointTrajectory, TrajectoryPoint};
 use uv_toolpath::reference::ReferencePath;
 
 use crate::timing::{
-    enforce_discrete_limits_detailed, parameterize, parameterize_swaths, print_runs, swath_ranges,
-    OverLimit, TimingLimits, TimingParams,
+    enforce_discrete_limits_detailed, parameterize_scaled, print_runs, sampled_over_limits,
+    swath_ranges, OverLimit, TimingLimits, TimingParams,
 };
 use crate::{
     reference_in_base, Plan, PlanError, PlannerParams, PointDiagnostic, PointIssue,
@@ -84,11 +84,20 @@ pub struct OptimalParams {
     /// print swaths and the move into each first drop are untouched, and the orientation
     /// of a link point leaves the reference by up to a few degrees (the plan's notes say
     /// how far). Length on a turn without travel: degrees · `link_speed_mm_s` /
-    /// `link_rotation_speed_deg_s`. Off by default: on the windshield 30 mm (0.52° at most
-    /// from the reference) cut the job from 226 s to 215 s, but the sampled-limit
-    /// stretching (`timing::enforce_discrete_limits_detailed`), not the kinks, holds the
-    /// smoothed links at ~120 mm/s, and three corpus cases printed 1–2 % slower.
+    /// `link_rotation_speed_deg_s`. Off by default. On the windshield 30 mm (0.52° at most
+    /// from the reference) cut the job from 226 s to 215 s under the old stretching of the
+    /// timing, and from 100.0 s to 92.8 s under the re-profiled timing of session 11 (the
+    /// corpus: 0–10 % shorter jobs, the saddle 3 % longer); the links' orientation is the
+    /// CAM program's to choose, so the planner keeps it unless asked.
     pub link_orientation_smoothing_mm: f64,
+    /// Share of the allowed joint acceleration that the profile's path acceleration (speeding
+    /// up and slowing down along the path, not the bends at a held speed) plans with; the
+    /// rest is headroom for the bridge's cubic through the samples, whose accelerations
+    /// overshoot where the profile switches from speeding up to slowing down. Too much
+    /// share, and the sampled check lowers the speed caps around every switch; too little,
+    /// and the moves are slow throughout. 0.4 on the windshield: links in 99.9 s of job
+    /// (1.0: 116 s, 0.6: 126 s, 0.3: 106 s, every swath at 200 mm/s at 0.4 and 0.5).
+    pub tangential_acceleration_share: f64,
 }
 
 impl Default for OptimalParams {
@@ -106,6 +115,7 @@ impl Default for OptimalParams {
             orientation_tolerance_deg: 0.05,
             uniform_print_speed: false,
             link_orientation_smoothing_mm: 0.0,
+            tangential_acceleration_share: 0.4,
         }
     }
 }
@@ -435,14 +445,22 @@ fn time_path(
         velocity_factor: opt.velocity_factor,
         acceleration_factor: opt.acceleration_factor,
         hold_tolerance: opt.speed_hold_tolerance,
+        tangential_acceleration_share: opt.tangential_acceleration_share,
     };
-    let mut timing = parameterize(q_path, &s_mm, &print, &limits, &tparams);
+    let n = q_path.len();
     // the print points of each swath (notes) and its moves (speeds, segments): from the
     // point before its first print point, whose move arriving there prints
     let swaths = swath_ranges(&print);
     let runs = print_runs(&print);
+    let mut in_run = vec![false; n];
+    for &(a, b) in &runs {
+        in_run[a..=b].fill(true);
+    }
     // what each swath is asked for: the requested speed, or the lowest any swath holds
     let mut asked: Vec<f64> = vec![params.print_speed_mm_s; swaths.len()];
+    // per point, the share of its speed cap (on ṡ²) the samples allow (below)
+    let mut x_scale = vec![1.0; n];
+    let mut timing = parameterize_scaled(q_path, &s_mm, &print, &limits, &tparams, None, &x_scale);
     if opt.uniform_print_speed && !timing.lowered_swaths.is_empty() {
         let slowest = timing
             .lowered_swaths
@@ -450,65 +468,109 @@ fn time_path(
             .map(|sw| sw.speed_mm_s)
             .fold(params.print_speed_mm_s, f64::min);
         asked = vec![slowest; swaths.len()];
-        timing = parameterize_swaths(q_path, &s_mm, &print, &limits, &tparams, &asked);
+        timing = parameterize_scaled(
+            q_path,
+            &s_mm,
+            &print,
+            &limits,
+            &tparams,
+            Some(&asked),
+            &x_scale,
+        );
     }
     // The profile is exact for the continuous path; the samples are what the robot gets:
     // check them as a bridge interpolates them (before: differences of central-difference
     // velocities, which the bridge's cubic exceeded by up to 3× on the windshield, so it
-    // refused every plan) and slow the link moves down where they are over a limit. A swath
-    // whose print segments are still over one is slowed by the square root of its worst
-    // ratio (accelerations scale with the speed squared) — every swath with
-    // `uniform_print_speed` — and the whole profile is redone; a few rounds settle it.
-    let mut over: Vec<OverLimit> = Vec::new();
+    // refused every plan). Where a link segment is over a limit, the speed caps of the
+    // points around it are lowered (by the ratio, tapered over `SAMPLED_WINDOW` points on
+    // either side) and the whole profile is redone, so that the speed stays a profile of
+    // the joint limits rather than a patchwork of stretched segments. (Before session 11
+    // each offending segment's duration was stretched by up to 1.5× per pass; the
+    // stretches cascaded into their neighbours, and the windshield's links, 9.6 m, took
+    // 198 s of its 226 s job, at 1–140 mm/s; now 99.9 s.) A swath whose print segments are
+    // over a limit is slowed by the square root of its worst ratio (accelerations scale with
+    // the speed squared) — every swath with `uniform_print_speed`. Whatever is left after
+    // `SAMPLED_ROUNDS` rounds is stretched as before.
+    const SAMPLED_ROUNDS: usize = 40;
+    const SAMPLED_WINDOW: usize = 3;
+    const SAMPLED_MARGIN: f64 = 0.9;
     // per swath: the worst segment over a limit as sampled, in the last round that had one
     let mut sampled_binding: Vec<Option<OverLimit>> = vec![None; swaths.len()];
-    for round in 0..8 {
-        let (velocities, remaining) = enforce_discrete_limits_detailed(
+    for _ in 0..SAMPLED_ROUNDS {
+        let all = sampled_over_limits(q_path, &timing.t_s, &limits, &tparams);
+        if all.is_empty() {
+            break;
+        }
+        let mut worst: Vec<Option<OverLimit>> = vec![None; swaths.len()];
+        let mut lowered_caps = false;
+        for o in &all {
+            if print[o.segment + 1] {
+                if let Some(w) = runs
+                    .iter()
+                    .position(|&(a, b)| a <= o.segment && o.segment < b)
+                {
+                    if worst[w].is_none_or(|x| o.ratio > x.ratio) {
+                        worst[w] = Some(*o);
+                    }
+                }
+                continue;
+            }
+            // a speed scales with √x, an acceleration with x
+            let target = if o.acceleration {
+                SAMPLED_MARGIN / o.ratio
+            } else {
+                (SAMPLED_MARGIN / o.ratio).powi(2)
+            };
+            let (k, last) = (o.segment, o.segment + 1);
+            for m in k.saturating_sub(SAMPLED_WINDOW)..(last + SAMPLED_WINDOW + 1).min(n) {
+                if in_run[m] {
+                    continue;
+                }
+                let dist = if m <= k { k - m } else { m - last } as f64;
+                let w = hann(dist / (SAMPLED_WINDOW as f64 + 1.0));
+                x_scale[m] = (x_scale[m] * (1.0 - w * (1.0 - target))).max(1e-6);
+                lowered_caps = true;
+            }
+        }
+        let any_print = worst.iter().any(Option::is_some);
+        if !any_print && !lowered_caps {
+            break;
+        }
+        if any_print {
+            let held: Vec<f64> = runs
+                .iter()
+                .map(|&(first, last)| held_mm_s(&timing.speed_mm_s, first, last))
+                .collect();
+            if opt.uniform_print_speed {
+                let r = worst.iter().flatten().map(|o| o.ratio).fold(1.0, f64::max);
+                let slowest = held.iter().copied().fold(asked[0], f64::min);
+                asked = vec![slowest * 0.98 / r.sqrt(); swaths.len()];
+            } else {
+                for (w, o) in worst.iter().enumerate() {
+                    if let Some(o) = o {
+                        asked[w] = held[w].min(asked[w]) * 0.98 / o.ratio.sqrt();
+                    }
+                }
+            }
+            for (w, o) in worst.into_iter().enumerate() {
+                if o.is_some() {
+                    sampled_binding[w] = o;
+                }
+            }
+        }
+        timing = parameterize_scaled(
             q_path,
-            &mut timing.t_s,
+            &s_mm,
             &print,
             &limits,
             &tparams,
-            400,
+            Some(&asked),
+            &x_scale,
         );
-        timing.velocities_rad_s = velocities;
-        over = remaining;
-        if over.is_empty() || round == 7 {
-            break;
-        }
-        let held: Vec<f64> = runs
-            .iter()
-            .map(|&(first, last)| held_mm_s(&timing.speed_mm_s, first, last))
-            .collect();
-        let mut worst: Vec<Option<OverLimit>> = vec![None; swaths.len()];
-        for o in &over {
-            if let Some(w) = runs
-                .iter()
-                .position(|&(a, b)| a <= o.segment && o.segment < b)
-            {
-                if worst[w].is_none_or(|x| o.ratio > x.ratio) {
-                    worst[w] = Some(*o);
-                }
-            }
-        }
-        if opt.uniform_print_speed {
-            let r = over.iter().map(|o| o.ratio).fold(1.0, f64::max);
-            let slowest = held.iter().copied().fold(asked[0], f64::min);
-            asked = vec![slowest * 0.98 / r.sqrt(); swaths.len()];
-        } else {
-            for (w, o) in worst.iter().enumerate() {
-                if let Some(o) = o {
-                    asked[w] = held[w].min(asked[w]) * 0.98 / o.ratio.sqrt();
-                }
-            }
-        }
-        for (w, o) in worst.into_iter().enumerate() {
-            if o.is_some() {
-                sampled_binding[w] = o;
-            }
-        }
-        timing = parameterize_swaths(q_path, &s_mm, &print, &limits, &tparams, &asked);
     }
+    let (velocities, over) =
+        enforce_discrete_limits_detailed(q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
+    timing.velocities_rad_s = velocities;
     let joint_name = |j: usize| format!("A{}", j + 1);
     let mut notes: Vec<String> = Vec::new();
     // one note per swath printed below the requested speed, naming what binds
@@ -1002,7 +1064,7 @@ mod tests {
                 .fold(0.0, f64::max)
         };
         assert!(kink(b) < 0.7 * kink(a), "{} vs {}", kink(b), kink(a));
-        // (the job time is not asserted: here it grows 10.69 s -> 10.95 s; the sampled-limit
-        // stretching of the timing, not the kinks, sets the link speeds)
+        // (the job time is not asserted: the sampled-limit check of the timing, not only the
+        // kinks, sets the link speeds)
     }
 }

@@ -34,6 +34,12 @@ pub struct TimingParams {
     pub acceleration_factor: f64,
     /// Relative speed shortfall on a print point that still counts as "held".
     pub hold_tolerance: f64,
+    /// Share of each joint's allowed acceleration that the path acceleration (the q′·s̈
+    /// term) may use in the profile; the rest is headroom for the bridge's cubic through
+    /// the samples, whose accelerations overshoot a bang-bang profile's where s̈ switches.
+    /// The centripetal term (q″·ṡ², what bounds a swath's speed) keeps the whole limit.
+    /// 1 = no headroom.
+    pub tangential_acceleration_share: f64,
 }
 
 /// A swath whose print speed had to be lowered.
@@ -86,7 +92,7 @@ pub fn parameterize(
     lim: &TimingLimits,
     p: &TimingParams,
 ) -> Timing {
-    parameterize_with(q, s_mm, print, lim, p, None, false)
+    parameterize_with(q, s_mm, print, lim, p, ProfileAsk::default())
 }
 
 /// Maximal runs of print points: (first, last) index of each swath, in order.
@@ -140,20 +146,69 @@ pub fn parameterize_swaths(
     p: &TimingParams,
     swath_speed_mm_s: &[f64],
 ) -> Timing {
-    parameterize_with(q, s_mm, print, lim, p, Some(swath_speed_mm_s), false)
+    parameterize_with(
+        q,
+        s_mm,
+        print,
+        lim,
+        p,
+        ProfileAsk {
+            swath_speed_mm_s: Some(swath_speed_mm_s),
+            ..ProfileAsk::default()
+        },
+    )
 }
 
-/// [`parameterize`]; `full_profile_in_bisection`: recompute the whole profile at every
-/// bisection step, as before the swath-local recomputation (tests: the same result).
+/// [`parameterize_swaths`] with each point's cap on ṡ² scaled by `x_scale` (≤ 1).
+pub fn parameterize_scaled(
+    q: &[Joints],
+    s_mm: &[f64],
+    print: &[bool],
+    lim: &TimingLimits,
+    p: &TimingParams,
+    swath_speed_mm_s: Option<&[f64]>,
+    x_scale: &[f64],
+) -> Timing {
+    parameterize_with(
+        q,
+        s_mm,
+        print,
+        lim,
+        p,
+        ProfileAsk {
+            swath_speed_mm_s,
+            x_scale: Some(x_scale),
+            full_profile_in_bisection: false,
+        },
+    )
+}
+
+/// What a profile is asked beyond the limits and speeds.
+#[derive(Debug, Clone, Copy, Default)]
+struct ProfileAsk<'a> {
+    /// Speed asked of each swath ([`swath_ranges`] order); else the print speed.
+    swath_speed_mm_s: Option<&'a [f64]>,
+    /// Per point, the share of its cap on ṡ² it may use.
+    x_scale: Option<&'a [f64]>,
+    /// Recompute the whole profile at every bisection step, as before the swath-local
+    /// recomputation (tests: the same result).
+    full_profile_in_bisection: bool,
+}
+
+/// [`parameterize`] with what `ask` says.
 fn parameterize_with(
     q: &[Joints],
     s_mm: &[f64],
     print: &[bool],
     lim: &TimingLimits,
     p: &TimingParams,
-    asked_mm_s: Option<&[f64]>,
-    full_profile_in_bisection: bool,
+    ask: ProfileAsk<'_>,
 ) -> Timing {
+    let ProfileAsk {
+        swath_speed_mm_s: asked_mm_s,
+        x_scale,
+        full_profile_in_bisection,
+    } = ask;
     let n = q.len();
     if n == 0 {
         return Timing {
@@ -237,6 +292,9 @@ fn parameterize_with(
                 let u2 = (amax[j] - c) / a;
                 lo = lo.max(u1.min(u2));
                 hi = hi.min(u1.max(u2));
+                let ut = amax[j] * p.tangential_acceleration_share / a.abs();
+                lo = lo.max(-ut);
+                hi = hi.min(ut);
             }
         }
         (lo, hi)
@@ -268,7 +326,11 @@ fn parameterize_with(
         if k == 0 || k == n - 1 {
             0.0
         } else {
-            x_cap(k, swath_speed, &swath_of)
+            let c = x_cap(k, swath_speed, &swath_of);
+            match x_scale {
+                Some(f) if k < f.len() => c * f[k],
+                _ => c,
+            }
         }
     };
     // the profile: (forward pass, backward pass); x = the backward pass, clamped at 0
@@ -510,6 +572,51 @@ pub fn enforce_discrete_limits(
     (v, over.len(), worst)
 }
 
+/// Every segment of the samples (times `t_s`) over a joint limit as a bridge interpolates
+/// them: the cubic's accelerations ([`segment_accel`]) and the central-difference velocities
+/// at the segment's end, against `velocity_factor` / `acceleration_factor` of the limits;
+/// the worst joint of each segment.
+pub fn sampled_over_limits(
+    q: &[Joints],
+    t_s: &[f64],
+    lim: &TimingLimits,
+    p: &TimingParams,
+) -> Vec<OverLimit> {
+    let n = q.len().min(t_s.len());
+    let vmax: Joints = std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor);
+    let amax: Joints =
+        std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor);
+    let v = central_velocities(&q[..n], &t_s[..n]);
+    let mut over = Vec::new();
+    for k in 1..n {
+        let acc = segment_accel(q, t_s, k - 1);
+        let mut worst = OverLimit {
+            segment: k - 1,
+            joint: 0,
+            ratio: 0.0,
+            acceleration: true,
+        };
+        for j in 0..N_JOINTS {
+            for (ratio, acceleration) in
+                [(acc[j] / amax[j], true), (v[k][j].abs() / vmax[j], false)]
+            {
+                if ratio > worst.ratio {
+                    worst = OverLimit {
+                        segment: k - 1,
+                        joint: j,
+                        ratio,
+                        acceleration,
+                    };
+                }
+            }
+        }
+        if worst.ratio > 1.0 + 1e-9 {
+            over.push(worst);
+        }
+    }
+    over
+}
+
 /// A print segment still over a joint limit as sampled.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OverLimit {
@@ -618,6 +725,7 @@ mod tests {
             velocity_factor: 1.0,
             acceleration_factor: 1.0,
             hold_tolerance: 0.005,
+            tangential_acceleration_share: 1.0,
         }
     }
 
@@ -737,8 +845,18 @@ mod tests {
             let gap = 5 + (rnd() * 40.0) as usize;
             let print: Vec<bool> = (0..n).map(|k| k % (swath + gap) >= gap).collect();
             let v = [50.0, 200.0, 800.0][case % 3];
-            let a = parameterize_with(&q, &s, &print, &lim(), &params(v), None, false);
-            let b = parameterize_with(&q, &s, &print, &lim(), &params(v), None, true);
+            let a = parameterize_with(&q, &s, &print, &lim(), &params(v), ProfileAsk::default());
+            let b = parameterize_with(
+                &q,
+                &s,
+                &print,
+                &lim(),
+                &params(v),
+                ProfileAsk {
+                    full_profile_in_bisection: true,
+                    ..ProfileAsk::default()
+                },
+            );
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a.t_s), bits(&b.t_s), "case {case}");
             assert_eq!(bits(&a.speed_mm_s), bits(&b.speed_mm_s), "case {case}");

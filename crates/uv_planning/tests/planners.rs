@@ -421,3 +421,51 @@ fn a_swath_that_crawls_below_the_floor_is_a_defect() {
         "{s:?}"
     );
 }
+
+/// The print-grade timing fits the samples by redoing the profile with lowered speed caps
+/// around each link segment the bridge's cubic would take over a limit, not by stretching
+/// segments one by one (which cascaded along the links): the plan is within every sampled
+/// limit, and no slower than the stretched profile of the same joint path.
+#[test]
+fn the_print_grade_timing_fits_the_samples_by_reprofiling_not_stretching() {
+    use uv_planning::timing::{
+        enforce_discrete_limits_detailed, parameterize, sampled_over_limits, TimingLimits,
+        TimingParams,
+    };
+    let (robot, reference, cfg) = setup();
+    let tcp = robot.frame("tcp").unwrap();
+    let p = plan(&robot, tcp, &reference, Method::Optimal, &cfg).unwrap();
+    let q: Vec<[f64; 6]> = p
+        .trajectory
+        .points
+        .iter()
+        .map(|pt| pt.positions_rad)
+        .collect();
+    let t: Vec<f64> = p.trajectory.points.iter().map(|pt| pt.t_s).collect();
+    let lim = TimingLimits {
+        max_velocity_rad_s: std::array::from_fn(|j| robot.joints()[j].max_velocity_rad_s),
+        max_acceleration_rad_s2: std::array::from_fn(|j| {
+            robot.joints()[j].max_acceleration_rad_s2.unwrap()
+        }),
+    };
+    let tp = TimingParams {
+        print_speed_mm_s: cfg.common.print_speed_mm_s,
+        link_speed_mm_s: cfg.common.link_speed_mm_s,
+        velocity_factor: cfg.optimal.velocity_factor,
+        acceleration_factor: cfg.optimal.acceleration_factor,
+        hold_tolerance: cfg.optimal.speed_hold_tolerance,
+        tangential_acceleration_share: 1.0,
+    };
+    let over = sampled_over_limits(&q, &t, &lim, &tp);
+    assert!(over.is_empty(), "{over:?}");
+    // the same joint path, profiled with the whole acceleration and then stretched
+    let s_mm: Vec<f64> = reference.points.iter().map(|r| r.s_m * 1e3).collect();
+    let print: Vec<bool> = reference.points.iter().map(|r| r.print).collect();
+    let mut stretched = parameterize(&q, &s_mm, &print, &lim, &tp).t_s;
+    enforce_discrete_limits_detailed(&q, &mut stretched, &print, &lim, &tp, 400);
+    let (new_s, old_s) = (t[t.len() - 1], stretched[stretched.len() - 1]);
+    assert!(
+        new_s <= old_s,
+        "re-profiled {new_s:.2} s, stretched {old_s:.2} s"
+    );
+}
