@@ -460,7 +460,18 @@ fn time_path(
     let mut asked: Vec<f64> = vec![params.print_speed_mm_s; swaths.len()];
     // per point, the share of its speed cap (on ṡ²) the samples allow (below)
     let mut x_scale = vec![1.0; n];
-    let mut timing = parameterize_scaled(q_path, &s_mm, &print, &limits, &tparams, None, &x_scale);
+    let profile = |asked: &[f64], x_scale: &[f64]| {
+        parameterize_scaled(
+            q_path,
+            &s_mm,
+            &print,
+            &limits,
+            &tparams,
+            Some(asked),
+            x_scale,
+        )
+    };
+    let mut timing = profile(&asked, &x_scale);
     if opt.uniform_print_speed && !timing.lowered_swaths.is_empty() {
         let slowest = timing
             .lowered_swaths
@@ -468,15 +479,7 @@ fn time_path(
             .map(|sw| sw.speed_mm_s)
             .fold(params.print_speed_mm_s, f64::min);
         asked = vec![slowest; swaths.len()];
-        timing = parameterize_scaled(
-            q_path,
-            &s_mm,
-            &print,
-            &limits,
-            &tparams,
-            Some(&asked),
-            &x_scale,
-        );
+        timing = profile(&asked, &x_scale);
     }
     // The profile is exact for the continuous path; the samples are what the robot gets:
     // check them as a bridge interpolates them (before: differences of central-difference
@@ -558,15 +561,7 @@ fn time_path(
                 }
             }
         }
-        timing = parameterize_scaled(
-            q_path,
-            &s_mm,
-            &print,
-            &limits,
-            &tparams,
-            Some(&asked),
-            &x_scale,
-        );
+        timing = profile(&asked, &x_scale);
     }
     let (velocities, over) =
         enforce_discrete_limits_detailed(q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
