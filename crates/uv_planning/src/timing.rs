@@ -640,59 +640,36 @@ pub fn enforce_discrete_limits_detailed(
     max_iter: usize,
 ) -> (Vec<Joints>, Vec<OverLimit>) {
     let n = q.len();
-    let vmax: Joints = std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor);
-    let amax: Joints =
-        std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor);
     let mut dt: Vec<f64> = (1..n).map(|k| t_s[k] - t_s[k - 1]).collect();
     let rebuild = |dt: &[f64], t_s: &mut [f64]| {
         for k in 1..n {
             t_s[k] = t_s[k - 1] + dt[k - 1];
         }
     };
-    let mut v = central_velocities(q, t_s);
+    // only segments that do not print are stretched: a print segment's time is the
+    // swath's constant speed. Segment m → m + 1 prints when it arrives at a print point
+    // ([`print_runs`]; before session 10 it took both ends printing, and the move into
+    // each swath's first drop was stretched to ~0.5 s: the windshield's 6.3 % speed CV)
+    let segments = n.saturating_sub(1);
+    let stretchable = |m: usize| m < segments && !print[m + 1];
     let mut remaining: Vec<OverLimit> = Vec::new();
     for _ in 0..max_iter {
         let mut stretch = vec![1.0f64; dt.len()];
         let mut any = false;
         remaining.clear();
-        for k in 1..n {
-            let mut r: f64 = 0.0;
-            let mut which = (0, false);
-            let acc = segment_accel(q, t_s, k - 1);
-            for j in 0..N_JOINTS {
-                if acc[j] / amax[j] > r {
-                    r = acc[j] / amax[j];
-                    which = (j, true);
-                }
-                if v[k][j].abs() / vmax[j] > r {
-                    r = v[k][j].abs() / vmax[j];
-                    which = (j, false);
-                }
+        for o in sampled_over_limits(q, t_s, lim, p) {
+            let k = o.segment + 1;
+            if !stretchable(o.segment) {
+                remaining.push(o);
+                continue;
             }
-            if r > 1.0 + 1e-9 {
-                // only segments that do not print are stretched: a print segment's time
-                // is the swath's constant speed. Segment m → m + 1 prints when it arrives at
-                // a print point ([`print_runs`]; before session 10 it took both ends
-                // printing, and the move into each swath's first drop was stretched to
-                // ~0.5 s: the windshield's 6.3 % speed CV)
-                let stretchable = |m: usize| m < dt.len() && !print[m + 1];
-                if !stretchable(k - 1) {
-                    remaining.push(OverLimit {
-                        segment: k - 1,
-                        joint: which.0,
-                        ratio: r,
-                        acceleration: which.1,
-                    });
-                    continue;
-                }
-                any = true;
-                let f = r.sqrt().clamp(1.01, 1.5);
-                stretch[k - 1] = stretch[k - 1].max(f);
-                // v_k and v_{k-1} also depend on the neighbouring segments
-                for m in [k.wrapping_sub(2), k] {
-                    if stretchable(m) {
-                        stretch[m] = stretch[m].max(f.sqrt());
-                    }
+            any = true;
+            let f = o.ratio.sqrt().clamp(1.01, 1.5);
+            stretch[o.segment] = stretch[o.segment].max(f);
+            // v_k and v_{k-1} also depend on the neighbouring segments
+            for m in [k.wrapping_sub(2), k] {
+                if stretchable(m) {
+                    stretch[m] = stretch[m].max(f.sqrt());
                 }
             }
         }
@@ -703,9 +680,8 @@ pub fn enforce_discrete_limits_detailed(
             *d *= s;
         }
         rebuild(&dt, t_s);
-        v = central_velocities(q, t_s);
     }
-    (v, remaining)
+    (central_velocities(q, t_s), remaining)
 }
 
 #[cfg(test)]
