@@ -6,14 +6,14 @@ use criterion::{criterion_group, criterion_main, Criterion};
 // byte by byte, which for an ~800-byte IkSolutions cost ~0.4 µs per call by itself. The
 // routines below return (), so criterion's own per-iteration black_box costs nothing.
 use std::hint::black_box;
-use uv_kinematics::{default_robot_params_path, load_robot, IkOptions};
+use uv_kinematics::{default_robot_params_path, load_robot, IkOptions, OpwSolver};
 
 fn bench(c: &mut Criterion) {
     let robot = load_robot(default_robot_params_path()).expect("robot params");
     let tcp = robot.frame("tcp").expect("tcp frame");
     let q_rad = [10.0f64, -80.0, 100.0, 20.0, 45.0, -30.0].map(f64::to_radians);
     let target = robot.fk(&q_rad, tcp);
-    let ik = robot.ik().expect("opw robot");
+    let ik = OpwSolver::from_robot(&robot).expect("opw robot");
     let opts = IkOptions::default();
     assert_eq!(
         ik.solve(&robot, tcp, &target, &opts)

@@ -3,7 +3,7 @@
 //!
 //! `cargo run -p uv_kinematics --example roundtrip -- 10 -80 100 20 45 -30`
 
-use uv_kinematics::{default_robot_params_path, load_robot, IkOptions};
+use uv_kinematics::{default_robot_params_path, load_robot, IkOptions, Kinematics};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<f64> = std::env::args()
@@ -23,9 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "q = {q_deg:?} deg -> tcp at {:?} m",
         tcp_in_base.translation.vector.as_slice()
     );
-    let sols = robot
-        .ik()?
-        .solve(&robot, tcp, &tcp_in_base, &IkOptions::default())?;
+    let sols = Kinematics::new(&robot)?.solve(tcp, &tcp_in_base, &IkOptions::default())?;
     for s in sols.iter() {
         let back = robot.fk(&s.q_rad, tcp);
         let err_m = (back.translation.vector - tcp_in_base.translation.vector).norm();

@@ -62,14 +62,7 @@ impl DhChain {
     /// Load a DH table from YAML.
     pub fn from_yaml_file(path: impl AsRef<Path>) -> Result<Self, KinematicsError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| KinematicsError::Params {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        let chain: DhChain = serde_yaml::from_str(&text).map_err(|e| KinematicsError::Params {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
+        let chain: DhChain = uv_core::yaml::read(path)?;
         if chain.rows.len() != N_JOINTS {
             return Err(KinematicsError::Params {
                 path: path.display().to_string(),

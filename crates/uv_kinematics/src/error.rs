@@ -30,9 +30,12 @@ pub enum KinematicsError {
     /// The URDF could not be read or parsed.
     #[error("{path}: cannot read URDF: {reason}")]
     Urdf { path: String, reason: String },
-    /// A parameter file could not be read, parsed or applied.
+    /// A parameter file could not be applied.
     #[error("{path}: {reason}")]
     Params { path: String, reason: String },
+    /// A YAML file that cannot be read or decoded (file, line, column, field).
+    #[error(transparent)]
+    Yaml(#[from] uv_core::YamlError),
     /// The URDF is not a serial chain of six revolute joints.
     #[error("robot '{robot}' is not a serial 6R chain: {reason}")]
     NotSerial6R { robot: String, reason: String },

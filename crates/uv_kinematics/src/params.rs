@@ -74,8 +74,7 @@ impl RobotParams {
             path: path.display().to_string(),
             reason,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let mut p: RobotParams = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let mut p: RobotParams = uv_core::yaml::read(path)?;
         if p.urdf.is_relative() {
             let dir = path.parent().unwrap_or(Path::new("."));
             p.urdf = dir.join(&p.urdf);

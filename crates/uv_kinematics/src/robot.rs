@@ -12,13 +12,8 @@ use nalgebra::{
 };
 
 use crate::error::KinematicsError;
-use crate::ik::OpwSolver;
 
-/// Number of actuated joints of the arm.
-pub const N_JOINTS: usize = 6;
-
-/// Joint values of the arm, radians, in the URDF's (KUKA-native) conventions.
-pub type Joints = [f64; N_JOINTS];
+pub use uv_core::{Joints, N_JOINTS};
 
 /// One actuated joint with its limits.
 #[derive(Debug, Clone, PartialEq)]
@@ -90,7 +85,6 @@ pub struct Robot {
     joint_rot_cos: [Quaternion<f64>; N_JOINTS],
     joint_rot_sin: [Quaternion<f64>; N_JOINTS],
     frames: Vec<Frame>,
-    ik: Result<OpwSolver, String>,
 }
 
 fn isometry_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
@@ -296,7 +290,7 @@ impl Robot {
         let joint_rot_sin = std::array::from_fn(|i| {
             joint_rot_cos[i] * Quaternion::from_parts(0.0, axis_in_joint[i].into_inner())
         });
-        let mut robot = Robot {
+        Ok(Robot {
             name: urdf.name.clone(),
             root,
             joints,
@@ -305,10 +299,7 @@ impl Robot {
             joint_rot_cos,
             joint_rot_sin,
             frames,
-            ik: Err(String::new()),
-        };
-        robot.ik = OpwSolver::from_robot(&robot).map_err(|e| e.to_string());
-        Ok(robot)
+        })
     }
 
     /// The URDF robot name.
@@ -514,16 +505,6 @@ impl Robot {
             p[i] = jf[i].translation.vector;
         }
         (w, p)
-    }
-
-    /// The closed-form IK solver, or why this robot has none.
-    pub fn ik(&self) -> Result<&OpwSolver, KinematicsError> {
-        self.ik
-            .as_ref()
-            .map_err(|reason| KinematicsError::NotOrthoParallel {
-                robot: self.name.clone(),
-                reason: reason.clone(),
-            })
     }
 }
 

@@ -6,7 +6,7 @@ use common::*;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use proptest::prelude::*;
-use uv_kinematics::{IkOptions, KinematicsError, SingularityKind, N_JOINTS};
+use uv_kinematics::{IkOptions, Kinematics, KinematicsError, SingularityKind, N_JOINTS};
 
 fn in_limits(u: [f64; 6]) -> [f64; 6] {
     let r = robot();
@@ -31,7 +31,7 @@ proptest! {
         let frame = r.frame(["tcp", "tool0", "flange"][frame_i]).unwrap();
         let q = in_limits(u);
         let target = r.fk(&q, frame);
-        let sols = match r.ik().unwrap().solve(&r, frame, &target, &IkOptions::default()) {
+        let sols = match Kinematics::new(&r).unwrap().solve(frame, &target, &IkOptions::default()) {
             Ok(s) => s,
             Err(KinematicsError::Singular { .. }) => return Ok(()),
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
@@ -61,7 +61,7 @@ proptest! {
         let tcp = r.frame("tcp").unwrap();
         let target = Isometry3::from_parts(Translation3::new(xyz[0], xyz[1], xyz[2]),
             UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]));
-        match r.ik().unwrap().solve(&r, tcp, &target, &IkOptions::default()) {
+        match Kinematics::new(&r).unwrap().solve(tcp, &target, &IkOptions::default()) {
             Ok(sols) => for s in sols.iter() {
                 let (dp, dr) = pose_diff(&r.fk(&s.q_rad, tcp), &target);
                 prop_assert!(dp <= 1e-9 && dr <= 1e-9);
@@ -77,10 +77,9 @@ fn eight_distinct_labelled_solutions_for_a_generic_pose() {
     let r = robot();
     let tcp = r.frame("tcp").unwrap();
     let q = [10.0f64, -80.0, 100.0, 20.0, 45.0, -30.0].map(f64::to_radians);
-    let sols = r
-        .ik()
+    let sols = Kinematics::new(&r)
         .unwrap()
-        .solve(&r, tcp, &r.fk(&q, tcp), &IkOptions::default())
+        .solve(tcp, &r.fk(&q, tcp), &IkOptions::default())
         .unwrap();
     assert_eq!(sols.len(), 8);
     let mut statuses: Vec<u8> = sols.iter().map(|s| s.config.kuka_status()).collect();
@@ -95,10 +94,9 @@ fn kuka_home_has_status_b010() {
     let r = robot();
     let tcp = r.frame("tcp").unwrap();
     let q = [0.0, -90f64.to_radians(), 90f64.to_radians(), 0.0, 0.2, 0.0];
-    let sols = r
-        .ik()
+    let sols = Kinematics::new(&r)
         .unwrap()
-        .solve(&r, tcp, &r.fk(&q, tcp), &IkOptions::default())
+        .solve(tcp, &r.fk(&q, tcp), &IkOptions::default())
         .unwrap();
     let me = sols
         .iter()
@@ -113,10 +111,9 @@ fn wrist_singular_pose_gives_typed_error_or_other_branches() {
     let r = robot();
     let tcp = r.frame("tcp").unwrap();
     let q = [0.2, -1.2, 1.3, 0.4, 0.0, 0.3]; // A5 = 0: axes 4 and 6 aligned
-    let res = r
-        .ik()
+    let res = Kinematics::new(&r)
         .unwrap()
-        .solve(&r, tcp, &r.fk(&q, tcp), &IkOptions::default());
+        .solve(tcp, &r.fk(&q, tcp), &IkOptions::default());
     match res {
         Ok(sols) => {
             for s in sols.iter() {
@@ -139,10 +136,9 @@ fn wrist_singular_pose_gives_typed_error_or_other_branches() {
         Isometry3::from_parts(Translation3::new(0.0, 0.0, 2.3), UnitQuaternion::identity());
     let link6_target = target; // for link_6 frame itself
     let l6 = r.frame("link_6").unwrap();
-    let e = r
-        .ik()
+    let e = Kinematics::new(&r)
         .unwrap()
-        .solve(&r, l6, &link6_target, &IkOptions::default())
+        .solve(l6, &link6_target, &IkOptions::default())
         .unwrap_err();
     assert!(
         matches!(
@@ -162,10 +158,9 @@ fn out_of_reach_is_a_typed_error() {
     let tcp = r.frame("tcp").unwrap();
     let target =
         Isometry3::from_parts(Translation3::new(5.0, 0.0, 1.0), UnitQuaternion::identity());
-    let e = r
-        .ik()
+    let e = Kinematics::new(&r)
         .unwrap()
-        .solve(&r, tcp, &target, &IkOptions::default())
+        .solve(tcp, &target, &IkOptions::default())
         .unwrap_err();
     assert!(matches!(e, KinematicsError::OutOfReach { .. }), "{e}");
     assert!(e.to_string().starts_with("pose out of reach"), "{e}");
@@ -176,10 +171,9 @@ fn within_limits_adds_turns_of_a4_and_a6() {
     let r = robot();
     let tcp = r.frame("tcp").unwrap();
     let q = [0.1, -1.2, 1.5, 0.5, 0.8, 0.4];
-    let sols = r
-        .ik()
+    let sols = Kinematics::new(&r)
         .unwrap()
-        .solve_within_limits(&r, tcp, &r.fk(&q, tcp), &IkOptions::default())
+        .solve_within_limits(tcp, &r.fk(&q, tcp), &IkOptions::default())
         .unwrap();
     // A4 and A6 have ±350°: each value has a second turn inside the limits.
     assert!(sols.iter().any(|s| s.turns[3] != 0));
@@ -191,8 +185,7 @@ fn within_limits_adds_turns_of_a4_and_a6() {
     }
     // no solution inside the limits: evidence names a joint
     let unreachable_in_limits = r.fk(&[0.0, -0.02, 0.0, 0.0, 0.5, 0.0], tcp); // A2 = −1.1°, beyond −5°
-    match r.ik().unwrap().solve_within_limits(
-        &r,
+    match Kinematics::new(&r).unwrap().solve_within_limits(
         tcp,
         &unreachable_in_limits,
         &IkOptions::default(),

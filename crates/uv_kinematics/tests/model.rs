@@ -6,7 +6,7 @@ use common::*;
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use uv_kinematics::{dh::DhChain, Robot, N_JOINTS};
+use uv_kinematics::{dh::DhChain, Kinematics, Robot, N_JOINTS};
 
 fn deg(q: [f64; 6]) -> [f64; 6] {
     q.map(f64::to_radians)
@@ -99,7 +99,7 @@ fn non_spherical_wrist_has_no_closed_form_ik() {
         r#"<origin xyz="0.05 0 0" rpy="1.5707963267948966 0 0"/>"#,
     );
     let r = Robot::from_urdf_str(&text, "bent.urdf").unwrap();
-    let e = r.ik().unwrap_err().to_string();
+    let e = Kinematics::new(&r).unwrap_err().to_string();
     assert!(
         e.contains("not an ortho-parallel arm") && e.contains("joint_6"),
         "{e}"

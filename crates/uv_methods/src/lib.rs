@@ -17,11 +17,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use uv_core::JointTrajectory;
+use uv_core::ReferencePath;
 use uv_kinematics::{FrameId, Robot};
-use uv_metrics::JointTrajectory;
 use uv_planning::{Method, PlannerConfig, PointDiagnostic};
 use uv_rl::plan::PrintPolicy;
-use uv_toolpath::ReferencePath;
 
 /// One planning method, by its name on the command line and over ROS.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

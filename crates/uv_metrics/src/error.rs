@@ -5,6 +5,9 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum MetricsError {
+    /// `traj.json` could not be read, written or checked (`uv_core`'s error, same text).
+    #[error(transparent)]
+    Core(#[from] uv_core::CoreError),
     /// A file could not be read or written. The OS error is part of the message (and not
     /// a `source()`, so that `{:#}` chains do not print it twice).
     #[error("{file}: cannot {action}: {os_error}")]

@@ -3,7 +3,7 @@
 //! The one place where "how good is this trajectory" is defined: the paper's path accuracy
 //! (§3.2, Eq. 10–16; §5.4, Eq. 29, Table 4, Fig. 11) and smoothness (Eq. 30, Fig. 12–13,
 //! 16–17) metrics of a joint trajectory ([`trajectory::JointTrajectory`], `traj.json`)
-//! against a reference path (`ref.json`, [`uv_toolpath::ReferencePath`]) through the robot
+//! against a reference path (`ref.json`, [`uv_core::ReferencePath`]) through the robot
 //! model's forward kinematics, plus feasibility against the KR210's limits. Every definition
 //! is written in [`metrics`]; figures like the paper's are drawn by [`plot`].
 //!
@@ -11,7 +11,7 @@
 //! use uv_metrics::{Evaluator, JointTrajectory};
 //! let robot = uv_kinematics::load_robot(uv_kinematics::default_robot_params_path())?;
 //! let tcp = robot.frame("tcp")?;
-//! let reference = uv_toolpath::ReferencePath::load("ref.json".as_ref())?;
+//! let reference = uv_core::ReferencePath::load("ref.json".as_ref())?;
 //! let traj = JointTrajectory::load("traj.json".as_ref())?;
 //! let evaluation = Evaluator::new(&robot, tcp, &reference)?.evaluate(&traj, "traj.json")?;
 //! println!("{}", serde_json::to_string(&evaluation.metrics)?);
@@ -47,8 +47,7 @@ pub mod metrics;
 pub mod plot;
 pub mod polyline;
 pub mod report;
-pub mod trajectory;
 
 pub use error::{MetricsError, Result};
 pub use metrics::{evaluate, Evaluation, Evaluator, Metrics, PerAxis, PerPlane, Series};
-pub use trajectory::{JointTrajectory, TrajectoryPoint};
+pub use uv_core::trajectory::{self, JointTrajectory, TrajectoryPoint};

@@ -70,8 +70,8 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use serde::Serialize;
+use uv_core::reference::{FrameId as RefFrame, ReferencePath};
 use uv_kinematics::{FrameId, Robot, N_JOINTS};
-use uv_toolpath::reference::{FrameId as RefFrame, ReferencePath};
 
 use crate::error::{MetricsError, Result};
 use crate::polyline::PolylineIndex;
@@ -375,31 +375,107 @@ impl<'a> Evaluator<'a> {
         Ok(())
     }
 
-    /// Evaluates `traj` (named `file` in errors).
+    /// Evaluates `traj` (named `file` in errors): the accuracy of the compared points, then
+    /// the smoothness, speed and feasibility of the whole trajectory, each in a step of its
+    /// own below.
     pub fn evaluate(&self, traj: &JointTrajectory, file: &str) -> Result<Evaluation> {
         traj.check(file)?;
-        traj.check_joint_names(file, self.robot)?;
+        traj.check_joint_names(file, &self.robot.joint_names())?;
         let pairs = self.correspondence(traj, file)?;
         let m = traj.points.len();
+        let mut s = Series::with_capacity(pairs.len());
+        let accuracy = self.fk_and_accuracy_parallel(traj, &pairs, &mut s.tcp_in_base_mm)?;
+        s.t_s = traj.points.iter().map(|p| p.t_s).collect();
+        let sums = self.compared_series(&pairs, &accuracy, &mut s);
+        let n_cmp = pairs.len().max(1) as f64;
+        let max_of = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+        let mean_of = |v: &[f64]| v.iter().sum::<f64>() / n_cmp;
 
-        let n_cmp_points = pairs.len();
-        let mut s = Series {
-            compared_sample: Vec::with_capacity(n_cmp_points),
-            compared_ref: Vec::with_capacity(n_cmp_points),
-            s_ref_mm: Vec::with_capacity(n_cmp_points),
-            error_in_base_mm: Vec::with_capacity(n_cmp_points),
-            position_error_mm: Vec::with_capacity(n_cmp_points),
-            path_deviation_mm: Vec::with_capacity(n_cmp_points),
-            orientation_error_deg: Vec::with_capacity(n_cmp_points),
-            orientation_error_eq12_deg: Vec::with_capacity(n_cmp_points),
-            completion: Vec::with_capacity(n_cmp_points),
-            ac: Vec::with_capacity(n_cmp_points),
-            ..Series::default()
+        joint_velocity_series(traj, &mut s);
+        let jv = &s.joint_velocity_rad_s;
+        let joint_velocity_std = std::array::from_fn(|j| mean_std(jv.iter().map(|v| v[j])).1);
+        let joint_velocity_change_std =
+            std::array::from_fn(|j| mean_std(jv.windows(2).map(|w| w[1][j] - w[0][j])).1);
+        let cartesian_velocity_variation_std = tcp_velocity_series(&mut s);
+        self.mark_print_intervals(&pairs, &mut s);
+        let print_speeds = s
+            .tcp_velocity_mm_s
+            .iter()
+            .zip(&s.interval_prints)
+            .filter(|(_, &p)| p)
+            .map(|(u, _)| u.norm());
+        let any_print = s.interval_prints.iter().any(|&p| p);
+        let (speed_mean, speed_std) = mean_std(print_speeds);
+        let tcp_speed_cv = (any_print && speed_mean > 0.0).then(|| speed_std / speed_mean);
+        let feasible = self.feasibility(traj, &s);
+
+        let metrics = Metrics {
+            max_position_error_mm: max_of(&s.position_error_mm),
+            max_path_deviation_mm: max_of(&s.path_deviation_mm),
+            mse_mm2: PerPlane {
+                xz: sums.sq.xz / n_cmp,
+                xy: sums.sq.xy / n_cmp,
+                yz: sums.sq.yz / n_cmp,
+            },
+            max_error_mm: sums.max_plane,
+            max_orientation_error_deg: max_of(&s.orientation_error_deg),
+            completion: s.completion.last().copied().unwrap_or(0.0),
+            ac_mean: mean_of(&s.ac),
+            ac_max: max_of(&s.ac),
+            joint_smoothness: joint_smoothness(traj),
+            joint_velocity_std,
+            joint_velocity_change_std,
+            cartesian_velocity_variation_std,
+            tcp_speed_cv,
+            joint_limit_violations: feasible.joint_limit_violations,
+            max_joint_speed_ratio: feasible
+                .joint_speed_ratio
+                .iter()
+                .copied()
+                .fold(0.0, f64::max),
+            max_joint_accel_ratio: feasible
+                .joint_accel_ratio
+                .iter()
+                .flatten()
+                .copied()
+                .reduce(f64::max),
+            rms_position_error_mm: (s.position_error_mm.iter().map(|e| e * e).sum::<f64>() / n_cmp)
+                .sqrt(),
+            mean_path_deviation_mm: mean_of(&s.path_deviation_mm),
+            max_orientation_error_eq12_deg: max_of(&s.orientation_error_eq12_deg),
+            mean_orientation_error_deg: mean_of(&s.orientation_error_deg),
+            tcp_print_speed_mean_mm_s: any_print.then_some(speed_mean),
+            max_print_position_error_mm: s
+                .compared_ref
+                .iter()
+                .zip(&s.position_error_mm)
+                .filter(|(r, _)| self.reference.points[**r].print)
+                .map(|(_, e)| *e)
+                .reduce(f64::max),
+            joint_speed_ratio: feasible.joint_speed_ratio,
+            joint_accel_ratio: feasible.joint_accel_ratio,
+            path_length_mm: sums.traversed_mm,
+            reference_length_mm: sums.ref_len_mm,
+            duration_s: s.t_s.last().copied().unwrap_or(0.0)
+                - s.t_s.first().copied().unwrap_or(0.0),
+            trajectory_samples: m,
+            reference_points: self.reference.points.len(),
+            compared_points: pairs.len(),
         };
+        Ok(Evaluation { metrics, series: s })
+    }
 
-        // FK of every sample and the accuracy of the compared ones: independent per sample,
-        // so done in parallel chunks (wall time only; the result does not depend on it)
-        s.tcp_in_base_mm = vec![Vector3::zeros(); m];
+    /// FK of every sample (into `tcp_in_base_mm`) and the accuracy of the compared ones:
+    /// independent per sample, so done in parallel chunks (wall time only; the result does
+    /// not depend on it). The first error in sample order wins.
+    fn fk_and_accuracy_parallel(
+        &self,
+        traj: &JointTrajectory,
+        pairs: &[(usize, usize)],
+        tcp_in_base_mm: &mut Vec<Vector3<f64>>,
+    ) -> Result<Vec<PointAccuracy>> {
+        let m = traj.points.len();
+        *tcp_in_base_mm = vec![Vector3::zeros(); m];
         let mut accuracy = vec![PointAccuracy::default(); pairs.len()];
         let threads = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
@@ -407,63 +483,71 @@ impl<'a> Evaluator<'a> {
             .min(m / MIN_SAMPLES_PER_THREAD)
             .max(1);
         if threads == 1 {
-            self.fk_and_accuracy(traj, 0, &pairs, &mut s.tcp_in_base_mm, &mut accuracy)?;
-        } else {
-            let chunk = m.div_ceil(threads);
-            std::thread::scope(|scope| {
-                let mut handles = Vec::with_capacity(threads);
-                let mut positions: &mut [Vector3<f64>] = &mut s.tcp_in_base_mm;
-                let mut acc: &mut [PointAccuracy] = &mut accuracy;
-                let mut pair_start = 0;
-                for start in (0..m).step_by(chunk) {
-                    let len = chunk.min(m - start);
-                    let pair_end =
-                        pair_start + pairs[pair_start..].partition_point(|p| p.0 < start + len);
-                    let (pos_here, pos_rest) = std::mem::take(&mut positions).split_at_mut(len);
-                    let (acc_here, acc_rest) =
-                        std::mem::take(&mut acc).split_at_mut(pair_end - pair_start);
-                    positions = pos_rest;
-                    acc = acc_rest;
-                    let pairs_here = &pairs[pair_start..pair_end];
-                    pair_start = pair_end;
-                    handles.push(scope.spawn(move || {
-                        self.fk_and_accuracy(traj, start, pairs_here, pos_here, acc_here)
-                    }));
-                }
-                // the first error in sample order wins; a panic (a bug) goes on up
-                handles
-                    .into_iter()
-                    .try_for_each(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            })?;
+            self.fk_and_accuracy(traj, 0, pairs, tcp_in_base_mm, &mut accuracy)?;
+            return Ok(accuracy);
         }
-        s.t_s = traj.points.iter().map(|p| p.t_s).collect();
+        let chunk = m.div_ceil(threads);
+        std::thread::scope(|scope| {
+            let mut handles = Vec::with_capacity(threads);
+            let mut positions: &mut [Vector3<f64>] = tcp_in_base_mm;
+            let mut acc: &mut [PointAccuracy] = &mut accuracy;
+            let mut pair_start = 0;
+            for start in (0..m).step_by(chunk) {
+                let len = chunk.min(m - start);
+                let pair_end =
+                    pair_start + pairs[pair_start..].partition_point(|p| p.0 < start + len);
+                let (pos_here, pos_rest) = std::mem::take(&mut positions).split_at_mut(len);
+                let (acc_here, acc_rest) =
+                    std::mem::take(&mut acc).split_at_mut(pair_end - pair_start);
+                positions = pos_rest;
+                acc = acc_rest;
+                let pairs_here = &pairs[pair_start..pair_end];
+                pair_start = pair_end;
+                handles.push(scope.spawn(move || {
+                    self.fk_and_accuracy(traj, start, pairs_here, pos_here, acc_here)
+                }));
+            }
+            // the first error in sample order wins; a panic (a bug) goes on up
+            handles
+                .into_iter()
+                .try_for_each(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+        })?;
+        Ok(accuracy)
+    }
 
-        // cumulative quantities at the compared points, in order
-        let ref_len_mm = self.ref_s_mm.last().copied().unwrap_or(0.0);
-        let mut traversed_mm = 0.0;
+    /// The per-compared-point series (errors, completion, AC) in order, and the sums the
+    /// per-plane errors and the path length are made of.
+    fn compared_series(
+        &self,
+        pairs: &[(usize, usize)],
+        accuracy: &[PointAccuracy],
+        s: &mut Series,
+    ) -> AccuracySums {
+        let mut sums = AccuracySums {
+            ref_len_mm: self.ref_s_mm.last().copied().unwrap_or(0.0),
+            ..AccuracySums::default()
+        };
         let mut prev: Option<Vector3<f64>> = None;
-        let mut sq = PerPlane::default();
-        let mut max_plane = PerPlane::default();
-        for (&(k, r), pa) in pairs.iter().zip(&accuracy) {
+        for (&(k, r), pa) in pairs.iter().zip(accuracy) {
             let e_mm = pa.error_in_base_mm;
             let (xz2, xy2, yz2) = (
                 e_mm.x * e_mm.x + e_mm.z * e_mm.z,
                 e_mm.x * e_mm.x + e_mm.y * e_mm.y,
                 e_mm.y * e_mm.y + e_mm.z * e_mm.z,
             );
-            sq.xz += xz2;
-            sq.xy += xy2;
-            sq.yz += yz2;
-            max_plane.xz = max_plane.xz.max(xz2.sqrt());
-            max_plane.xy = max_plane.xy.max(xy2.sqrt());
-            max_plane.yz = max_plane.yz.max(yz2.sqrt());
+            sums.sq.xz += xz2;
+            sums.sq.xy += xy2;
+            sums.sq.yz += yz2;
+            sums.max_plane.xz = sums.max_plane.xz.max(xz2.sqrt());
+            sums.max_plane.xy = sums.max_plane.xy.max(xy2.sqrt());
+            sums.max_plane.yz = sums.max_plane.yz.max(yz2.sqrt());
             let p_mm = s.tcp_in_base_mm[k];
             if let Some(q) = prev {
-                traversed_mm += (p_mm - q).norm();
+                sums.traversed_mm += (p_mm - q).norm();
             }
             prev = Some(p_mm);
-            let completion = if ref_len_mm > 0.0 {
-                traversed_mm / ref_len_mm
+            let completion = if sums.ref_len_mm > 0.0 {
+                sums.traversed_mm / sums.ref_len_mm
             } else {
                 1.0
             };
@@ -479,164 +563,157 @@ impl<'a> Evaluator<'a> {
             s.completion.push(completion);
             s.ac.push(pa.path_deviation_mm + pa.orientation_error_eq12_deg + completion);
         }
-        let n_cmp = pairs.len().max(1) as f64;
-        let max_of = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-        let mean_of = |v: &[f64]| v.iter().sum::<f64>() / n_cmp;
+        sums
+    }
 
-        // ---- joint velocities ----
-        s.joint_velocity_t_s.reserve(m);
-        s.joint_velocity_rad_s.reserve(m);
-        if traj.has_velocities() {
-            for p in &traj.points {
-                s.joint_velocity_t_s.push(p.t_s);
-                // has_velocities: every point has them
-                s.joint_velocity_rad_s
-                    .push(p.velocities_rad_s.unwrap_or([0.0; N_JOINTS]));
-            }
-        } else {
-            for w in traj.points.windows(2) {
-                let dt = w[1].t_s - w[0].t_s;
-                s.joint_velocity_t_s.push(0.5 * (w[0].t_s + w[1].t_s));
-                s.joint_velocity_rad_s.push(std::array::from_fn(|j| {
-                    (w[1].positions_rad[j] - w[0].positions_rad[j]) / dt
-                }));
-            }
-        }
-        let jv = &s.joint_velocity_rad_s;
-        let jt = &s.joint_velocity_t_s;
-        let joint_velocity_std = std::array::from_fn(|j| mean_std(jv.iter().map(|v| v[j])).1);
-        let joint_velocity_change_std =
-            std::array::from_fn(|j| mean_std(jv.windows(2).map(|w| w[1][j] - w[0][j])).1);
-
-        // ---- Eq. 30 ----
-        let joint_smoothness = traj
-            .points
-            .windows(3)
-            .map(|w| {
-                (0..N_JOINTS)
-                    .map(|j| {
-                        let d = w[2].positions_rad[j] - 2.0 * w[1].positions_rad[j]
-                            + w[0].positions_rad[j];
-                        d * d
-                    })
-                    .sum::<f64>()
-            })
-            .sum();
-
-        // ---- TCP velocity and its variation rate ----
-        s.tcp_velocity_t_s.reserve(m);
-        s.tcp_velocity_mm_s.reserve(m);
-        for k in 0..m.saturating_sub(1) {
-            let dt = s.t_s[k + 1] - s.t_s[k];
-            s.tcp_velocity_t_s.push(0.5 * (s.t_s[k] + s.t_s[k + 1]));
-            s.tcp_velocity_mm_s
-                .push((s.tcp_in_base_mm[k + 1] - s.tcp_in_base_mm[k]) / dt);
-        }
-        let axis_std = |a: usize| {
-            let rates = s
-                .tcp_velocity_mm_s
-                .windows(2)
-                .zip(s.tcp_velocity_t_s.windows(2))
-                .map(move |(u, t)| (u[1][a] - u[0][a]) / (t[1] - t[0]));
-            mean_std(rates).1
-        };
-        let cartesian_velocity_variation_std = PerAxis {
-            x: axis_std(0),
-            y: axis_std(1),
-            z: axis_std(2),
-        };
-
-        // ---- print intervals and speed uniformity ----
-        // interval k → k+1 prints when it lies between compared points (k0, r0), (k1, r1)
-        // (k0 ≤ k < k1) and reference point r1 prints
-        s.interval_prints = vec![false; m.saturating_sub(1)];
+    /// Interval k → k+1 prints when it lies between compared points (k0, r0), (k1, r1)
+    /// (k0 ≤ k < k1) and reference point r1 prints.
+    fn mark_print_intervals(&self, pairs: &[(usize, usize)], s: &mut Series) {
+        s.interval_prints = vec![false; s.t_s.len().saturating_sub(1)];
         for w in pairs.windows(2) {
             if self.reference.points[w[1].1].print {
                 s.interval_prints[w[0].0..w[1].0].fill(true);
             }
         }
-        let print_speeds = s
-            .tcp_velocity_mm_s
-            .iter()
-            .zip(&s.interval_prints)
-            .filter(|(_, &p)| p)
-            .map(|(u, _)| u.norm());
-        let any_print = s.interval_prints.iter().any(|&p| p);
-        let (speed_mean, speed_std) = mean_std(print_speeds);
-        let tcp_speed_cv = (any_print && speed_mean > 0.0).then(|| speed_std / speed_mean);
+    }
 
-        // ---- feasibility ----
+    /// Joint limit violations and the speed and acceleration ratios to the robot's limits,
+    /// from the joint velocity series.
+    fn feasibility(&self, traj: &JointTrajectory, s: &Series) -> Feasibility {
         let joints = self.robot.joints();
-        let joint_limit_violations = traj
-            .points
-            .iter()
-            .map(|p| {
-                joints
-                    .iter()
-                    .zip(&p.positions_rad)
-                    .filter(|(spec, &q)| !spec.contains(q, 0.0))
-                    .count()
-            })
-            .sum();
-        let joint_speed_ratio: [f64; N_JOINTS] = std::array::from_fn(|j| {
-            let vmax = joints[j].max_velocity_rad_s;
-            jv.iter().map(|v| v[j].abs() / vmax).fold(0.0, f64::max)
-        });
-        let joint_accel_ratio: [Option<f64>; N_JOINTS] = std::array::from_fn(|j| {
-            joints[j].max_acceleration_rad_s2.map(|amax| {
-                jv.windows(2)
-                    .zip(jt.windows(2))
-                    .map(|(v, t)| ((v[1][j] - v[0][j]) / (t[1] - t[0])).abs() / amax)
-                    .fold(0.0, f64::max)
-            })
-        });
-        let max_joint_accel_ratio = joint_accel_ratio.iter().flatten().copied().reduce(f64::max);
-
-        let metrics = Metrics {
-            max_position_error_mm: max_of(&s.position_error_mm),
-            max_path_deviation_mm: max_of(&s.path_deviation_mm),
-            mse_mm2: PerPlane {
-                xz: sq.xz / n_cmp,
-                xy: sq.xy / n_cmp,
-                yz: sq.yz / n_cmp,
-            },
-            max_error_mm: max_plane,
-            max_orientation_error_deg: max_of(&s.orientation_error_deg),
-            completion: s.completion.last().copied().unwrap_or(0.0),
-            ac_mean: mean_of(&s.ac),
-            ac_max: max_of(&s.ac),
-            joint_smoothness,
-            joint_velocity_std,
-            joint_velocity_change_std,
-            cartesian_velocity_variation_std,
-            tcp_speed_cv,
-            joint_limit_violations,
-            max_joint_speed_ratio: joint_speed_ratio.iter().copied().fold(0.0, f64::max),
-            max_joint_accel_ratio,
-            rms_position_error_mm: (s.position_error_mm.iter().map(|e| e * e).sum::<f64>() / n_cmp)
-                .sqrt(),
-            mean_path_deviation_mm: mean_of(&s.path_deviation_mm),
-            max_orientation_error_eq12_deg: max_of(&s.orientation_error_eq12_deg),
-            mean_orientation_error_deg: mean_of(&s.orientation_error_deg),
-            tcp_print_speed_mean_mm_s: any_print.then_some(speed_mean),
-            max_print_position_error_mm: s
-                .compared_ref
+        let (jv, jt) = (&s.joint_velocity_rad_s, &s.joint_velocity_t_s);
+        Feasibility {
+            joint_limit_violations: traj
+                .points
                 .iter()
-                .zip(&s.position_error_mm)
-                .filter(|(r, _)| self.reference.points[**r].print)
-                .map(|(_, e)| *e)
-                .reduce(f64::max),
-            joint_speed_ratio,
-            joint_accel_ratio,
-            path_length_mm: traversed_mm,
-            reference_length_mm: ref_len_mm,
-            duration_s: s.t_s.last().copied().unwrap_or(0.0)
-                - s.t_s.first().copied().unwrap_or(0.0),
-            trajectory_samples: m,
-            reference_points: self.reference.points.len(),
-            compared_points: pairs.len(),
-        };
-        Ok(Evaluation { metrics, series: s })
+                .map(|p| {
+                    joints
+                        .iter()
+                        .zip(&p.positions_rad)
+                        .filter(|(spec, &q)| !spec.contains(q, 0.0))
+                        .count()
+                })
+                .sum(),
+            joint_speed_ratio: std::array::from_fn(|j| {
+                let vmax = joints[j].max_velocity_rad_s;
+                jv.iter().map(|v| v[j].abs() / vmax).fold(0.0, f64::max)
+            }),
+            joint_accel_ratio: std::array::from_fn(|j| {
+                joints[j].max_acceleration_rad_s2.map(|amax| {
+                    jv.windows(2)
+                        .zip(jt.windows(2))
+                        .map(|(v, t)| ((v[1][j] - v[0][j]) / (t[1] - t[0])).abs() / amax)
+                        .fold(0.0, f64::max)
+                })
+            }),
+        }
+    }
+}
+
+/// Sums over the compared points that [`Evaluator::evaluate`] turns into metrics.
+#[derive(Debug, Default)]
+struct AccuracySums {
+    /// Σ of the squared per-plane errors, mm².
+    sq: PerPlane,
+    /// Largest per-plane errors, mm.
+    max_plane: PerPlane,
+    /// Length of the TCP path through the compared points, mm.
+    traversed_mm: f64,
+    /// Length of the reference polyline, mm.
+    ref_len_mm: f64,
+}
+
+/// What [`Evaluator::feasibility`] finds.
+#[derive(Debug)]
+struct Feasibility {
+    joint_limit_violations: usize,
+    joint_speed_ratio: [f64; N_JOINTS],
+    joint_accel_ratio: [Option<f64>; N_JOINTS],
+}
+
+impl Series {
+    /// An empty series with room for `n_compared` compared points.
+    fn with_capacity(n_compared: usize) -> Self {
+        Series {
+            compared_sample: Vec::with_capacity(n_compared),
+            compared_ref: Vec::with_capacity(n_compared),
+            s_ref_mm: Vec::with_capacity(n_compared),
+            error_in_base_mm: Vec::with_capacity(n_compared),
+            position_error_mm: Vec::with_capacity(n_compared),
+            path_deviation_mm: Vec::with_capacity(n_compared),
+            orientation_error_deg: Vec::with_capacity(n_compared),
+            orientation_error_eq12_deg: Vec::with_capacity(n_compared),
+            completion: Vec::with_capacity(n_compared),
+            ac: Vec::with_capacity(n_compared),
+            ..Series::default()
+        }
+    }
+}
+
+/// The joint velocities: the given ones on every sample, or differences of the positions
+/// at the interval midpoints (M − 1 values).
+fn joint_velocity_series(traj: &JointTrajectory, s: &mut Series) {
+    let m = traj.points.len();
+    s.joint_velocity_t_s.reserve(m);
+    s.joint_velocity_rad_s.reserve(m);
+    if traj.has_velocities() {
+        for p in &traj.points {
+            s.joint_velocity_t_s.push(p.t_s);
+            // has_velocities: every point has them
+            s.joint_velocity_rad_s
+                .push(p.velocities_rad_s.unwrap_or([0.0; N_JOINTS]));
+        }
+    } else {
+        for w in traj.points.windows(2) {
+            let dt = w[1].t_s - w[0].t_s;
+            s.joint_velocity_t_s.push(0.5 * (w[0].t_s + w[1].t_s));
+            s.joint_velocity_rad_s.push(std::array::from_fn(|j| {
+                (w[1].positions_rad[j] - w[0].positions_rad[j]) / dt
+            }));
+        }
+    }
+}
+
+/// Eq. 30: Σ over consecutive sample triples and joints of the squared second difference.
+fn joint_smoothness(traj: &JointTrajectory) -> f64 {
+    traj.points
+        .windows(3)
+        .map(|w| {
+            (0..N_JOINTS)
+                .map(|j| {
+                    let d =
+                        w[2].positions_rad[j] - 2.0 * w[1].positions_rad[j] + w[0].positions_rad[j];
+                    d * d
+                })
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// The TCP velocity at the interval midpoints (from `s.tcp_in_base_mm` and `s.t_s`) and
+/// the per-axis standard deviation of its rate of change.
+fn tcp_velocity_series(s: &mut Series) -> PerAxis {
+    let m = s.t_s.len();
+    s.tcp_velocity_t_s.reserve(m);
+    s.tcp_velocity_mm_s.reserve(m);
+    for k in 0..m.saturating_sub(1) {
+        let dt = s.t_s[k + 1] - s.t_s[k];
+        s.tcp_velocity_t_s.push(0.5 * (s.t_s[k] + s.t_s[k + 1]));
+        s.tcp_velocity_mm_s
+            .push((s.tcp_in_base_mm[k + 1] - s.tcp_in_base_mm[k]) / dt);
+    }
+    let axis_std = |a: usize| {
+        let rates = s
+            .tcp_velocity_mm_s
+            .windows(2)
+            .zip(s.tcp_velocity_t_s.windows(2))
+            .map(move |(u, t)| (u[1][a] - u[0][a]) / (t[1] - t[0]));
+        mean_std(rates).1
+    };
+    PerAxis {
+        x: axis_std(0),
+        y: axis_std(1),
+        z: axis_std(2),
     }
 }
 

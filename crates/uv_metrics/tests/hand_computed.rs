@@ -81,12 +81,12 @@ fn joint_path(n: usize) -> Vec<[f64; N_JOINTS]> {
 /// IK of TCP poses `tcp_in_base`, nearest solution to the previous one.
 fn ik_path(robot: &Robot, tcp_in_base: &[Isometry3<f64>]) -> Vec<[f64; N_JOINTS]> {
     let tcp = robot.frame("tcp").unwrap();
-    let ik = robot.ik().unwrap();
+    let kin = uv_kinematics::Kinematics::new(robot).unwrap();
     let mut prev = Q0;
     tcp_in_base
         .iter()
         .map(|x| {
-            let sols = ik.solve(robot, tcp, x, &IkOptions::default()).unwrap();
+            let sols = kin.solve(tcp, x, &IkOptions::default()).unwrap();
             let best = sols
                 .iter()
                 .min_by(|a, b| {

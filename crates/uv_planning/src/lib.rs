@@ -1,7 +1,7 @@
 //! # uv_planning
 //!
 //! Planners turn a reference path (`ref.json`, print-head TCP frames) into a timed joint
-//! trajectory (`traj.json`, [`uv_metrics::trajectory::JointTrajectory`]). Every trajectory
+//! trajectory (`traj.json`, [`uv_core::JointTrajectory`]). Every trajectory
 //! point that sits on a reference point carries its `ref_index`.
 //!
 //! Methods ([`Method`], dispatched by [`plan`]):
@@ -17,16 +17,15 @@
 
 pub mod metaheuristic;
 pub mod optimal;
-pub mod rng;
 pub mod timing;
 
 use std::path::Path;
 
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
-use uv_kinematics::{FrameId, IkOptions, Joints, KinematicsError, Robot, N_JOINTS};
-use uv_metrics::trajectory::{JointTrajectory, TrajectoryPoint};
-use uv_toolpath::reference::ReferencePath;
+use uv_core::reference::ReferencePath;
+use uv_core::trajectory::{JointTrajectory, TrajectoryPoint};
+use uv_kinematics::{FrameId, IkOptions, Joints, Kinematics, KinematicsError, Robot, N_JOINTS};
 
 /// Errors of the planners.
 #[derive(Debug, thiserror::Error)]
@@ -34,6 +33,9 @@ use uv_toolpath::reference::ReferencePath;
 pub enum PlanError {
     #[error("{path}: {reason}")]
     Params { path: String, reason: String },
+    /// A YAML file that cannot be read or decoded (file, line, column, field).
+    #[error(transparent)]
+    Yaml(#[from] uv_core::YamlError),
     #[error("reference path has no points")]
     EmptyReference,
     #[error("joint {joint} has no acceleration limit in the robot model; the print-grade planner needs one (set it in the robot parameter file)")]
@@ -145,8 +147,7 @@ impl PlannerParams {
             path: path.display().to_string(),
             reason,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let p: PlannerParams = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let p: PlannerParams = uv_core::yaml::read(path)?;
         p.validate().map_err(err)?;
         Ok(p)
     }
@@ -521,7 +522,7 @@ pub fn plan_move(
     if reference.points.is_empty() {
         return Err(PlanError::EmptyReference);
     }
-    let ik = robot.ik()?;
+    let kin = Kinematics::new(robot)?;
     let opts = IkOptions::default();
     let targets = reference_in_base(reference);
     let mut prev: Joints = params.seed_joints_deg.map(f64::to_radians);
@@ -532,7 +533,7 @@ pub fn plan_move(
     let mut diagnostics = Vec::new();
     for (i, target) in targets.iter().enumerate() {
         let mut issues = Vec::new();
-        match ik.solve_within_limits(robot, tcp, target, &opts) {
+        match kin.solve_within_limits(tcp, target, &opts) {
             Ok(sols) => {
                 // solve_within_limits never returns an empty list (it errors instead)
                 let best = sols
@@ -713,8 +714,7 @@ impl PlannerConfig {
             path: path.display().to_string(),
             reason,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let c: PlannerConfig = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let c: PlannerConfig = uv_core::yaml::read(path)?;
         c.common
             .validate()
             .map_err(|r| err(format!("common.{r}")))?;

@@ -19,7 +19,7 @@ use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
 
-use crate::rng::SplitMix64;
+use uv_core::SplitMix64;
 
 /// Weights of Eq. 28 and the decision-vector layout.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

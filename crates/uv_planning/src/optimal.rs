@@ -28,9 +28,11 @@
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use uv_kinematics::{FrameId, IkOptions, IkSolution, Joints, KinematicsError, Robot, N_JOINTS};
-use uv_metrics::trajectory::{JointTrajectory, TrajectoryPoint};
-use uv_toolpath::reference::ReferencePath;
+use uv_core::reference::ReferencePath;
+use uv_core::trajectory::{JointTrajectory, TrajectoryPoint};
+use uv_kinematics::{
+    FrameId, IkOptions, IkSolution, Joints, Kinematics, KinematicsError, Robot, N_JOINTS,
+};
 
 use crate::timing::{
     enforce_discrete_limits_detailed, parameterize_scaled, print_runs, sampled_over_limits,
@@ -153,13 +155,78 @@ pub fn plan_optimal(
     if reference.points.is_empty() {
         return Err(PlanError::EmptyReference);
     }
-    let ik = robot.ik()?;
+    let kin = Kinematics::new(robot)?;
     let ik_opts = IkOptions::default();
     let targets = reference_in_base(reference);
-    let n = targets.len();
     let (vmax, amax) = joint_limits(robot)?;
 
     // --- 1. candidates per layer
+    let (layers, mut diag) = candidate_layers(&kin, tcp, &targets, opt, &ik_opts);
+    if layers.iter().all(|l| l.is_empty()) {
+        return Err(PlanError::NothingReachable {
+            index: 0,
+            reason: "no reference pose has an IK solution inside the joint limits".into(),
+        });
+    }
+
+    // --- the branch graph: one candidate per layer, fewest flips, then cheapest
+    let seed: Joints = params.seed_joints_deg.map(f64::to_radians);
+    let (mut chosen, speed_issue) = branch_search(&layers, reference, params, opt, &vmax, &seed);
+
+    // --- 2. smooth δ inside swaths, re-solve on the same branch
+    smooth_rotation(&kin, tcp, &targets, reference, &mut chosen, &ik_opts);
+    // --- 2b. smooth the head orientation on the link moves, re-solve on the same branch
+    let link = smooth_link_orientation(
+        &kin,
+        tcp,
+        &targets,
+        reference,
+        params,
+        &mut chosen,
+        &ik_opts,
+        opt.link_orientation_smoothing_mm,
+    );
+
+    let q_path = hold_unreachable(&chosen, &seed, &mut diag);
+
+    // --- 3. time parameterization
+    let (timing, mut extra_notes) = time_path(&q_path, &reference.points, vmax, amax, params, opt);
+    if link.smoothed + link.kept > 0 {
+        extra_notes.push(format!(
+            "link moves: head orientation smoothed on {} points (at most {:.2}° from the reference), {} kept (no solution on their branch)",
+            link.smoothed, link.max_deviation_deg, link.kept
+        ));
+    }
+    timing_diagnostics(&timing, &mut diag);
+    branch_jump_diagnostics(speed_issue, &q_path, &mut diag);
+    let points = trajectory_points(&q_path, &timing);
+    let diagnostics = diag
+        .into_iter()
+        .enumerate()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(ref_index, issues)| PointDiagnostic { ref_index, issues })
+        .collect();
+    Ok(Plan {
+        trajectory: JointTrajectory {
+            joint_names: robot.joint_names(),
+            points,
+        },
+        diagnostics,
+        notes: extra_notes,
+    })
+}
+
+/// Every IK solution (all branches, whole-turn variants) of every reference pose turned by
+/// each sampled head rotation δ within the tolerance; a pose with none gets its reason
+/// (joint limit or out of reach) as a diagnostic.
+fn candidate_layers(
+    kin: &Kinematics,
+    tcp: FrameId,
+    targets: &[Isometry3<f64>],
+    opt: &OptimalParams,
+    ik_opts: &IkOptions,
+) -> (Vec<Vec<Candidate>>, Vec<Vec<PointIssue>>) {
+    let n = targets.len();
     let ns = opt.rotation_samples.max(1) | 1;
     let deltas: Vec<f64> = (0..ns)
         .map(|i| {
@@ -177,7 +244,7 @@ pub fn plan_optimal(
         let mut cands = Vec::new();
         let mut last_err: Option<KinematicsError> = None;
         for &d in &deltas {
-            match ik.solve_within_limits(robot, tcp, &(target * head_rotation(d)), &ik_opts) {
+            match kin.solve_within_limits(tcp, &(target * head_rotation(d)), ik_opts) {
                 Ok(sols) => cands.extend(sols.into_iter().map(|s| Candidate {
                     q: s.q_rad,
                     delta_rad: d,
@@ -196,21 +263,29 @@ pub fn plan_optimal(
         }
         layers.push(cands);
     }
-    if layers.iter().all(|l| l.is_empty()) {
-        return Err(PlanError::NothingReachable {
-            index: 0,
-            reason: "no reference pose has an IK solution inside the joint limits".into(),
-        });
-    }
+    (layers, diag)
+}
 
+/// The dynamic programme over the layers of candidates (unreachable layers are skipped:
+/// the path bridges them): each edge costs its joint travel, the change of δ and the
+/// node's own cost, an edge too fast for the nominal segment time a penalty in proportion,
+/// a flip ([`BRANCH_JUMP_DEG`]) [`FLIP_COST`]. Returns the chosen candidate per point
+/// (None where unreachable) and, per point, whether no feasible edge led into it.
+fn branch_search(
+    layers: &[Vec<Candidate>],
+    reference: &ReferencePath,
+    params: &PlannerParams,
+    opt: &OptimalParams,
+    vmax: &Joints,
+    seed: &Joints,
+) -> (Vec<Option<Candidate>>, Vec<bool>) {
+    let n = layers.len();
     // nominal segment times for pruning
-    let pts = &reference.points;
     let seg_time = |i: usize| -> f64 { crate::step_time_s(reference, i, params) };
     let node_cost = |c: &Candidate| -> f64 {
         opt.rotation_weight * c.delta_rad.abs()
             + opt.singularity_weight * (0.1 - c.sol.singularity.wrist).max(0.0)
     };
-    let seed: Joints = params.seed_joints_deg.map(f64::to_radians);
 
     // --- DP over layers (unreachable layers are skipped: the path bridges them)
     let mut cost: Vec<Vec<f64>> = Vec::with_capacity(n);
@@ -314,23 +389,20 @@ pub fn plan_optimal(
         };
     }
 
-    // --- 2. smooth δ inside swaths, re-solve on the same branch
-    smooth_rotation(robot, tcp, &targets, reference, &mut chosen, &ik_opts);
-    // --- 2b. smooth the head orientation on the link moves, re-solve on the same branch
-    let link = smooth_link_orientation(
-        robot,
-        tcp,
-        &targets,
-        reference,
-        params,
-        &mut chosen,
-        &ik_opts,
-        opt.link_orientation_smoothing_mm,
-    );
+    (chosen, speed_issue)
+}
 
-    // fill unreachable points by holding the previous (or next) joint values
+/// The joint path: the chosen candidates, unreachable points holding the previous (or, before
+/// the first reachable one, the next) joint values; a point near a singularity gets a
+/// diagnostic.
+fn hold_unreachable(
+    chosen: &[Option<Candidate>],
+    seed: &Joints,
+    diag: &mut [Vec<PointIssue>],
+) -> Vec<Joints> {
+    let n = chosen.len();
     let mut q_path: Vec<Joints> = Vec::with_capacity(n);
-    let first_ok = chosen.iter().flatten().next().map(|c| c.q).unwrap_or(seed);
+    let first_ok = chosen.iter().flatten().next().map(|c| c.q).unwrap_or(*seed);
     let mut hold = first_ok;
     for (i, c) in chosen.iter().enumerate() {
         if let Some(c) = c {
@@ -346,14 +418,12 @@ pub fn plan_optimal(
         q_path.push(hold);
     }
 
-    // --- 3. time parameterization
-    let (timing, mut extra_notes) = time_path(&q_path, pts, vmax, amax, params, opt);
-    if link.smoothed + link.kept > 0 {
-        extra_notes.push(format!(
-            "link moves: head orientation smoothed on {} points (at most {:.2}° from the reference), {} kept (no solution on their branch)",
-            link.smoothed, link.max_deviation_deg, link.kept
-        ));
-    }
+    q_path
+}
+
+/// The timing's findings as point diagnostics: swaths printed slower than asked (on their
+/// first point) and points where the swath speed is not held.
+fn timing_diagnostics(timing: &crate::timing::Timing, diag: &mut [Vec<PointIssue>]) {
     for sw in &timing.lowered_swaths {
         diag[sw.first].push(PointIssue::SpeedLowered {
             swath_first: sw.first,
@@ -367,9 +437,17 @@ pub fn plan_optimal(
             speed_mm_s: timing.speed_mm_s[k],
         });
     }
-    // a branch jump: an edge no feasible one could replace that moves a joint by more than
-    // BRANCH_JUMP_DEG between two points (a flip); slower continuous edges are left to
-    // the time parameterization, which names the binding joint
+}
+
+/// A branch jump: an edge no feasible one could replace that moves a joint by more than
+/// [`BRANCH_JUMP_DEG`] between two points (a flip); slower continuous edges are left to
+/// the time parameterization, which names the binding joint.
+fn branch_jump_diagnostics(
+    mut speed_issue: Vec<bool>,
+    q_path: &[Joints],
+    diag: &mut [Vec<PointIssue>],
+) {
+    let n = q_path.len();
     for i in 1..n {
         if speed_issue[i] {
             let jump = (0..N_JOINTS)
@@ -387,21 +465,6 @@ pub fn plan_optimal(
             });
         }
     }
-    let points = trajectory_points(&q_path, &timing);
-    let diagnostics = diag
-        .into_iter()
-        .enumerate()
-        .filter(|(_, v)| !v.is_empty())
-        .map(|(ref_index, issues)| PointDiagnostic { ref_index, issues })
-        .collect();
-    Ok(Plan {
-        trajectory: JointTrajectory {
-            joint_names: robot.joint_names(),
-            points,
-        },
-        diagnostics,
-        notes: extra_notes,
-    })
 }
 
 /// Joint speed and acceleration limits of `robot`. The time parameterization needs a real
@@ -427,7 +490,7 @@ fn joint_limits(robot: &Robot) -> Result<(Joints, Joints), PlanError> {
 /// swaths, segments still over a limit).
 fn time_path(
     q_path: &[Joints],
-    pts: &[uv_toolpath::reference::ReferencePoint],
+    pts: &[uv_core::reference::ReferencePoint],
     vmax: Joints,
     amax: Joints,
     params: &PlannerParams,
@@ -451,11 +514,6 @@ fn time_path(
     // the print points of each swath (notes) and its moves (speeds, segments): from the
     // point before its first print point, whose move arriving there prints
     let swaths = swath_ranges(&print);
-    let runs = print_runs(&print);
-    let mut in_run = vec![false; n];
-    for &(a, b) in &runs {
-        in_run[a..=b].fill(true);
-    }
     // what each swath is asked for: the requested speed, or the lowest any swath holds
     let mut asked: Vec<f64> = vec![params.print_speed_mm_s; swaths.len()];
     // per point, the share of its speed cap (on ṡ²) the samples allow (below)
@@ -481,30 +539,82 @@ fn time_path(
         asked = vec![slowest; swaths.len()];
         timing = profile(&asked, &x_scale);
     }
-    // The profile is exact for the continuous path; the samples are what the robot gets:
-    // check them as a bridge interpolates them (before: differences of central-difference
-    // velocities, which the bridge's cubic exceeded by up to 3× on the windshield, so it
-    // refused every plan). Where a link segment is over a limit, the speed caps of the
-    // points around it are lowered (by the ratio, tapered over `SAMPLED_WINDOW` points on
-    // either side) and the whole profile is redone, so that the speed stays a profile of
-    // the joint limits rather than a patchwork of stretched segments. (Before session 11
-    // each offending segment's duration was stretched by up to 1.5× per pass; the
-    // stretches cascaded into their neighbours, and the windshield's links, 9.6 m, took
-    // 198 s of its 226 s job, at 1–140 mm/s; now 99.9 s.) A swath whose print segments are
-    // over a limit is slowed by the square root of its worst ratio (accelerations scale with
-    // the speed squared) — every swath with `uniform_print_speed`. Whatever is left after
-    // `SAMPLED_ROUNDS` rounds is stretched as before.
-    const SAMPLED_ROUNDS: usize = 40;
-    const SAMPLED_WINDOW: usize = 3;
-    const SAMPLED_MARGIN: f64 = 0.9;
+    // fit the samples as a bridge interpolates them; what is left is stretched (below)
+    let sampled_binding = reprofile_to_samples(
+        q_path,
+        &print,
+        &limits,
+        &tparams,
+        opt.uniform_print_speed,
+        &mut timing,
+        &mut asked,
+        &mut x_scale,
+        &profile,
+    );
+    let (velocities, over) =
+        enforce_discrete_limits_detailed(q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
+    timing.velocities_rad_s = velocities;
+    let notes = speed_notes(
+        &timing,
+        &print,
+        &sampled_binding,
+        &asked,
+        over.len(),
+        params,
+        opt,
+    );
+    (timing, notes)
+}
+
+/// Rounds of re-profiling to fit the samples (see [`reprofile_to_samples`]).
+const SAMPLED_ROUNDS: usize = 40;
+/// Points on either side of a link segment over a limit whose caps are lowered.
+const SAMPLED_WINDOW: usize = 3;
+/// A lowered cap aims at this share of the limit.
+const SAMPLED_MARGIN: f64 = 0.9;
+
+/// The profile is exact for the continuous path; the samples are what the robot gets:
+/// check them as a bridge interpolates them (before: differences of central-difference
+/// velocities, which the bridge's cubic exceeded by up to 3× on the windshield, so it
+/// refused every plan). Where a link segment is over a limit, the speed caps of the
+/// points around it are lowered (by the ratio, tapered over `SAMPLED_WINDOW` points on
+/// either side) and the whole profile is redone, so that the speed stays a profile of
+/// the joint limits rather than a patchwork of stretched segments. (Before session 11
+/// each offending segment's duration was stretched by up to 1.5× per pass; the
+/// stretches cascaded into their neighbours, and the windshield's links, 9.6 m, took
+/// 198 s of its 226 s job, at 1–140 mm/s; now 99.9 s.) A swath whose print segments are
+/// over a limit is slowed by the square root of its worst ratio (accelerations scale with
+/// the speed squared) — every swath with `uniform_print_speed`. Whatever is left after
+/// `SAMPLED_ROUNDS` rounds is stretched as before.
+///
+/// Returns, per swath, the worst print segment over a limit in the last round that had one.
+#[allow(clippy::too_many_arguments)]
+fn reprofile_to_samples(
+    q_path: &[Joints],
+    print: &[bool],
+    limits: &TimingLimits,
+    tparams: &TimingParams,
+    uniform_print_speed: bool,
+    timing: &mut crate::timing::Timing,
+    asked: &mut Vec<f64>,
+    x_scale: &mut [f64],
+    profile: &impl Fn(&[f64], &[f64]) -> crate::timing::Timing,
+) -> Vec<Option<OverLimit>> {
+    let n = q_path.len();
+    let runs = print_runs(print);
+    let mut in_run = vec![false; n];
+    for &(a, b) in &runs {
+        in_run[a..=b].fill(true);
+    }
+    let n_swaths = runs.len();
     // per swath: the worst segment over a limit as sampled, in the last round that had one
-    let mut sampled_binding: Vec<Option<OverLimit>> = vec![None; swaths.len()];
+    let mut sampled_binding: Vec<Option<OverLimit>> = vec![None; n_swaths];
     for _ in 0..SAMPLED_ROUNDS {
-        let all = sampled_over_limits(q_path, &timing.t_s, &limits, &tparams);
+        let all = sampled_over_limits(q_path, &timing.t_s, limits, tparams);
         if all.is_empty() {
             break;
         }
-        let mut worst: Vec<Option<OverLimit>> = vec![None; swaths.len()];
+        let mut worst: Vec<Option<OverLimit>> = vec![None; n_swaths];
         let mut lowered_caps = false;
         for o in &all {
             if print[o.segment + 1] {
@@ -544,10 +654,10 @@ fn time_path(
                 .iter()
                 .map(|&(first, last)| held_mm_s(&timing.speed_mm_s, first, last))
                 .collect();
-            if opt.uniform_print_speed {
+            if uniform_print_speed {
                 let r = worst.iter().flatten().map(|o| o.ratio).fold(1.0, f64::max);
                 let slowest = held.iter().copied().fold(asked[0], f64::min);
-                asked = vec![slowest * 0.98 / r.sqrt(); swaths.len()];
+                *asked = vec![slowest * 0.98 / r.sqrt(); n_swaths];
             } else {
                 for (w, o) in worst.iter().enumerate() {
                     if let Some(o) = o {
@@ -561,11 +671,25 @@ fn time_path(
                 }
             }
         }
-        timing = profile(&asked, &x_scale);
+        *timing = profile(asked, x_scale);
     }
-    let (velocities, over) =
-        enforce_discrete_limits_detailed(q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
-    timing.velocities_rad_s = velocities;
+    sampled_binding
+}
+
+/// One note per swath printed below the requested speed, naming what binds; with
+/// `uniform_print_speed` the speed every swath got; and how many print segments are still
+/// over a limit as sampled (`over`).
+fn speed_notes(
+    timing: &crate::timing::Timing,
+    print: &[bool],
+    sampled_binding: &[Option<OverLimit>],
+    asked: &[f64],
+    over: usize,
+    params: &PlannerParams,
+    opt: &OptimalParams,
+) -> Vec<String> {
+    let swaths = swath_ranges(print);
+    let runs = print_runs(print);
     let joint_name = |j: usize| format!("A{}", j + 1);
     let mut notes: Vec<String> = Vec::new();
     // one note per swath printed below the requested speed, naming what binds
@@ -622,13 +746,12 @@ fn time_path(
             params.print_speed_mm_s
         ));
     }
-    if !over.is_empty() {
+    if over > 0 {
         notes.push(format!(
-            "{} print segments exceed a joint limit as sampled (as a bridge interpolates them)",
-            over.len()
+            "{over} print segments exceed a joint limit as sampled (as a bridge interpolates them)"
         ));
     }
-    (timing, notes)
+    notes
 }
 
 /// The speed the profile holds swath `first..=last` at: the least over its interior points.
@@ -698,7 +821,7 @@ pub fn time_within_limits(
 /// Low-pass filter the free head rotation δ inside each swath (5-point moving average,
 /// three passes) and re-solve each point on the branch and turns it had.
 fn smooth_rotation(
-    robot: &Robot,
+    kin: &Kinematics,
     tcp: FrameId,
     targets: &[Isometry3<f64>],
     reference: &ReferencePath,
@@ -709,7 +832,6 @@ fn smooth_rotation(
     if chosen.iter().flatten().all(|c| c.delta_rad == 0.0) {
         return;
     }
-    let Ok(ik) = robot.ik() else { return };
     let mut delta: Vec<f64> = chosen
         .iter()
         .map(|c| c.map(|c| c.delta_rad).unwrap_or(0.0))
@@ -736,7 +858,7 @@ fn smooth_rotation(
             continue;
         }
         let pose = targets[k] * head_rotation(delta[k]);
-        if let Some(s) = resolve_on_branch(ik, robot, tcp, &pose, ik_opts, &c) {
+        if let Some(s) = resolve_on_branch(kin, tcp, &pose, ik_opts, &c) {
             chosen[k] = Some(Candidate {
                 q: s.q_rad,
                 delta_rad: delta[k],
@@ -750,14 +872,13 @@ fn smooth_rotation(
 /// if that solution is within 0.2 rad (summed over the joints) of them: how both smoothing
 /// steps move a point without leaving its branch.
 fn resolve_on_branch(
-    ik: &uv_kinematics::OpwSolver,
-    robot: &Robot,
+    kin: &Kinematics,
     tcp: FrameId,
     pose: &Isometry3<f64>,
     ik_opts: &IkOptions,
     c: &Candidate,
 ) -> Option<IkSolution> {
-    let sols = ik.solve_within_limits(robot, tcp, pose, ik_opts).ok()?;
+    let sols = kin.solve_within_limits(tcp, pose, ik_opts).ok()?;
     sols.iter()
         .filter(|s| s.config == c.sol.config)
         .min_by(|a, b| l1(&a.q_rad, &c.q).total_cmp(&l1(&b.q_rad, &c.q)))
@@ -807,7 +928,7 @@ fn hann(x: f64) -> f64 {
 /// whichever is more, so that a reorientation without travel is smoothed too.
 #[allow(clippy::too_many_arguments)]
 fn smooth_link_orientation(
-    robot: &Robot,
+    kin: &Kinematics,
     tcp: FrameId,
     targets: &[Isometry3<f64>],
     reference: &ReferencePath,
@@ -821,7 +942,6 @@ fn smooth_link_orientation(
     if half_width_mm.is_nan() || half_width_mm <= 0.0 || n < 3 || targets.len() != n {
         return out;
     }
-    let Ok(ik) = robot.ik() else { return out };
     let pts = &reference.points;
     let print: Vec<bool> = pts.iter().map(|p| p.print).collect();
     let mut protected = vec![false; n];
@@ -900,7 +1020,7 @@ fn smooth_link_orientation(
         }
         let head = head_in_base[k] * UnitQuaternion::from_scaled_axis(correction_rad);
         let pose = Isometry3::from_parts(targets[k].translation, head);
-        match resolve_on_branch(ik, robot, tcp, &pose, ik_opts, &c) {
+        match resolve_on_branch(kin, tcp, &pose, ik_opts, &c) {
             Some(s) => {
                 chosen[k] = Some(Candidate {
                     q: s.q_rad,
@@ -927,8 +1047,8 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use nalgebra::Matrix3;
+    use uv_core::reference::{rows, FrameId as RefFrame, Placement, ReferencePoint};
     use uv_kinematics::{default_robot_params_path, load_robot};
-    use uv_toolpath::reference::{rows, FrameId as RefFrame, Placement, ReferencePoint};
 
     /// Two swaths joined by a link (retract, return, approach) whose head tilt is slerped
     /// per block of 4 points at alternating rates, as the importer does: the rate of turn

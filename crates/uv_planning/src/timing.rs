@@ -195,7 +195,9 @@ struct ProfileAsk<'a> {
     full_profile_in_bisection: bool,
 }
 
-/// [`parameterize`] with what `ask` says.
+/// [`parameterize`] with what `ask` says: the forward/backward profile of ṡ² ([`Profile`]),
+/// then each swath whose interior is not held at its speed lowered by bisection (with the
+/// swath-local recomputation, [`Profile::local`]), then the times.
 fn parameterize_with(
     q: &[Joints],
     s_mm: &[f64],
@@ -204,11 +206,6 @@ fn parameterize_with(
     p: &TimingParams,
     ask: ProfileAsk<'_>,
 ) -> Timing {
-    let ProfileAsk {
-        swath_speed_mm_s: asked_mm_s,
-        x_scale,
-        full_profile_in_bisection,
-    } = ask;
     let n = q.len();
     if n == 0 {
         return Timing {
@@ -219,170 +216,17 @@ fn parameterize_with(
             not_held: vec![],
         };
     }
-    // derivatives along s (per mm)
-    let mut d1 = vec![[0.0; N_JOINTS]; n];
-    let mut d2 = vec![[0.0; N_JOINTS]; n];
-    for k in 0..n {
-        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-        let ds = s_mm[b] - s_mm[a];
-        if ds > 1e-9 {
-            for j in 0..N_JOINTS {
-                d1[k][j] = (q[b][j] - q[a][j]) / ds;
-            }
-        }
-        if k > 0 && k + 1 < n {
-            let h1 = s_mm[k] - s_mm[k - 1];
-            let h2 = s_mm[k + 1] - s_mm[k];
-            if h1 > 1e-9 && h2 > 1e-9 {
-                for j in 0..N_JOINTS {
-                    d2[k][j] = 2.0 * ((q[k + 1][j] - q[k][j]) / h2 - (q[k][j] - q[k - 1][j]) / h1)
-                        / (h1 + h2);
-                }
-            }
-        }
-    }
-    let vmax: Joints = std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor);
-    let amax: Joints =
-        std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor);
-
     // swaths: the moves of each maximal run of print points (from the point before its
     // first print point: the move arriving there prints); reported by their print points
     let swaths = print_runs(print);
     let print_points = swath_ranges(print);
-    let mut swath_speed: Vec<f64> = match asked_mm_s {
+    let prof = Profile::new(q, s_mm, &swaths, lim, p, ask.x_scale);
+    let mut swath_speed: Vec<f64> = match ask.swath_speed_mm_s {
         Some(v) if v.len() == swaths.len() => v.to_vec(),
         _ => vec![p.print_speed_mm_s; swaths.len()],
     };
 
-    let x_cap = |k: usize, swath_speed: &[f64], swath_of: &[Option<usize>]| -> f64 {
-        let v = match swath_of[k] {
-            Some(w) => swath_speed[w],
-            None => p.link_speed_mm_s,
-        };
-        let mut cap = v * v;
-        for j in 0..N_JOINTS {
-            let d = d1[k][j].abs();
-            if d > 1e-12 {
-                cap = cap.min((vmax[j] / d).powi(2));
-            }
-            // centripetal term alone must fit: |q''| x <= amax
-            let c = d2[k][j].abs();
-            if c > 1e-12 {
-                cap = cap.min(amax[j] / c);
-            }
-        }
-        cap
-    };
-    let mut swath_of = vec![None; n];
-    for (w, &(a, b)) in swaths.iter().enumerate() {
-        for s in swath_of.iter_mut().take(b + 1).skip(a) {
-            *s = Some(w);
-        }
-    }
-
-    // range of admissible u at point k given x: |d1 u + d2 x| <= amax
-    let u_range = |k: usize, x: f64| -> (f64, f64) {
-        let mut lo = f64::NEG_INFINITY;
-        let mut hi = f64::INFINITY;
-        for j in 0..N_JOINTS {
-            let a = d1[k][j];
-            let c = d2[k][j] * x;
-            if a.abs() > 1e-12 {
-                let u1 = (-amax[j] - c) / a;
-                let u2 = (amax[j] - c) / a;
-                lo = lo.max(u1.min(u2));
-                hi = hi.min(u1.max(u2));
-                let ut = amax[j] * p.tangential_acceleration_share / a.abs();
-                lo = lo.max(-ut);
-                hi = hi.min(ut);
-            }
-        }
-        (lo, hi)
-    };
-    // one step of the forward pass (accelerate as hard as allowed) into k + 1 and of the
-    // backward pass (decelerate as hard as allowed) into k − 1; the whole profile and the
-    // swath-local one below are made of these, so they give the same bits
-    let forward = |k: usize, xk: f64, next_init: f64| -> f64 {
-        let ds = (s_mm[k + 1] - s_mm[k]).max(0.0);
-        let (_, hi) = u_range(k, xk);
-        let next = if hi.is_finite() {
-            xk + 2.0 * hi.max(0.0) * ds
-        } else {
-            f64::INFINITY
-        };
-        next_init.min(next)
-    };
-    let backward = |k: usize, xk: f64, prev_forward: f64| -> f64 {
-        let ds = (s_mm[k] - s_mm[k - 1]).max(0.0);
-        let (lo, _) = u_range(k, xk);
-        let prev = if lo.is_finite() {
-            xk - 2.0 * lo.min(0.0) * ds
-        } else {
-            f64::INFINITY
-        };
-        prev_forward.min(prev)
-    };
-    let init = |k: usize, swath_speed: &[f64]| -> f64 {
-        if k == 0 || k == n - 1 {
-            0.0
-        } else {
-            let c = x_cap(k, swath_speed, &swath_of);
-            match x_scale {
-                Some(f) if k < f.len() => c * f[k],
-                _ => c,
-            }
-        }
-    };
-    // the profile: (forward pass, backward pass); x = the backward pass, clamped at 0
-    let passes = |swath_speed: &[f64]| -> (Vec<f64>, Vec<f64>) {
-        let mut f: Vec<f64> = (0..n).map(|k| init(k, swath_speed)).collect();
-        for k in 0..n - 1 {
-            f[k + 1] = forward(k, f[k], f[k + 1]);
-        }
-        let mut x = f.clone();
-        for k in (1..n).rev() {
-            x[k - 1] = backward(k, x[k], x[k - 1]);
-        }
-        (f, x)
-    };
-    let clamp = |x: &[f64]| -> Vec<f64> { x.iter().map(|v| v.max(0.0)).collect() };
-    // The backward pass on a..=b after swath (a, b)'s speed changed, from the passes
-    // (f, x) before: only the caps on a..=b change, so the forward pass is the same before
-    // a, is redone from a, and is the same again from the first point after b where it
-    // meets the old one bit for bit (each step is a function of the previous value and an
-    // unchanged cap); the backward pass is the same from there on and is redone down to a.
-    // O(swath + the stretch where the change carries on) instead of O(n): the bisection
-    // below was O(swaths × n) with the whole profile (quadratic in the points, issue 19:
-    // `plan --method optimal` of a 100k-point raster 40.5 s before, 9.0 s after; 387k
-    // points 43 s, same trajectories to the bit).
-    let local = |f: &[f64], x: &[f64], (a, b): (usize, usize), swath_speed: &[f64]| {
-        let mut fl = vec![if a == 0 {
-            init(0, swath_speed)
-        } else {
-            forward(a - 1, f[a - 1], init(a, swath_speed))
-        }];
-        let mut k = a;
-        while k + 1 < n {
-            let next = forward(k, fl[k - a], init(k + 1, swath_speed));
-            if k + 1 > b && next.to_bits() == f[k + 1].to_bits() {
-                break;
-            }
-            fl.push(next);
-            k += 1;
-        }
-        let end = a + fl.len(); // fl: the forward pass on a..end (end > b)
-        let mut xl = fl.clone();
-        if end < n {
-            xl[end - 1 - a] = backward(end, x[end], fl[end - 1 - a]);
-        }
-        for k in (a + 1..end).rev() {
-            xl[k - 1 - a] = backward(k, xl[k - a], fl[k - 1 - a]);
-        }
-        xl.truncate(b + 1 - a);
-        clamp(&xl)
-    };
-
-    let (mut f, mut x_raw) = passes(&swath_speed);
+    let (mut f, mut x_raw) = prof.passes(&swath_speed);
     let mut lowered = Vec::new();
     // lower each swath until its interior is held (ends may be limited by the lead moves)
     for (w, &(a, b)) in swaths.iter().enumerate() {
@@ -404,7 +248,7 @@ fn parameterize_with(
             }
             (ia..=ib).all(|k| x[k - a].sqrt() >= v * (1.0 - 1e-6))
         };
-        if interior(&clamp(&x_raw[a..=b]), swath_speed[w]) {
+        if interior(&clamp_at_zero(&x_raw[a..=b]), swath_speed[w]) {
             continue;
         }
         let requested = swath_speed[w];
@@ -412,10 +256,10 @@ fn parameterize_with(
         for _ in 0..30 {
             let mid = 0.5 * (lo + hi);
             swath_speed[w] = mid;
-            let xm = if full_profile_in_bisection {
-                clamp(&passes(&swath_speed).1[a..=b])
+            let xm = if ask.full_profile_in_bisection {
+                clamp_at_zero(&prof.passes(&swath_speed).1[a..=b])
             } else {
-                local(&f, &x_raw, (a, b), &swath_speed)
+                prof.local(&f, &x_raw, (a, b), &swath_speed)
             };
             if interior(&xm, mid) {
                 lo = mid;
@@ -424,18 +268,267 @@ fn parameterize_with(
             }
         }
         swath_speed[w] = lo.max(1e-3);
-        (f, x_raw) = passes(&swath_speed);
-        // the interior point and joint whose static limit allows the least speed
-        let (ia, ib) = self::interior(a, b);
+        (f, x_raw) = prof.passes(&swath_speed);
+        lowered.push(SwathSpeed {
+            first: print_points[w].0,
+            last: print_points[w].1,
+            speed_mm_s: swath_speed[w],
+            requested_mm_s: requested,
+            binding: prof
+                .binding(a, b)
+                .filter(|bd| bd.allows_mm_s < requested * (1.0 - 1e-6)),
+        });
+    }
+    let x = clamp_at_zero(&x_raw);
+    let t = prof.times(&x);
+    let speed: Vec<f64> = x.iter().map(|v| v.sqrt()).collect();
+    let velocities: Vec<Joints> = (0..n)
+        .map(|k| std::array::from_fn(|j| prof.d1[k][j] * speed[k]))
+        .collect();
+    let not_held = (0..n)
+        .filter(|&k| match prof.swath_of[k] {
+            Some(w) => speed[k] < swath_speed[w] * (1.0 - p.hold_tolerance),
+            None => false,
+        })
+        .collect();
+    Timing {
+        t_s: t,
+        velocities_rad_s: velocities,
+        speed_mm_s: speed,
+        lowered_swaths: lowered,
+        not_held,
+    }
+}
+
+/// Each value clamped at 0 from below (the backward pass may dip below 0 by rounding).
+fn clamp_at_zero(x: &[f64]) -> Vec<f64> {
+    x.iter().map(|v| v.max(0.0)).collect()
+}
+
+/// First and second derivatives of the joint path along s (per mm), by central
+/// differences (one-sided at the ends; q″ = 0 at the ends and across zero-length steps).
+fn path_derivatives(q: &[Joints], s_mm: &[f64]) -> (Vec<Joints>, Vec<Joints>) {
+    let n = q.len();
+    let mut d1 = vec![[0.0; N_JOINTS]; n];
+    let mut d2 = vec![[0.0; N_JOINTS]; n];
+    for k in 0..n {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+        let ds = s_mm[b] - s_mm[a];
+        if ds > 1e-9 {
+            for j in 0..N_JOINTS {
+                d1[k][j] = (q[b][j] - q[a][j]) / ds;
+            }
+        }
+        if k > 0 && k + 1 < n {
+            let h1 = s_mm[k] - s_mm[k - 1];
+            let h2 = s_mm[k + 1] - s_mm[k];
+            if h1 > 1e-9 && h2 > 1e-9 {
+                for j in 0..N_JOINTS {
+                    d2[k][j] = 2.0 * ((q[k + 1][j] - q[k][j]) / h2 - (q[k][j] - q[k - 1][j]) / h1)
+                        / (h1 + h2);
+                }
+            }
+        }
+    }
+    (d1, d2)
+}
+
+/// The joint path's geometry and limits that the profile of x = ṡ² (mm²/s²) is made of:
+/// the caps on x per point, the admissible path accelerations u = s̈, and one step of the
+/// forward and backward passes. The whole profile ([`Profile::passes`]) and the
+/// swath-local one ([`Profile::local`]) are made of the same steps, so they give the same
+/// bits.
+struct Profile<'a> {
+    s_mm: &'a [f64],
+    p: &'a TimingParams,
+    /// q′ and q″ along s, per point.
+    d1: Vec<Joints>,
+    d2: Vec<Joints>,
+    /// Joint limits with the parameters' factors applied.
+    vmax: Joints,
+    amax: Joints,
+    /// The swath each point belongs to ([`print_runs`] order).
+    swath_of: Vec<Option<usize>>,
+    /// Per point, the share of its cap on x it may use.
+    x_scale: Option<&'a [f64]>,
+}
+
+impl<'a> Profile<'a> {
+    fn new(
+        q: &[Joints],
+        s_mm: &'a [f64],
+        swaths: &[(usize, usize)],
+        lim: &TimingLimits,
+        p: &'a TimingParams,
+        x_scale: Option<&'a [f64]>,
+    ) -> Self {
+        let (d1, d2) = path_derivatives(q, s_mm);
+        let mut swath_of = vec![None; q.len()];
+        for (w, &(a, b)) in swaths.iter().enumerate() {
+            for s in swath_of.iter_mut().take(b + 1).skip(a) {
+                *s = Some(w);
+            }
+        }
+        Profile {
+            s_mm,
+            p,
+            d1,
+            d2,
+            vmax: std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor),
+            amax: std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor),
+            swath_of,
+            x_scale,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.d1.len()
+    }
+
+    /// The cap on x at point k: the swath's (or link) speed squared, each joint's speed
+    /// limit, and the centripetal term alone (|q″| x ≤ amax).
+    fn x_cap(&self, k: usize, swath_speed: &[f64]) -> f64 {
+        let v = match self.swath_of[k] {
+            Some(w) => swath_speed[w],
+            None => self.p.link_speed_mm_s,
+        };
+        let mut cap = v * v;
+        for j in 0..N_JOINTS {
+            let d = self.d1[k][j].abs();
+            if d > 1e-12 {
+                cap = cap.min((self.vmax[j] / d).powi(2));
+            }
+            // centripetal term alone must fit: |q''| x <= amax
+            let c = self.d2[k][j].abs();
+            if c > 1e-12 {
+                cap = cap.min(self.amax[j] / c);
+            }
+        }
+        cap
+    }
+
+    /// Range of admissible u at point k given x: |q′ u + q″ x| ≤ amax, and the tangential
+    /// term alone within its share (|q′ u| ≤ share · amax).
+    fn u_range(&self, k: usize, x: f64) -> (f64, f64) {
+        let mut lo = f64::NEG_INFINITY;
+        let mut hi = f64::INFINITY;
+        for j in 0..N_JOINTS {
+            let a = self.d1[k][j];
+            let c = self.d2[k][j] * x;
+            if a.abs() > 1e-12 {
+                let u1 = (-self.amax[j] - c) / a;
+                let u2 = (self.amax[j] - c) / a;
+                lo = lo.max(u1.min(u2));
+                hi = hi.min(u1.max(u2));
+                let ut = self.amax[j] * self.p.tangential_acceleration_share / a.abs();
+                lo = lo.max(-ut);
+                hi = hi.min(ut);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// One step of the forward pass (accelerate as hard as allowed) into k + 1.
+    fn forward(&self, k: usize, xk: f64, next_init: f64) -> f64 {
+        let ds = (self.s_mm[k + 1] - self.s_mm[k]).max(0.0);
+        let (_, hi) = self.u_range(k, xk);
+        let next = if hi.is_finite() {
+            xk + 2.0 * hi.max(0.0) * ds
+        } else {
+            f64::INFINITY
+        };
+        next_init.min(next)
+    }
+
+    /// One step of the backward pass (decelerate as hard as allowed) into k − 1.
+    fn backward(&self, k: usize, xk: f64, prev_forward: f64) -> f64 {
+        let ds = (self.s_mm[k] - self.s_mm[k - 1]).max(0.0);
+        let (lo, _) = self.u_range(k, xk);
+        let prev = if lo.is_finite() {
+            xk - 2.0 * lo.min(0.0) * ds
+        } else {
+            f64::INFINITY
+        };
+        prev_forward.min(prev)
+    }
+
+    /// The starting value of point k: at rest at both ends, else its cap (scaled).
+    fn init(&self, k: usize, swath_speed: &[f64]) -> f64 {
+        if k == 0 || k == self.len() - 1 {
+            0.0
+        } else {
+            let c = self.x_cap(k, swath_speed);
+            match self.x_scale {
+                Some(f) if k < f.len() => c * f[k],
+                _ => c,
+            }
+        }
+    }
+
+    /// The profile: (forward pass, backward pass); x = the backward pass, clamped at 0.
+    fn passes(&self, swath_speed: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = self.len();
+        let mut f: Vec<f64> = (0..n).map(|k| self.init(k, swath_speed)).collect();
+        for k in 0..n - 1 {
+            f[k + 1] = self.forward(k, f[k], f[k + 1]);
+        }
+        let mut x = f.clone();
+        for k in (1..n).rev() {
+            x[k - 1] = self.backward(k, x[k], x[k - 1]);
+        }
+        (f, x)
+    }
+
+    /// The backward pass on a..=b after swath (a, b)'s speed changed, from the passes
+    /// (f, x) before: only the caps on a..=b change, so the forward pass is the same before
+    /// a, is redone from a, and is the same again from the first point after b where it
+    /// meets the old one bit for bit (each step is a function of the previous value and an
+    /// unchanged cap); the backward pass is the same from there on and is redone down to a.
+    /// O(swath + the stretch where the change carries on) instead of O(n): the bisection
+    /// was O(swaths × n) with the whole profile (quadratic in the points, issue 19:
+    /// `plan --method optimal` of a 100k-point raster 40.5 s before, 9.0 s after; 387k
+    /// points 43 s, same trajectories to the bit).
+    fn local(&self, f: &[f64], x: &[f64], (a, b): (usize, usize), swath_speed: &[f64]) -> Vec<f64> {
+        let n = self.len();
+        let mut fl = vec![if a == 0 {
+            self.init(0, swath_speed)
+        } else {
+            self.forward(a - 1, f[a - 1], self.init(a, swath_speed))
+        }];
+        let mut k = a;
+        while k + 1 < n {
+            let next = self.forward(k, fl[k - a], self.init(k + 1, swath_speed));
+            if k + 1 > b && next.to_bits() == f[k + 1].to_bits() {
+                break;
+            }
+            fl.push(next);
+            k += 1;
+        }
+        let end = a + fl.len(); // fl: the forward pass on a..end (end > b)
+        let mut xl = fl.clone();
+        if end < n {
+            xl[end - 1 - a] = self.backward(end, x[end], fl[end - 1 - a]);
+        }
+        for k in (a + 1..end).rev() {
+            xl[k - 1 - a] = self.backward(k, xl[k - a], fl[k - 1 - a]);
+        }
+        xl.truncate(b + 1 - a);
+        clamp_at_zero(&xl)
+    }
+
+    /// The interior point of swath (a, b) and the joint whose static limit (speed, or
+    /// the centripetal acceleration) allows the least speed.
+    fn binding(&self, a: usize, b: usize) -> Option<Binding> {
+        let (ia, ib) = interior(a, b);
         let mut binding: Option<Binding> = None;
         for k in ia..=ib {
             for j in 0..N_JOINTS {
-                let (d, c) = (d1[k][j].abs(), d2[k][j].abs());
+                let (d, c) = (self.d1[k][j].abs(), self.d2[k][j].abs());
                 for (limit, allows) in [
                     (
                         "speed",
                         if d > 1e-12 {
-                            vmax[j] / d
+                            self.vmax[j] / d
                         } else {
                             f64::INFINITY
                         },
@@ -443,7 +536,7 @@ fn parameterize_with(
                     (
                         "acceleration",
                         if c > 1e-12 {
-                            (amax[j] / c).sqrt()
+                            (self.amax[j] / c).sqrt()
                         } else {
                             f64::INFINITY
                         },
@@ -460,47 +553,27 @@ fn parameterize_with(
                 }
             }
         }
-        lowered.push(SwathSpeed {
-            first: print_points[w].0,
-            last: print_points[w].1,
-            speed_mm_s: swath_speed[w],
-            requested_mm_s: requested,
-            binding: binding.filter(|bd| bd.allows_mm_s < requested * (1.0 - 1e-6)),
-        });
+        binding
     }
-    let x = clamp(&x_raw);
 
-    // times: Δt = 2Δs / (√x_k + √x_{k+1})
-    let mut t = vec![0.0; n];
-    for k in 1..n {
-        let ds = (s_mm[k] - s_mm[k - 1]).max(0.0);
-        let vsum = x[k - 1].sqrt() + x[k].sqrt();
-        let dt = if vsum > 1e-9 { 2.0 * ds / vsum } else { 0.0 };
-        // zero-length steps (or both ends at rest) still take a little time, so that
-        // time strictly increases; a rest-to-rest step over ds takes 2√(ds/a)
-        let dt = if dt > 0.0 {
-            dt
-        } else {
-            1e-3_f64.max(2.0 * (ds / amax_speed(&amax, &d1[k])).sqrt())
-        };
-        t[k] = t[k - 1] + dt;
-    }
-    let speed: Vec<f64> = x.iter().map(|v| v.sqrt()).collect();
-    let velocities: Vec<Joints> = (0..n)
-        .map(|k| std::array::from_fn(|j| d1[k][j] * speed[k]))
-        .collect();
-    let not_held = (0..n)
-        .filter(|&k| match swath_of[k] {
-            Some(w) => speed[k] < swath_speed[w] * (1.0 - p.hold_tolerance),
-            None => false,
-        })
-        .collect();
-    Timing {
-        t_s: t,
-        velocities_rad_s: velocities,
-        speed_mm_s: speed,
-        lowered_swaths: lowered,
-        not_held,
+    /// The times of the samples: Δt = 2Δs / (√x_k + √x_{k+1}).
+    fn times(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.len();
+        let mut t = vec![0.0; n];
+        for k in 1..n {
+            let ds = (self.s_mm[k] - self.s_mm[k - 1]).max(0.0);
+            let vsum = x[k - 1].sqrt() + x[k].sqrt();
+            let dt = if vsum > 1e-9 { 2.0 * ds / vsum } else { 0.0 };
+            // zero-length steps (or both ends at rest) still take a little time, so that
+            // time strictly increases; a rest-to-rest step over ds takes 2√(ds/a)
+            let dt = if dt > 0.0 {
+                dt
+            } else {
+                1e-3_f64.max(2.0 * (ds / amax_speed(&self.amax, &self.d1[k])).sqrt())
+            };
+            t[k] = t[k - 1] + dt;
+        }
+        t
     }
 }
 
@@ -519,25 +592,7 @@ fn amax_speed(amax: &Joints, d1: &Joints) -> f64 {
     }
 }
 
-/// Joint velocities at the samples as central differences of the positions over the
-/// times (one-sided at the ends): the velocities a controller interpolating the samples
-/// would command, and the ones the evaluator checks.
-pub fn central_velocities(q: &[Joints], t_s: &[f64]) -> Vec<Joints> {
-    let n = q.len();
-    (0..n)
-        .map(|k| {
-            let (a, b) = (k.saturating_sub(1), (k + 1).min(n.saturating_sub(1)));
-            let dt = t_s[b] - t_s[a];
-            std::array::from_fn(|j| {
-                if dt > 0.0 {
-                    (q[b][j] - q[a][j]) / dt
-                } else {
-                    0.0
-                }
-            })
-        })
-        .collect()
-}
+pub use uv_core::central_velocities;
 
 /// Largest acceleration per joint on segment k → k+1 of the cubic that the RSI bridge
 /// interpolates through the samples (`uv_rsi::interp`, the same functions its session

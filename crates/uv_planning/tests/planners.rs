@@ -285,11 +285,7 @@ fn within_limits_timing_starts_and_ends_at_rest_inside_the_limits() {
         let names: [String; 6] = robot.joint_names().try_into().unwrap();
         let intake = uv_rsi::Intake::new(names, limits, &uv_rsi::StreamConfig::default());
         let rsi = intake
-            .check(
-                &p.trajectory.joint_names,
-                pts.len(),
-                pts.iter().map(|pt| (pt.t_s, &pt.positions_rad[..])),
-            )
+            .check_joint_trajectory(&p.trajectory)
             .unwrap_or_else(|e| panic!("{method:?}: the bridge's intake refuses it: {e}"));
         if let Err(e) = session.load_trajectory(&rsi) {
             panic!("{method:?}: the RSI session refuses it: {e}");

@@ -52,8 +52,8 @@ use std::sync::Arc;
 
 use anyhow::{bail, ensure, Context as _};
 use serde::{Deserialize, Serialize};
+use uv_core::JointTrajectory;
 use uv_kinematics::{FrameId, Robot};
-use uv_metrics::JointTrajectory;
 use uv_planning::{Method, PlannerConfig};
 use uv_rl::job::{EnvKind, Job, PrintJob};
 use uv_rl::plan::PrintPolicy;
@@ -107,10 +107,7 @@ fn part_of(name: &str) -> &str {
 impl Experiment {
     pub fn load(dir: &Path) -> anyhow::Result<Self> {
         let file = dir.join("experiment.yaml");
-        let text = std::fs::read_to_string(&file)
-            .with_context(|| format!("reading {}", file.display()))?;
-        let e: Experiment =
-            serde_yaml::from_str(&text).with_context(|| format!("{}", file.display()))?;
+        let e: Experiment = uv_core::yaml::read(&file)?;
         e.validate()
             .with_context(|| format!("{}", file.display()))?;
         Ok(e)
@@ -220,10 +217,7 @@ pub fn merge_yaml(base: &mut serde_yaml::Value, top: serde_yaml::Value) {
 /// The recipe of a stage: the base with the stage's overlay on top.
 fn stage_params(dir: &Path, exp: &Experiment, stage: &Stage) -> anyhow::Result<RlParams> {
     let read = |rel: &Path| -> anyhow::Result<serde_yaml::Value> {
-        let f = dir.join(rel);
-        let text =
-            std::fs::read_to_string(&f).with_context(|| format!("reading {}", f.display()))?;
-        serde_yaml::from_str(&text).with_context(|| format!("{}", f.display()))
+        Ok(uv_core::yaml::read(&dir.join(rel))?)
     };
     let mut v = read(&exp.recipe)?;
     let mut name = exp.recipe.display().to_string();

@@ -3,8 +3,8 @@
 use anyhow::{bail, Context};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde::Serialize;
-use uv_kinematics::{rotation_from_rows, rotation_rows, IkOptions, Robot};
-use uv_planning::rng::SplitMix64;
+use uv_core::SplitMix64;
+use uv_kinematics::{rotation_from_rows, rotation_rows, IkOptions, Kinematics, Robot};
 
 use crate::robot_args::RobotArgs;
 
@@ -185,9 +185,8 @@ pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
         Translation3::new(a.position_m[0], a.position_m[1], a.position_m[2]),
         UnitQuaternion::from_rotation_matrix(&rot),
     );
-    let sols = robot
-        .ik()?
-        .solve_within_limits(&robot, frame, &target, &IkOptions::default())
+    let sols = Kinematics::new(&robot)?
+        .solve_within_limits(frame, &target, &IkOptions::default())
         .context("no solution")?;
     let out = IkJson {
         solutions: sols
@@ -240,7 +239,7 @@ struct RoundtripJson {
 pub fn roundtrip(a: &RoundtripArgs) -> anyhow::Result<()> {
     let robot: Robot = a.robot.load()?;
     let frame = robot.frame(a.frame.name())?;
-    let ik = robot.ik()?;
+    let kin = Kinematics::new(&robot)?;
     let opts = IkOptions::default();
     let mut rng = SplitMix64::new(a.seed);
     let mut out = RoundtripJson {
@@ -257,7 +256,7 @@ pub fn roundtrip(a: &RoundtripArgs) -> anyhow::Result<()> {
         });
         let target = robot.fk(&q, frame);
         let t0 = std::time::Instant::now();
-        let res = ik.solve(&robot, frame, &target, &opts);
+        let res = kin.solve(frame, &target, &opts);
         ik_time += t0.elapsed();
         let sols = match res {
             Ok(s) => s,

@@ -16,7 +16,7 @@ use std::time::Instant;
 use anyhow::Context as _;
 use clap::ValueEnum as _;
 use serde::Serialize;
-use uv_metrics::trajectory::JointTrajectory;
+use uv_core::JointTrajectory;
 use uv_planning::{PlannerConfig, Timing};
 use uv_rsi::{Session, StreamConfig};
 use uv_toolpath::corpus::{corpus, default_placement, Expect};

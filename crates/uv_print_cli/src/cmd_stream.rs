@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use anyhow::{bail, Context};
 use serde::Serialize;
-use uv_metrics::trajectory::JointTrajectory;
+use uv_core::JointTrajectory;
 use uv_rsi::bridge::Event;
 use uv_rsi::{
     Bridge, Intake, JointLimits, Packet, Reply, Session, SessionState, StreamConfig, Trajectory,
@@ -91,11 +91,7 @@ fn stream_config(a: &StreamArgs) -> anyhow::Result<StreamConfig> {
 pub fn intake_file(path: &Path, intake: &Intake) -> anyhow::Result<Trajectory> {
     let traj = JointTrajectory::load(path)?;
     intake
-        .check(
-            &traj.joint_names,
-            traj.points.len(),
-            traj.points.iter().map(|p| (p.t_s, &p.positions_rad[..])),
-        )
+        .check_joint_trajectory(&traj)
         .with_context(|| format!("{}: refused", path.display()))
 }
 
@@ -241,11 +237,7 @@ pub fn check_trajectory(
     intake: &Intake,
     traj: &JointTrajectory,
 ) -> anyhow::Result<Result<uv_rsi::LoadReport, String>> {
-    let trajectory = match intake.check(
-        &traj.joint_names,
-        traj.points.len(),
-        traj.points.iter().map(|p| (p.t_s, &p.positions_rad[..])),
-    ) {
+    let trajectory = match intake.check_joint_trajectory(traj) {
         Ok(t) => t,
         Err(e) => return Ok(Err(e.to_string())),
     };

@@ -6,6 +6,9 @@
 pub enum RlError {
     #[error("{file}: {reason}")]
     Params { file: String, reason: String },
+    /// A YAML file that cannot be read or decoded (file, line, column, field).
+    #[error(transparent)]
+    Yaml(#[from] uv_core::YamlError),
     #[error("{file}: cannot {action}: {reason}")]
     Io {
         file: String,
@@ -18,6 +21,9 @@ pub enum RlError {
     EnvCheck { what: String },
     #[error("expert demonstrations: {reason}")]
     Expert { reason: String },
+    /// A reference path or trajectory that breaks its contract (`uv_core`'s error).
+    #[error(transparent)]
+    Core(#[from] uv_core::CoreError),
     #[error("reference path: {reason}")]
     Reference { reason: String },
     #[error("timing the policy's joint path: {reason}")]

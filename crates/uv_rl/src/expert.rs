@@ -12,7 +12,6 @@
 
 use tch::{Device, Kind, Tensor};
 use uv_kinematics::{Joints, N_JOINTS};
-use uv_metrics::JointTrajectory;
 
 use crate::env::print::PrintMdp;
 use crate::env::reacher::ReacherEnv;
@@ -130,33 +129,6 @@ impl ExpertBuffer {
             Tensor::from_slice(&a).view([batch as i64, self.act_dim as i64]),
         )
     }
-}
-
-/// Joint values at each of `n` reference points from a trajectory whose points carry
-/// `ref_index` (the last sample on each index wins).
-pub fn joints_per_reference_point(traj: &JointTrajectory, n: usize) -> Result<Vec<Joints>> {
-    let mut q: Vec<Option<Joints>> = vec![None; n];
-    for (k, p) in traj.points.iter().enumerate() {
-        match p.ref_index {
-            Some(i) if i < n => q[i] = Some(p.positions_rad),
-            Some(i) => {
-                return Err(RlError::Expert {
-                    reason: format!(
-                        "trajectory point {k} has ref_index {i}, the reference has {n} points"
-                    ),
-                })
-            }
-            None => {}
-        }
-    }
-    q.iter()
-        .enumerate()
-        .map(|(i, v)| {
-            v.ok_or_else(|| RlError::Expert {
-                reason: format!("no trajectory point carries ref_index {i}"),
-            })
-        })
-        .collect()
 }
 
 /// Demonstrations on the printing MDP from expert joints (one per reference point).

@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
+use uv_core::JointTrajectory;
+use uv_core::ReferencePath;
 use uv_kinematics::{FrameId, Robot};
-use uv_metrics::JointTrajectory;
-use uv_toolpath::ReferencePath;
 
 use crate::env::print::{PrintEnv, PrintMdp, PrintTask};
 use crate::env::reacher::ReacherEnv;

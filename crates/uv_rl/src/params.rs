@@ -410,18 +410,15 @@ impl RlParams {
     /// Read a recipe; errors name the file and the offending key.
     pub fn from_yaml_file(path: &Path) -> Result<Self> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| RlError::Params {
+        let text = std::fs::read_to_string(path).map_err(|e| uv_core::YamlError::Read {
             file: file.clone(),
-            reason: e.to_string(),
+            os_error: e.to_string(),
         })?;
         Self::from_yaml_str(&file, &text)
     }
 
     pub fn from_yaml_str(file: &str, text: &str) -> Result<Self> {
-        let p: RlParams = serde_yaml::from_str(text).map_err(|e| RlError::Params {
-            file: file.into(),
-            reason: e.to_string(),
-        })?;
+        let p: RlParams = uv_core::yaml::from_str(file, text)?;
         p.validate().map_err(|reason| RlError::Params {
             file: file.into(),
             reason,
@@ -524,7 +521,7 @@ mod tests {
         let e = RlParams::from_yaml_str("x.yaml", "sac:\n  batchsize: 64\n").unwrap_err();
         assert!(
             e.to_string()
-                .starts_with("x.yaml: sac: unknown field `batchsize`"),
+                .starts_with("x.yaml:2:3: sac: unknown field `batchsize`"),
             "{e}"
         );
         let e = RlParams::from_yaml_str("x.yaml", "sac:\n  tau: 2\n").unwrap_err();

@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
+use uv_core::JointTrajectory;
 use uv_kinematics::{FrameId, IkOptions, Joints, Robot, N_JOINTS};
-use uv_metrics::JointTrajectory;
 
 use crate::env::print::{pose_errors, PrintMdp, PrintTask, TrackState};
 use crate::error::{io_err, Result, RlError};
@@ -92,6 +92,11 @@ pub fn write_meta(meta: &PolicyMeta, policy_path: &Path) -> Result<()> {
 pub struct Rollout {
     pub q: Vec<Joints>,
     pub position_error_mm: Vec<f64>,
+    /// The geodesic angle of the error rotation, deg: what `max_orientation_error_deg`
+    /// means everywhere (the evaluator's metric, the planner's reply, the training logs).
+    /// The reward's orientation term is another measure ([`pose_errors`]); until session 12
+    /// this field held that one (the RMS of the rotation vector's components, 1/√3 of the
+    /// angle), so training logs written before then read √3 lower.
     pub orientation_error_deg: Vec<f64>,
 }
 
@@ -140,10 +145,11 @@ pub fn initial_joints(
     task: &PrintTask,
     seed_rad: &Joints,
 ) -> Result<Joints> {
-    let sols =
-        robot
-            .ik()?
-            .solve_within_limits(robot, tcp, &task.targets[0], &IkOptions::default())?;
+    let sols = uv_kinematics::Kinematics::new(robot)?.solve_within_limits(
+        tcp,
+        &task.targets[0],
+        &IkOptions::default(),
+    )?;
     let dist = |q: &Joints| {
         (0..N_JOINTS)
             .map(|j| (q[j] - seed_rad[j]).abs())
@@ -174,10 +180,16 @@ pub fn rollout(mdp: &PrintMdp, policy: Option<&Policy>, q0: Joints) -> Rollout {
     };
     let zero = [0.0f32; N_JOINTS];
     let record = |q: &Joints, i: usize, out: &mut Rollout| {
-        let (ep, ee) = pose_errors(&mdp.task.robot.fk(q, mdp.task.tcp), &mdp.task.targets[i]);
+        let pose = mdp.task.robot.fk(q, mdp.task.tcp);
+        let target = &mdp.task.targets[i];
+        let (ep, _) = pose_errors(&pose, target);
         out.q.push(*q);
         out.position_error_mm.push(ep);
-        out.orientation_error_deg.push(ee);
+        out.orientation_error_deg.push(
+            (target.rotation.inverse() * pose.rotation)
+                .angle()
+                .to_degrees(),
+        );
     };
     record(&st.q, 0, &mut out);
     for _ in 1..n {
@@ -239,7 +251,7 @@ pub fn refine(
 pub fn plan_with_policy(
     robot: Arc<Robot>,
     tcp: FrameId,
-    reference: &uv_toolpath::ReferencePath,
+    reference: &uv_core::ReferencePath,
     policy: &PrintPolicy,
     seed_rad: &Joints,
 ) -> Result<(PrintMdp, Rollout)> {
@@ -273,7 +285,7 @@ pub struct TimedPlan {
 pub fn plan_timed(
     robot: &Arc<Robot>,
     tcp: FrameId,
-    reference: &uv_toolpath::ReferencePath,
+    reference: &uv_core::ReferencePath,
     policy: &PrintPolicy,
     policy_name: &str,
     refine_max_rad: Option<f64>,

@@ -2,37 +2,34 @@
 //! seed fixes every random draw outside libtorch; libtorch's own draws (initial weights,
 //! policy noise) are fixed by `tch::manual_seed`.
 
-/// SplitMix64 with a cached Box–Muller normal.
+use uv_core::SplitMix64;
+
+/// [`SplitMix64`] (uv_core's, the project's one generator) with a cached Box–Muller normal.
+/// Its stream starts at `seed ^ 0x9E37_79B9_7F4A_7C15` (the seeds of the shipped runs name
+/// these streams).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rng {
-    state: u64,
+    inner: SplitMix64,
     spare: Option<f64>,
 }
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        Rng {
-            state: seed ^ 0x9E37_79B9_7F4A_7C15,
-            spare: None,
-        }
+        Self::from_state(seed ^ 0x9E37_79B9_7F4A_7C15)
     }
 
     pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.inner.next_u64()
     }
 
     /// Uniform in [0, 1).
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        self.inner.uniform()
     }
 
     /// Uniform in [lo, hi).
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
+        self.inner.range(lo, hi)
     }
 
     /// Uniform integer in [0, n); 0 when n = 0.
@@ -59,12 +56,15 @@ impl Rng {
 
     /// State for checkpoints.
     pub fn state(&self) -> u64 {
-        self.state
+        self.inner.state()
     }
 
     /// Restore from [`Rng::state`].
     pub fn from_state(state: u64) -> Self {
-        Rng { state, spare: None }
+        Rng {
+            inner: SplitMix64::new(state),
+            spare: None,
+        }
     }
 }
 

@@ -3,9 +3,9 @@
 
 use std::sync::Arc;
 
+use uv_core::reference::{rows, FrameId as RefFrame, Placement, ReferencePath, ReferencePoint};
+use uv_core::{JointTrajectory, TrajectoryPoint};
 use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
-use uv_metrics::{JointTrajectory, TrajectoryPoint};
-use uv_toolpath::reference::{rows, FrameId as RefFrame, Placement, ReferencePath, ReferencePoint};
 
 /// The project robot and its `tcp` frame.
 pub fn robot() -> (Arc<Robot>, FrameId) {

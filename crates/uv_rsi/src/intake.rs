@@ -122,6 +122,19 @@ impl Intake {
         Ok(())
     }
 
+    /// Check a planner's trajectory (`traj.json`): the one conversion of
+    /// [`uv_core::JointTrajectory`] into the session's [`Trajectory`] (axis order, bounds).
+    pub fn check_joint_trajectory(
+        &self,
+        traj: &uv_core::JointTrajectory,
+    ) -> Result<Trajectory, IntakeError> {
+        self.check(
+            &traj.joint_names,
+            traj.points.len(),
+            traj.points.iter().map(|p| (p.t_s, &p.positions_rad[..])),
+        )
+    }
+
     /// Check a trajectory given as `joint_names` and `n_points` points of (time in s,
     /// positions in rad in the order of `joint_names`), and return it in axis order.
     pub fn check<'p, I>(

@@ -81,14 +81,10 @@ impl RobotAddress {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum StreamConfigError {
-    /// The YAML does not parse or has an unknown key or a value of the wrong type.
-    #[error("{origin}{}: {message}", location.map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default())]
-    Syntax {
-        origin: String,
-        /// Line and column, where the parser knows them.
-        location: Option<(usize, usize)>,
-        message: String,
-    },
+    /// The YAML cannot be read, does not parse or has an unknown key or a value of the
+    /// wrong type (file, line, column, field).
+    #[error(transparent)]
+    Yaml(#[from] uv_core::YamlError),
     /// A value is out of its range.
     #[error("{origin}: {field} = {value} is invalid: {reason}")]
     Invalid {
@@ -184,12 +180,7 @@ impl StreamConfig {
 
     /// Parse and validate YAML text; `origin` names the file in errors.
     pub fn from_yaml_str(text: &str, origin: &str) -> Result<StreamConfig, StreamConfigError> {
-        let config: StreamConfig =
-            serde_yaml::from_str(text).map_err(|e| StreamConfigError::Syntax {
-                origin: origin.to_owned(),
-                location: e.location().map(|l| (l.line(), l.column())),
-                message: e.to_string(),
-            })?;
+        let config: StreamConfig = uv_core::yaml::from_str(origin, text)?;
         config.validate(origin)?;
         Ok(config)
     }
@@ -197,10 +188,9 @@ impl StreamConfig {
     /// Read, parse and validate a file.
     pub fn load(path: &std::path::Path) -> Result<StreamConfig, StreamConfigError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| StreamConfigError::Syntax {
-            origin: origin.clone(),
-            location: None,
-            message: format!("cannot read it: {e}"),
+        let text = std::fs::read_to_string(path).map_err(|e| uv_core::YamlError::Read {
+            file: origin.clone(),
+            os_error: e.to_string(),
         })?;
         StreamConfig::from_yaml_str(&text, &origin)
     }
@@ -211,12 +201,7 @@ impl StreamConfig {
         value: serde_yaml::Value,
         origin: &str,
     ) -> Result<StreamConfig, StreamConfigError> {
-        let config: StreamConfig =
-            serde_yaml::from_value(value).map_err(|e| StreamConfigError::Syntax {
-                origin: origin.to_owned(),
-                location: None,
-                message: e.to_string(),
-            })?;
+        let config: StreamConfig = uv_core::yaml::from_value(origin, value)?;
         config.validate(origin)?;
         Ok(config)
     }

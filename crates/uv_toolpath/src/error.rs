@@ -11,6 +11,12 @@ use std::fmt;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ToolpathError {
+    /// `ref.json` could not be read, written or checked (`uv_core`'s error, same text).
+    #[error(transparent)]
+    Core(#[from] uv_core::CoreError),
+    /// A parameter or machine file that does not decode (file, line, column, field).
+    #[error(transparent)]
+    Yaml(#[from] uv_core::YamlError),
     /// Text that cannot be read: a letter without a number, a stray character, an
     /// unterminated comment, a record with the wrong number of values.
     #[error("{file}:{line}:{col}: syntax error at `{text}`: {expected}")]

@@ -40,7 +40,6 @@ pub mod gcode;
 mod lex;
 pub mod machine;
 pub mod params;
-pub mod reference;
 mod summary;
 pub mod windshield;
 
@@ -52,8 +51,8 @@ pub use detect::{detect_format, Format};
 pub use error::{Result, ToolpathError, Warning};
 pub use machine::{Machine, MachineAxes, MachineConfig};
 pub use params::ImportParams;
-pub use reference::{FrameId, Placement, ReferencePath, ReferencePoint};
 pub use summary::{AxisRange, ImportSummary};
+pub use uv_core::reference::{self, FrameId, Placement, ReferencePath, ReferencePoint};
 
 /// One CL point: tool tip and tool axis in the workpiece frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -202,7 +202,7 @@ impl ImportParams {
         let params: Self = if text.trim().is_empty() {
             Self::default()
         } else {
-            serde_yaml::from_str(text).map_err(|e| yaml_error(file, "parameters", &e))?
+            uv_core::yaml::from_str(file, text)?
         };
         if let Err((field, why)) = params.validate() {
             let (line, col) = locate_field(text, &field);
@@ -343,8 +343,7 @@ impl MachineConfig {
 
     /// Parses and validates a machine file's text; `file` names it in errors.
     pub fn from_yaml_str(file: &str, text: &str) -> Result<Self> {
-        let config: Self =
-            serde_yaml::from_str(text).map_err(|e| yaml_error(file, "machine", &e))?;
+        let config: Self = uv_core::yaml::from_str(file, text)?;
         if let Err(problem) = Machine::new(&config) {
             let field = problem
                 .field
@@ -373,22 +372,6 @@ fn valid_machine_name(name: &str) -> bool {
 }
 
 /// A YAML error of `file` (a parameter or machine file, `what`) with its line and column.
-fn yaml_error(file: &str, what: &str, e: &serde_yaml::Error) -> ToolpathError {
-    let (line, col) = e.location().map_or((0, 0), |l| {
-        (
-            u32::try_from(l.line()).unwrap_or(u32::MAX),
-            u32::try_from(l.column()).unwrap_or(u32::MAX),
-        )
-    });
-    ToolpathError::Document {
-        file: file.to_owned(),
-        line,
-        col,
-        text: what.into(),
-        why: e.to_string().replace('\n', " "),
-    }
-}
-
 /// Best-effort line and column of a dotted field path (`machine.rotary_axes[1].sign`) in
 /// YAML text: each name is searched after the previous one, `[k]` skips k list items.
 /// Returns (0, 0) when not found.

@@ -86,7 +86,8 @@ impl Importer {
             &imported.reference,
             Time::now(),
             &file.display().to_string(),
-        )?;
+        )
+        .map_err(|e| e.to_string())?;
         let n = u32::try_from(path.poses.len()).unwrap_or(u32::MAX);
         let length_m = imported.reference.points.last().map_or(0.0, |p| p.s_m);
         // flags first: a subscriber pairing them by stamp then has both when the path lands

@@ -11,6 +11,7 @@
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
+use uv_core::reference::ReferencePath;
 use uv_kinematics::{FrameId, Robot};
 use uv_print_msgs::builtin_interfaces::Time;
 use uv_print_msgs::nav_msgs::Path as PathMsg;
@@ -20,7 +21,6 @@ use uv_print_msgs::{EvaluatePath, EvaluatePathResponse, PathMetrics, PlanInfo, P
 use uv_ros_common::latest::LatestReference;
 use uv_ros_common::node::{qos_default, qos_latched};
 use uv_ros_common::{convert, CommonParams, NodeSpec, RosNode, Waiter};
-use uv_toolpath::reference::ReferencePath;
 
 struct Scorer {
     robot: Robot,
@@ -34,8 +34,8 @@ impl Scorer {
         traj: &JointTrajectoryMsg,
         method: &str,
     ) -> Result<PathMetrics, String> {
-        let t = convert::trajectory_from_msg(traj)?;
-        t.check_joint_names("trajectory", &self.robot)
+        let t = convert::trajectory_from_msg(traj).map_err(|e| e.to_string())?;
+        t.check_joint_names("trajectory", &self.robot.joint_names())
             .map_err(|e| e.to_string())?;
         let evaluation = uv_metrics::evaluate(&self.robot, self.tcp, reference, &t)
             .map_err(|e| e.to_string())?;
@@ -112,7 +112,10 @@ fn run(mut node: RosNode, scorer: Scorer) -> anyhow::Result<()> {
                 still.push((traj, since));
                 continue;
             }
-            let result = latest.get().and_then(|r| scorer.score(r, &traj, method));
+            let result = latest
+                .get()
+                .map_err(|e| e.to_string())
+                .and_then(|r| scorer.score(r, &traj, method));
             match result {
                 Ok(m) => {
                     log::info!(
@@ -133,6 +136,7 @@ fn run(mut node: RosNode, scorer: Scorer) -> anyhow::Result<()> {
         server.answer_pending("evaluate_path", |req| {
             let result = latest
                 .for_request(&req.reference, &req.print)
+                .map_err(|e| e.to_string())
                 .and_then(|r| scorer.score(&r, &req.trajectory, ""));
             match result {
                 Ok(metrics) => EvaluatePathResponse {

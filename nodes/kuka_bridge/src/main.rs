@@ -299,8 +299,8 @@ fn stream_config(params: &mut uv_ros_common::Params) -> anyhow::Result<StreamCon
     let invalid = |params: &uv_ros_common::Params, e: StreamConfigError, key: Option<&str>| match e
     {
         StreamConfigError::Invalid { field, reason, .. } => params.invalid(field, reason),
-        StreamConfigError::Syntax { message, .. } => {
-            params.invalid(key.unwrap_or("stream parameters"), message)
+        StreamConfigError::Yaml(uv_core::YamlError::Decode { why, .. }) => {
+            params.invalid(key.unwrap_or("stream parameters"), why)
         }
         other => params.invalid(key.unwrap_or("stream parameters"), other.to_string()),
     };
@@ -308,7 +308,7 @@ fn stream_config(params: &mut uv_ros_common::Params) -> anyhow::Result<StreamCon
     for (key, value) in &given {
         let mut one = serde_yaml::Mapping::new();
         one.insert(key.clone(), value.clone());
-        if let Err(e @ StreamConfigError::Syntax { .. }) =
+        if let Err(e @ StreamConfigError::Yaml(_)) =
             StreamConfig::from_yaml_value(serde_yaml::Value::Mapping(one), "parameters")
         {
             return Err(invalid(params, e, key.as_str()).into());

@@ -34,6 +34,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
+use uv_core::reference::ReferencePath;
 use uv_kinematics::{FrameId, Robot};
 use uv_methods::{Classical, Learned, MethodId, Registry};
 use uv_planning::PlannerConfig;
@@ -44,7 +45,6 @@ use uv_print_msgs::{PlanInfo, PlanPath, PlanPathRequest, PlanPathResponse, Print
 use uv_ros_common::latest::LatestReference;
 use uv_ros_common::node::{qos_default, qos_latched};
 use uv_ros_common::{convert, CommonParams, NodeSpec, RosNode, Waiter};
-use uv_toolpath::reference::ReferencePath;
 
 /// The learned methods: (method, file parameter, shipped policy).
 const LEARNED: [(MethodId, &str, &str); 3] = [
@@ -206,6 +206,7 @@ fn run(mut node: RosNode, mut planner: Planner) -> anyhow::Result<()> {
         server.answer_pending("plan_path", |req| {
             let result = latest
                 .for_request(&req.reference, &req.print)
+                .map_err(|e| e.to_string())
                 .and_then(|r| planner.plan(&req.method, &r));
             match result {
                 Ok((trajectory, message, method)) => {

@@ -228,8 +228,7 @@ pub fn params_from_file(
         file: file.display().to_string(),
         why,
     };
-    let text = std::fs::read_to_string(file).map_err(|e| err(e.to_string()))?;
-    let doc: Value = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+    let doc: Value = uv_core::yaml::read(file)?;
     let Value::Mapping(nodes) = doc else {
         return Err(err(
             "expected `node_name: {ros__parameters: {...}}` at the top level".into(),

@@ -1,17 +1,69 @@
 //! Between the wire types (`uv_print_msgs`) and the libraries' types: reference paths
 //! (`nav_msgs/Path` + print flags ↔ [`ReferencePath`]), joint trajectories
-//! (`trajectory_msgs/JointTrajectory` ↔ [`uv_metrics::JointTrajectory`]) and metrics.
-//! Every rejection names the field (`poses[12].pose.orientation`) and the reason.
+//! (`trajectory_msgs/JointTrajectory` ↔ [`uv_core::JointTrajectory`]) and metrics: the one
+//! module where ROS messages meet the libraries' types. Every rejection is a
+//! [`ConvertError`] naming the field (`reference.poses[12].pose.orientation`) and the reason.
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
-use uv_metrics::{JointTrajectory, Metrics, TrajectoryPoint};
+use uv_core::reference::{self, FrameId, Placement, ReferencePath, ReferencePoint};
+use uv_core::{CoreError, JointTrajectory, TrajectoryPoint};
+use uv_metrics::Metrics;
 use uv_print_msgs::builtin_interfaces::{Duration, Time};
 use uv_print_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
 use uv_print_msgs::nav_msgs::Path;
 use uv_print_msgs::std_msgs::Header;
 use uv_print_msgs::trajectory_msgs::{JointTrajectory as JointTrajectoryMsg, JointTrajectoryPoint};
 use uv_print_msgs::{PathMetrics, PrintFlags};
-use uv_toolpath::reference::{self, FrameId, Placement, ReferencePath, ReferencePoint};
+
+/// Why a message cannot become a reference path or a trajectory.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConvertError {
+    /// A reference to be published is not in `base_link`.
+    #[error("the reference path must be in base_link (import it with frame base_link)")]
+    ReferenceNotInBase,
+    /// A header names another frame.
+    #[error("{field} = `{frame_id}`: must be base_link")]
+    Frame {
+        /// e.g. `reference.poses[3].header.frame_id`.
+        field: String,
+        /// The frame given.
+        frame_id: String,
+    },
+    /// The print flags do not match the poses.
+    #[error("print has {flags} flags for {poses} poses; give one per pose or none")]
+    PrintFlags {
+        /// Flags given.
+        flags: usize,
+        /// Poses given.
+        poses: usize,
+    },
+    /// A value that breaks its rule.
+    #[error("{field}{value}: {why}")]
+    Value {
+        /// e.g. `reference.poses[3].pose.position`.
+        field: String,
+        /// ` = (x, y, z)` or ` has norm n`: the value as the message shows it.
+        value: String,
+        /// The rule.
+        why: String,
+    },
+    /// A trajectory point with the wrong number of values.
+    #[error("trajectory.points[{point}].{field} has {found} values; {expected}")]
+    Count {
+        /// Index of the point.
+        point: usize,
+        /// `positions` or `velocities`.
+        field: &'static str,
+        /// Values given.
+        found: usize,
+        /// What is expected.
+        expected: &'static str,
+    },
+    /// The converted path or trajectory breaks its file contract (`uv_core`'s checks).
+    #[error("{0}")]
+    Contract(#[from] CoreError),
+}
 
 /// The frame every pose on the wire is in.
 pub const BASE_FRAME: &str = "base_link";
@@ -40,11 +92,9 @@ pub fn path_to_msgs(
     reference: &ReferencePath,
     stamp: Time,
     source_file: &str,
-) -> Result<(Path, PrintFlags), String> {
+) -> Result<(Path, PrintFlags), ConvertError> {
     if reference.frame_id != FrameId::BaseLink {
-        return Err(
-            "the reference path must be in base_link (import it with frame base_link)".into(),
-        );
+        return Err(ConvertError::ReferenceNotInBase);
     }
     let header = Header {
         stamp,
@@ -73,46 +123,48 @@ pub fn reference_from_msg(
     path: &Path,
     print: &[bool],
     source_line: &[u32],
-) -> Result<ReferencePath, String> {
+) -> Result<ReferencePath, ConvertError> {
     let frame_ok = |f: &str| f.is_empty() || f == BASE_FRAME || f == "/base_link";
     if !frame_ok(&path.header.frame_id) {
-        return Err(format!(
-            "reference.header.frame_id = `{}`: must be base_link",
-            path.header.frame_id
-        ));
+        return Err(ConvertError::Frame {
+            field: "reference.header.frame_id".into(),
+            frame_id: path.header.frame_id.clone(),
+        });
     }
     if !print.is_empty() && print.len() != path.poses.len() {
-        return Err(format!(
-            "print has {} flags for {} poses; give one per pose or none",
-            print.len(),
-            path.poses.len()
-        ));
+        return Err(ConvertError::PrintFlags {
+            flags: print.len(),
+            poses: path.poses.len(),
+        });
     }
     let mut points = Vec::with_capacity(path.poses.len());
     let mut s_m = 0.0;
     let mut previous: Option<Vector3<f64>> = None;
     for (k, ps) in path.poses.iter().enumerate() {
         if !frame_ok(&ps.header.frame_id) {
-            return Err(format!(
-                "reference.poses[{k}].header.frame_id = `{}`: must be base_link",
-                ps.header.frame_id
-            ));
+            return Err(ConvertError::Frame {
+                field: format!("reference.poses[{k}].header.frame_id"),
+                frame_id: ps.header.frame_id.clone(),
+            });
         }
         let p = &ps.pose.position;
         let position = Vector3::new(p.x, p.y, p.z);
         if !position.iter().all(|v| v.is_finite()) {
-            return Err(format!(
-                "reference.poses[{k}].pose.position = ({}, {}, {}): must be finite",
-                p.x, p.y, p.z
-            ));
+            return Err(ConvertError::Value {
+                field: format!("reference.poses[{k}].pose.position"),
+                value: format!(" = ({}, {}, {})", p.x, p.y, p.z),
+                why: "must be finite".into(),
+            });
         }
         let o = &ps.pose.orientation;
         let q = nalgebra::Quaternion::new(o.w, o.x, o.y, o.z);
         let norm = q.norm();
         if !(norm.is_finite() && (norm - 1.0).abs() < 1e-3) {
-            return Err(format!(
-                "reference.poses[{k}].pose.orientation has norm {norm}: must be a unit quaternion"
-            ));
+            return Err(ConvertError::Value {
+                field: format!("reference.poses[{k}].pose.orientation"),
+                value: format!(" has norm {norm}"),
+                why: "must be a unit quaternion".into(),
+            });
         }
         let rot: Matrix3<f64> = UnitQuaternion::from_quaternion(q)
             .to_rotation_matrix()
@@ -140,7 +192,7 @@ pub fn reference_from_msg(
         },
         points,
     };
-    reference.check("reference").map_err(|e| e.to_string())?;
+    reference.check("reference")?;
     Ok(reference)
 }
 
@@ -168,22 +220,29 @@ pub fn trajectory_to_msg(traj: &JointTrajectory, stamp: Time) -> JointTrajectory
 
 /// A trajectory from a message: six positions per point, velocities six or none. Points
 /// carry no `ref_index` (the evaluator pairs point k with reference point k).
-pub fn trajectory_from_msg(msg: &JointTrajectoryMsg) -> Result<JointTrajectory, String> {
+pub fn trajectory_from_msg(msg: &JointTrajectoryMsg) -> Result<JointTrajectory, ConvertError> {
     let mut points = Vec::with_capacity(msg.points.len());
     for (k, p) in msg.points.iter().enumerate() {
-        let positions_rad: [f64; 6] = p.positions.as_slice().try_into().map_err(|_| {
-            format!(
-                "trajectory.points[{k}].positions has {} values; the KR210 has 6 joints",
-                p.positions.len()
-            )
-        })?;
+        let positions_rad: [f64; 6] =
+            p.positions
+                .as_slice()
+                .try_into()
+                .map_err(|_| ConvertError::Count {
+                    point: k,
+                    field: "positions",
+                    found: p.positions.len(),
+                    expected: "the KR210 has 6 joints",
+                })?;
         let velocities_rad_s = match p.velocities.len() {
             0 => None,
             6 => p.velocities.as_slice().try_into().ok(),
             n => {
-                return Err(format!(
-                    "trajectory.points[{k}].velocities has {n} values; give 6 or none"
-                ))
+                return Err(ConvertError::Count {
+                    point: k,
+                    field: "velocities",
+                    found: n,
+                    expected: "give 6 or none",
+                })
             }
         };
         points.push(TrajectoryPoint {
@@ -197,7 +256,7 @@ pub fn trajectory_from_msg(msg: &JointTrajectoryMsg) -> Result<JointTrajectory, 
         joint_names: msg.joint_names.clone(),
         points,
     };
-    traj.check("trajectory").map_err(|e| e.to_string())?;
+    traj.check("trajectory")?;
     Ok(traj)
 }
 
@@ -310,15 +369,24 @@ mod tests {
             w: 0.0,
         };
         let e = reference_from_msg(&path, &[], &[]).unwrap_err();
-        assert!(e.contains("poses[1].pose.orientation"), "{e}");
+        assert!(
+            matches!(&e, ConvertError::Value { field, .. } if field == "reference.poses[1].pose.orientation"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "reference.poses[1].pose.orientation has norm 0: must be a unit quaternion"
+        );
         path.header.frame_id = "map".into();
-        assert!(reference_from_msg(&path, &[], &[])
-            .unwrap_err()
-            .contains("`map`"));
+        assert_eq!(
+            reference_from_msg(&path, &[], &[]).unwrap_err().to_string(),
+            "reference.header.frame_id = `map`: must be base_link"
+        );
         let (path, _) = path_to_msgs(&sample(), Time::default(), "").unwrap();
-        assert!(reference_from_msg(&path, &[true], &[])
-            .unwrap_err()
-            .contains("1 flags for 2 poses"));
+        assert!(matches!(
+            reference_from_msg(&path, &[true], &[]).unwrap_err(),
+            ConvertError::PrintFlags { flags: 1, poses: 2 }
+        ));
     }
 
     #[test]
@@ -330,8 +398,9 @@ mod tests {
             }],
             ..Default::default()
         };
-        assert!(trajectory_from_msg(&msg)
-            .unwrap_err()
-            .contains("points[0].positions has 5"));
+        assert_eq!(
+            trajectory_from_msg(&msg).unwrap_err().to_string(),
+            "trajectory.points[0].positions has 5 values; the KR210 has 6 joints"
+        );
     }
 }

@@ -10,6 +10,9 @@ pub enum RosError {
     /// A parameter file that cannot be used.
     #[error("parameter file {file}: {why}")]
     ParamsFile { file: String, why: String },
+    /// A YAML file that cannot be read or decoded (file, line, column, field).
+    #[error(transparent)]
+    Yaml(#[from] uv_core::YamlError),
     /// A parameter this node does not have.
     #[error("unknown parameter `{name}` (from {source_of}) for node {node}; it takes: {known}")]
     UnknownParameter {

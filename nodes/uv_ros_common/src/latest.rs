@@ -1,19 +1,36 @@
 //! The latest `/reference_path` with its `/reference_path_print` flags, paired by stamp,
 //! converted once per new path.
 
+use std::sync::Arc;
+
 use ros2_client::Subscription;
+use uv_core::reference::ReferencePath;
 use uv_print_msgs::nav_msgs::Path;
 use uv_print_msgs::PrintFlags;
-use uv_toolpath::reference::ReferencePath;
 
-use crate::convert;
+use crate::convert::{self, ConvertError};
+
+/// Why there is no reference path to plan or score against.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReferenceError {
+    /// Nothing arrived on `reference_path`, and the request carried no path.
+    #[error("no reference path received yet on reference_path; start cnc_importer or send the path in the request")]
+    NoneReceived,
+    /// The latest `reference_path` message cannot be used (kept, converted once).
+    #[error("latest reference_path: {0}")]
+    Latest(Arc<ConvertError>),
+    /// The request's own path cannot be used.
+    #[error("{0}")]
+    Request(#[from] ConvertError),
+}
 
 /// What the node knows of the reference path.
 #[derive(Debug, Default)]
 pub struct LatestReference {
     path: Option<Path>,
     flags: Option<PrintFlags>,
-    converted: Option<Result<ReferencePath, String>>,
+    converted: Option<Result<ReferencePath, Arc<ConvertError>>>,
 }
 
 impl LatestReference {
@@ -36,10 +53,10 @@ impl LatestReference {
     }
 
     /// The reference path (print flags applied when they belong to this path).
-    pub fn get(&mut self) -> Result<&ReferencePath, String> {
+    pub fn get(&mut self) -> Result<&ReferencePath, ReferenceError> {
         if self.converted.is_none() {
             let Some(path) = &self.path else {
-                return Err("no reference path received yet on reference_path; start cnc_importer or send the path in the request".into());
+                return Err(ReferenceError::NoneReceived);
             };
             let (print, lines): (&[bool], &[u32]) = match &self.flags {
                 Some(f)
@@ -56,21 +73,27 @@ impl LatestReference {
                 }
                 _ => (&[], &[]),
             };
-            self.converted = Some(convert::reference_from_msg(path, print, lines));
+            self.converted =
+                Some(convert::reference_from_msg(path, print, lines).map_err(Arc::new));
         }
         match &self.converted {
             Some(Ok(r)) => Ok(r),
-            Some(Err(e)) => Err(format!("latest reference_path: {e}")),
-            None => Err("no reference path".into()),
+            Some(Err(e)) => Err(ReferenceError::Latest(Arc::clone(e))),
+            // set just above
+            None => Err(ReferenceError::NoneReceived),
         }
     }
 
     /// The reference of a request: its own path when it has poses, else the latest one.
-    pub fn for_request(&mut self, path: &Path, print: &[bool]) -> Result<ReferencePath, String> {
+    pub fn for_request(
+        &mut self,
+        path: &Path,
+        print: &[bool],
+    ) -> Result<ReferencePath, ReferenceError> {
         if path.poses.is_empty() {
             self.get().cloned()
         } else {
-            convert::reference_from_msg(path, print, &[])
+            Ok(convert::reference_from_msg(path, print, &[])?)
         }
     }
 }

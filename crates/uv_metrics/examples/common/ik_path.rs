@@ -12,7 +12,7 @@ pub fn nearest_ik_path(
     reference: &ReferencePath,
     start: [f64; N_JOINTS],
 ) -> Result<Vec<[f64; N_JOINTS]>, Box<dyn std::error::Error>> {
-    let ik = robot.ik()?;
+    let kin = uv_kinematics::Kinematics::new(robot)?;
     let mut prev = start;
     let mut qs: Vec<[f64; N_JOINTS]> = Vec::with_capacity(reference.points.len());
     for p in &reference.points {
@@ -21,7 +21,7 @@ pub fn nearest_ik_path(
             nalgebra::Translation3::from(nalgebra::Vector3::from(p.position_m)),
             nalgebra::UnitQuaternion::from_rotation_matrix(&r),
         );
-        let sols = ik.solve(robot, tcp, &target, &IkOptions::default())?;
+        let sols = kin.solve(tcp, &target, &IkOptions::default())?;
         let dist = |q: &[f64; N_JOINTS]| {
             q.iter()
                 .zip(&prev)

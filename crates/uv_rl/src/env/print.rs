@@ -56,9 +56,9 @@
 use std::sync::Arc;
 
 use nalgebra::{Isometry3, Vector3};
+use uv_core::JointTrajectory;
+use uv_core::ReferencePath;
 use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
-use uv_metrics::JointTrajectory;
-use uv_toolpath::ReferencePath;
 
 use super::{Env, Step};
 use crate::error::{Result, RlError};
@@ -120,7 +120,7 @@ impl PrintTask {
             .collect();
         let expert_q = match expert {
             None => Vec::new(),
-            Some(traj) => crate::expert::joints_per_reference_point(traj, targets.len())?,
+            Some(traj) => traj.joints_at_reference_points("expert trajectory", targets.len())?,
         };
         Ok(PrintTask {
             robot,
@@ -211,7 +211,9 @@ pub struct TrackState {
     pub ds_last: f64,
 }
 
-/// Errors of a pose against a reference pose: (position mm, Eq. 12 orientation deg).
+/// Errors of a pose against a reference pose: (position mm, orientation deg as the reward
+/// weighs it: Eq. 12 read on the error rotation vector, `sqrt((e_x² + e_y² + e_z²)/3)`,
+/// i.e. the geodesic angle / √3; the reports use the geodesic angle itself).
 pub fn pose_errors(pose: &Isometry3<f64>, target: &Isometry3<f64>) -> (f64, f64) {
     let ep_mm = (pose.translation.vector - target.translation.vector).norm() * 1000.0;
     let e = (target.rotation.inverse() * pose.rotation).scaled_axis();

@@ -22,9 +22,9 @@ use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use uv_kinematics::{Robot, N_JOINTS};
 
-use crate::error::{MetricsError, Result};
+use crate::error::{CoreError, Result};
+use crate::{Joints, N_JOINTS};
 
 /// One sample of the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -57,7 +57,7 @@ impl JointTrajectory {
     /// and field.
     pub fn load(path: &Path) -> Result<Self> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|os_error| MetricsError::Io {
+        let bytes = std::fs::read(path).map_err(|os_error| CoreError::TrajectoryIo {
             file: file.clone(),
             action: "read the trajectory",
             os_error,
@@ -67,12 +67,13 @@ impl JointTrajectory {
 
     /// Parses and checks JSON text; `file` names it in errors.
     pub fn from_json_slice(file: &str, bytes: &[u8]) -> Result<Self> {
-        let traj: Self = serde_json::from_slice(bytes).map_err(|e| MetricsError::Document {
-            file: file.to_owned(),
-            line: e.line(),
-            col: e.column(),
-            why: e.to_string(),
-        })?;
+        let traj: Self =
+            serde_json::from_slice(bytes).map_err(|e| CoreError::TrajectoryDocument {
+                file: file.to_owned(),
+                line: e.line(),
+                col: e.column(),
+                why: e.to_string(),
+            })?;
         traj.check(file)?;
         Ok(traj)
     }
@@ -80,7 +81,7 @@ impl JointTrajectory {
     /// Writes `traj.json` (compact), naming the file in errors.
     pub fn save(&self, path: &Path) -> Result<()> {
         let file = path.display().to_string();
-        let io = |os_error| MetricsError::Io {
+        let io = |os_error| CoreError::TrajectoryIo {
             file: file.clone(),
             action: "write the trajectory",
             os_error,
@@ -106,7 +107,7 @@ impl JointTrajectory {
     /// at least one point, finite values, `t_s` strictly increasing, velocities on all
     /// points or none, `ref_index` strictly increasing.
     pub fn check(&self, file: &str) -> Result<()> {
-        let bad = |field: String, why: String| MetricsError::InvalidValue {
+        let bad = |field: String, why: String| CoreError::TrajectoryValue {
             file: file.to_owned(),
             field,
             why,
@@ -173,7 +174,7 @@ impl JointTrajectory {
             if let Some(r) = p.ref_index {
                 if let Some((k0, r0)) = last_ref {
                     if r <= r0 {
-                        return Err(MetricsError::RefIndex {
+                        return Err(CoreError::RefIndex {
                             file: file.to_owned(),
                             point: k,
                             ref_index: r,
@@ -189,14 +190,48 @@ impl JointTrajectory {
         Ok(())
     }
 
-    /// `joint_names` must be the robot's, in chain order.
-    pub fn check_joint_names(&self, file: &str, robot: &Robot) -> Result<()> {
-        let expected = robot.joint_names();
+    /// The joint values at each of `n_reference` reference points, from a trajectory whose
+    /// points carry `ref_index` (the last sample on each index wins); an error names a
+    /// `ref_index` beyond the reference or the first reference point no sample is on.
+    pub fn joints_at_reference_points(
+        &self,
+        file: &str,
+        n_reference: usize,
+    ) -> Result<Vec<Joints>> {
+        let mut q: Vec<Option<Joints>> = vec![None; n_reference];
+        for (k, p) in self.points.iter().enumerate() {
+            match p.ref_index {
+                Some(i) if i < n_reference => q[i] = Some(p.positions_rad),
+                Some(i) => {
+                    return Err(CoreError::RefIndex {
+                        file: file.to_owned(),
+                        point: k,
+                        ref_index: i,
+                        why: format!("the reference has {n_reference} points"),
+                    })
+                }
+                None => {}
+            }
+        }
+        q.iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v.ok_or_else(|| CoreError::TrajectoryValue {
+                    file: file.to_owned(),
+                    field: "points[].ref_index".into(),
+                    why: format!("no point carries ref_index {i}: every reference point needs one"),
+                })
+            })
+            .collect()
+    }
+
+    /// `joint_names` must be the robot's (`expected`, in chain order).
+    pub fn check_joint_names(&self, file: &str, expected: &[String]) -> Result<()> {
         if self.joint_names != expected {
-            return Err(MetricsError::JointNames {
+            return Err(CoreError::JointNames {
                 file: file.to_owned(),
                 found: self.joint_names.clone(),
-                expected,
+                expected: expected.to_vec(),
             });
         }
         Ok(())
@@ -257,6 +292,32 @@ mod tests {
         assert!(e.to_string().contains("points[1].ref_index = 3"), "{e}");
         let e = parse(r#"{"t_s": 0.0, "positions_rad": [0,1,2,3,4,5], "speed": 1}"#).unwrap_err();
         assert!(e.to_string().contains("speed"), "{e}");
+    }
+
+    #[test]
+    fn joints_at_reference_points_take_the_last_sample_of_each_index() {
+        let t = parse(
+            r#"{"t_s": 0.0, "positions_rad": [0,0,0,0,0,0], "ref_index": 0},
+               {"t_s": 0.1, "positions_rad": [1,0,0,0,0,0]},
+               {"t_s": 0.2, "positions_rad": [2,0,0,0,0,0], "ref_index": 1},
+               {"t_s": 0.3, "positions_rad": [3,0,0,0,0,0], "ref_index": 2}"#,
+        )
+        .unwrap();
+        let q = t.joints_at_reference_points("traj.json", 3).unwrap();
+        assert_eq!(q.iter().map(|q| q[0]).collect::<Vec<_>>(), [0.0, 2.0, 3.0]);
+        let e = t
+            .joints_at_reference_points("traj.json", 2)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("points[3].ref_index = 2") && e.contains("2 points"),
+            "{e}"
+        );
+        let e = t
+            .joints_at_reference_points("traj.json", 4)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no point carries ref_index 3"), "{e}");
     }
 
     #[test]

@@ -18,7 +18,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Result, ToolpathError};
+use crate::error::{CoreError, Result};
 
 /// Which frame the points are expressed in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -130,7 +130,7 @@ impl ReferencePath {
     /// Writes `ref.json` (compact), naming the file in errors.
     pub fn save(&self, path: &Path) -> Result<()> {
         let file = path.display().to_string();
-        let io = |source| ToolpathError::Io {
+        let io = |source| CoreError::ReferenceIo {
             file: file.clone(),
             action: "write the reference path",
             source,
@@ -145,7 +145,7 @@ impl ReferencePath {
     /// Reads and checks `ref.json`, naming the file, line and column in errors.
     pub fn load(path: &Path) -> Result<Self> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| ToolpathError::Io {
+        let bytes = std::fs::read(path).map_err(|source| CoreError::ReferenceIo {
             file: file.clone(),
             action: "read the reference path",
             source,
@@ -155,11 +155,11 @@ impl ReferencePath {
 
     /// Parses and checks JSON text; `file` names it in errors.
     pub fn from_json_slice(file: &str, bytes: &[u8]) -> Result<Self> {
-        let path: Self = serde_json::from_slice(bytes).map_err(|e| ToolpathError::Document {
+        let path: Self = serde_json::from_slice(bytes).map_err(|e| CoreError::Reference {
             file: file.to_owned(),
-            line: e.line() as u32,
-            col: e.column() as u32,
-            text: "ref.json".into(),
+            line: u32::try_from(e.line()).unwrap_or(u32::MAX),
+            col: u32::try_from(e.column()).unwrap_or(u32::MAX),
+            field: "ref.json".into(),
             why: e.to_string(),
         })?;
         path.check(file)?;
@@ -169,11 +169,11 @@ impl ReferencePath {
     /// Every rotation orthonormal and right-handed (1e-6), values finite, `s_m`
     /// non-decreasing.
     pub fn check(&self, file: &str) -> Result<()> {
-        let bad = |field: String, why: String| ToolpathError::Document {
+        let bad = |field: String, why: String| CoreError::Reference {
             file: file.to_owned(),
             line: 0,
             col: 0,
-            text: field,
+            field,
             why,
         };
         let rot_ok = |r: &[[f64; 3]; 3]| {
@@ -255,7 +255,7 @@ mod tests {
 
     #[test]
     fn save_load_round_trip_and_errors_name_file() {
-        let dir = std::env::temp_dir().join(format!("uv_toolpath_ref_{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("uv_core_ref_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("ref.json");
         sample().save(&path).unwrap();

@@ -1,14 +1,22 @@
-//! A small seeded generator (splitmix64) so that GA and PSO runs are reproducible
-//! bit for bit from their seed, on any machine.
+//! The one seeded generator of the project (splitmix64): GA and PSO runs, the RL
+//! environments and replay sampling (uv_rl's `Rng` adds a cached normal on top) are
+//! reproducible bit for bit from their seed, on any machine.
 
 /// splitmix64 (Steele, Lea, Flood 2014).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SplitMix64(u64);
 
 impl SplitMix64 {
+    /// The stream of `seed`.
     pub fn new(seed: u64) -> Self {
         SplitMix64(seed)
     }
+    /// The generator's whole state (for checkpoints): [`SplitMix64::new`] of it goes on
+    /// with the same stream.
+    pub fn state(&self) -> u64 {
+        self.0
+    }
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;

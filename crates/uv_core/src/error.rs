@@ -1,0 +1,93 @@
+//! The crate's one error type. Each variant names the file, the point and the field at
+//! fault; the two documents keep the message layouts they had before they moved here
+//! (`ref.json` errors as `file:line:col: `field`: why`, `traj.json` errors as
+//! `file: field: why`), which the CLI's contract tests read.
+
+/// Errors of reading, writing and checking `ref.json` and `traj.json`.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// `ref.json` could not be read or written.
+    #[error("{file}:0:0: cannot {action}: {source}")]
+    ReferenceIo {
+        /// File name.
+        file: String,
+        /// "read the reference path", …
+        action: &'static str,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// `ref.json` does not decode, or a value in it breaks a rule.
+    #[error("{file}:{line}:{col}: `{field}`: {why}")]
+    Reference {
+        /// File name.
+        file: String,
+        /// 1-based line (0 when the decoder could not tell or the rule is not textual).
+        line: u32,
+        /// 1-based column (0 as for `line`).
+        col: u32,
+        /// The field concerned, e.g. `points[12].rotation`, or `ref.json` for the document.
+        field: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// `traj.json` could not be read or written. The OS error is part of the message (and
+    /// not a `source()`, so that `{:#}` chains do not print it twice).
+    #[error("{file}: cannot {action}: {os_error}")]
+    TrajectoryIo {
+        /// File name.
+        file: String,
+        /// "read the trajectory", …
+        action: &'static str,
+        /// The operating system's error.
+        os_error: std::io::Error,
+    },
+    /// `traj.json` is not valid JSON of the documented layout.
+    #[error("{file}:{line}:{col}: not a trajectory (traj.json): {why}")]
+    TrajectoryDocument {
+        /// File name.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        col: usize,
+        /// The decoder's message.
+        why: String,
+    },
+    /// A value of the trajectory breaks a rule (NaN, wrong count, time not increasing …).
+    #[error("{file}: {field}: {why}")]
+    TrajectoryValue {
+        /// File name.
+        file: String,
+        /// e.g. `points[12].positions_rad[3]`.
+        field: String,
+        /// What is wrong, with the value.
+        why: String,
+    },
+    /// A trajectory point's `ref_index` breaks the contract (not increasing, out of range).
+    #[error("{file}: points[{point}].ref_index = {ref_index}: {why}")]
+    RefIndex {
+        /// File name.
+        file: String,
+        /// Index of the trajectory point.
+        point: usize,
+        /// Its `ref_index`.
+        ref_index: usize,
+        /// What is wrong.
+        why: String,
+    },
+    /// The trajectory's joints are not the robot's.
+    #[error("{file}: joint_names {found:?} do not match the robot's {expected:?}")]
+    JointNames {
+        /// File name.
+        file: String,
+        /// The trajectory's names.
+        found: Vec<String>,
+        /// The robot's names, in chain order.
+        expected: Vec<String>,
+    },
+}
+
+/// Results of this crate.
+pub type Result<T, E = CoreError> = std::result::Result<T, E>;
