@@ -21,7 +21,7 @@ use uv_core::JointTrajectory;
 use uv_core::ReferencePath;
 use uv_kinematics::{FrameId, Robot};
 use uv_planning::{Method, PlannerConfig, PointDiagnostic};
-use uv_rl::plan::PrintPolicy;
+use uv_rl::policy::PrintPolicy;
 
 /// One planning method, by its name on the command line and over ROS.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -56,7 +56,7 @@ use uv_core::JointTrajectory;
 use uv_kinematics::{FrameId, Robot};
 use uv_planning::{Method, PlannerConfig};
 use uv_rl::job::{EnvKind, Job, PrintJob};
-use uv_rl::plan::PrintPolicy;
+use uv_rl::policy::PrintPolicy;
 use uv_rl::train::{Algo, EvalRecord, TrainState};
 use uv_rl::RlParams;
 use uv_toolpath::{FrameId as RefFrame, ReferencePath};
@@ -354,7 +354,7 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
     if let Some(f) = &exp.from {
         let file = crate::cmd_parts::repo().join(f);
         ensure!(
-            file.is_file() && uv_rl::plan::meta_path(&file).is_file(),
+            file.is_file() && uv_rl::policy::meta_path(&file).is_file(),
             "{}: from: {} is not a policy file with its .json (a checkpoint directory does not name the policy the report starts from)",
             a.dir.join("experiment.yaml").display(),
             file.display()
@@ -678,7 +678,7 @@ fn finish(
             ", stopped early"
         }
     );
-    uv_rl::plan::write_meta(&meta, &dest)?;
+    uv_rl::policy::write_meta(&meta, &dest)?;
     // sources inside the repository are written relative to it (the file ships)
     let repo = crate::cmd_parts::repo();
     let shipped_records: Vec<StageRecord> = records

@@ -142,7 +142,7 @@ pub(crate) fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
     let dir = if policy.is_dir() {
         policy.to_path_buf()
     } else {
-        let meta_file = uv_rl::plan::meta_path(policy);
+        let meta_file = uv_rl::policy::meta_path(policy);
         let text = std::fs::read_to_string(&meta_file).with_context(|| {
             format!(
                 "--from {}: reading {}",
@@ -150,7 +150,7 @@ pub(crate) fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
                 meta_file.display()
             )
         })?;
-        let meta: uv_rl::plan::PolicyMeta = serde_json::from_str(&text)
+        let meta: uv_rl::policy::PolicyMeta = serde_json::from_str(&text)
             .with_context(|| format!("--from: {}", meta_file.display()))?;
         let rel = meta.checkpoint.with_context(|| {
             format!(

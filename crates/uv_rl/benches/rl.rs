@@ -7,8 +7,9 @@ use uv_rl::buffer::ReplayBuffer;
 use uv_rl::env::print::{PrintMdp, PrintTask};
 use uv_rl::nets::NetSpec;
 use uv_rl::params::SacParams;
+use uv_rl::policy::Policy;
 use uv_rl::rng::Rng;
-use uv_rl::sac::{Imitation, Policy, Sac};
+use uv_rl::sac::{Imitation, Sac};
 
 fn bench(c: &mut Criterion) {
     tch::set_num_threads(1);

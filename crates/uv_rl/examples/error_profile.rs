@@ -23,7 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let targets = uv_rl::env::print::reference_in_base(&reference);
     let corrections: Option<Vec<f64>> = if args.len() == 5 {
         let expert = uv_metrics::JointTrajectory::load(Path::new(&args[3]))?;
-        let meta = uv_rl::plan::PrintPolicy::load(Path::new(&args[4]))?.meta;
+        let meta = uv_rl::policy::PrintPolicy::load(Path::new(&args[4]))?.meta;
         let task = uv_rl::env::print::PrintTask::new(
             std::sync::Arc::new(robot.clone()),
             tcp,

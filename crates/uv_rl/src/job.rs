@@ -18,7 +18,7 @@ use crate::env::reacher::ReacherEnv;
 use crate::env::Env;
 use crate::error::{io_err, Result, RlError};
 use crate::params::RlParams;
-use crate::plan::{write_meta, PolicyMeta};
+use crate::policy::{write_meta, PolicyMeta};
 use crate::train::{append_csv, Algo, EpisodeLog, Trainer};
 
 /// Which environment.

@@ -5,9 +5,12 @@
 //!
 //! * [`env`]: the printing MDP (§4.2) and the Reacher task (§5.3), the environment checker
 //!   and vectorised stepping;
-//! * [`sac`]: SAC with the GAIL (Eq. 26–27) and BC actor terms; [`train`]: the training
+//! * [`sac`]: SAC with the GAIL (Eq. 26–27) and BC actor terms; [`gail`]: the GAIL
+//!   discriminator it holds for GAIL-SAC; [`train`]: the training
 //!   loop for SAC, GAIL-SAC, BC-SAC and HER-SAC, checkpoints, logs;
 //! * [`nets`]: the one builder of each network, shared by trainer and planner;
+//! * [`policy`]: the deployed policies (`Policy`, `PrintPolicy` with its `PolicyMeta`),
+//!   apart from the algorithm that trains them;
 //! * [`plan`]: rolling a trained policy out over a reference path into `traj.json`.
 //!
 //! See `docs/rl.md` for the design choices and measured figures.
@@ -22,12 +25,14 @@ pub(crate) static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
 pub mod env;
 pub mod error;
 pub mod expert;
+pub mod gail;
 pub mod job;
 pub mod nets;
 pub mod params;
 pub mod plan;
 #[cfg(feature = "plot")]
 pub mod plot;
+pub mod policy;
 pub mod rng;
 pub mod sac;
 pub mod testing;

@@ -5,87 +5,14 @@
 //! The optional [`refine`] is a separate, bounded Jacobian correction onto the path; its
 //! result is reported separately and never mixed into the pure policy's figures.
 
-use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use serde::{Deserialize, Serialize};
 use uv_core::JointTrajectory;
 use uv_kinematics::{FrameId, IkOptions, Joints, Robot, N_JOINTS};
 
 use crate::env::print::{pose_errors, PrintMdp, PrintTask, TrackState};
-use crate::error::{io_err, Result, RlError};
-use crate::nets::NetSpec;
-use crate::params::PrintParams;
-use crate::sac::Policy;
-
-/// What a shipped policy file carries beside its weights (`NAME.json` next to
-/// `NAME.safetensors`): the network shapes and the MDP it was trained on.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PolicyMeta {
-    pub spec: NetSpec,
-    pub env: String,
-    pub algo: String,
-    pub print: PrintParams,
-    /// How it was made: recipe file, seed, episodes, reference.
-    pub recipe: String,
-    pub seed: u64,
-    pub episodes: usize,
-    pub reference: String,
-    /// The largest head rotation between two consecutive points of the training reference,
-    /// degrees (the importer's `max_rotation_step_deg` bounds it). A step's correction range
-    /// grows with its rotation, so a reference with coarser turns than this is outside what
-    /// the policy was trained on: planning notes it. Absent in files written before it was
-    /// recorded.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_rotation_step_deg: Option<f64>,
-    /// The largest arc-length step between two consecutive points of the training
-    /// reference, mm (the importer's `resample.step_mm` bounds it when resampling is on).
-    /// Planning notes a reference with longer steps. Absent in older files.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_step_mm: Option<f64>,
-    /// Where the whole agent at this policy is kept (a checkpoint directory, relative to
-    /// the policy file's folder), so that `uv_print train --from POLICY` can fine-tune it
-    /// on another part. Absent when none ships.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub checkpoint: Option<String>,
-}
-
-/// A printing policy with its MDP parameters.
-#[derive(Debug)]
-pub struct PrintPolicy {
-    pub policy: Policy,
-    pub meta: PolicyMeta,
-}
-
-/// The metadata file of a policy file.
-pub fn meta_path(policy: &Path) -> PathBuf {
-    policy.with_extension("json")
-}
-
-impl PrintPolicy {
-    pub fn load(path: &Path) -> Result<Self> {
-        let mp = meta_path(path);
-        let text = std::fs::read_to_string(&mp)
-            .map_err(|e| io_err(&mp, "read the policy's metadata", e))?;
-        let meta: PolicyMeta = serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
-            file: mp.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        let policy = Policy::load(path, meta.spec.clone())?;
-        Ok(PrintPolicy { policy, meta })
-    }
-
-    pub fn save_meta(&self, path: &Path) -> Result<()> {
-        write_meta(&self.meta, path)
-    }
-}
-
-pub fn write_meta(meta: &PolicyMeta, policy_path: &Path) -> Result<()> {
-    let mp = meta_path(policy_path);
-    let text = serde_json::to_string_pretty(meta).map_err(|e| io_err(&mp, "write", e))?;
-    std::fs::write(&mp, text + "\n").map_err(|e| io_err(&mp, "write", e))
-}
+use crate::error::{Result, RlError};
+use crate::policy::{Policy, PolicyMeta, PrintPolicy};
 
 /// Joint values of a rollout and their errors against the reference.
 #[derive(Debug, Clone, PartialEq)]

@@ -19,8 +19,10 @@ use tch::{Device, Kind, Tensor};
 
 use crate::buffer::Batch;
 use crate::error::{io_err, Result, RlError};
-use crate::nets::{Actor, Critic, Discriminator, NetSpec};
+use crate::gail::{DiscInfo, GailDiscriminator};
+use crate::nets::{Actor, Critic, NetSpec};
 use crate::params::SacParams;
+use crate::policy::Policy;
 
 /// The imitation term of one actor update.
 #[derive(Debug)]
@@ -50,21 +52,6 @@ pub struct UpdateInfo {
     pub imitation_loss: f64,
 }
 
-/// Discriminator statistics of one update.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct DiscInfo {
-    pub loss: f64,
-    /// Mean D on expert and on policy samples.
-    pub d_expert: f64,
-    pub d_policy: f64,
-}
-
-struct Disc {
-    vs: nn::VarStore,
-    net: Discriminator,
-    opt: nn::Optimizer,
-}
-
 /// The SAC agent (with an optional GAIL discriminator).
 pub struct Sac {
     pub spec: NetSpec,
@@ -82,7 +69,7 @@ pub struct Sac {
     opt_actor: nn::Optimizer,
     opt_critic: nn::Optimizer,
     opt_alpha: nn::Optimizer,
-    disc: Option<Disc>,
+    disc: Option<GailDiscriminator>,
     /// Moving average of the actor's weights (`actor_ema` > 0): the deployed policy.
     actor_ema_vs: Option<nn::VarStore>,
     /// Gradient steps taken by this process (for `actor_warmup_steps`).
@@ -132,12 +119,7 @@ impl Sac {
         let opt_alpha = adam(&alpha_vs, params.lr_alpha)?;
         let disc = match disc_lr {
             None => None,
-            Some(lr) => {
-                let vs = nn::VarStore::new(dev);
-                let net = Discriminator::new(&vs.root(), &spec)?;
-                let opt = adam(&vs, lr)?;
-                Some(Disc { vs, net, opt })
-            }
+            Some(lr) => Some(GailDiscriminator::new(&spec, lr)?),
         };
         let target_entropy = params.target_entropy.unwrap_or(-(spec.act_dim as f64));
         let actor_ema_vs = if params.actor_ema > 0.0 {
@@ -207,9 +189,7 @@ impl Sac {
 
     /// Mean D(s, a) (probability "expert") of a batch.
     pub fn discriminate(&self, obs: &Tensor, act: &Tensor) -> Option<Tensor> {
-        self.disc
-            .as_ref()
-            .map(|d| tch::no_grad(|| d.net.logit(obs, act).sigmoid()))
+        self.disc.as_ref().map(|d| d.probability(obs, act))
     }
 
     /// One discriminator step: expert pairs labelled 1, policy pairs 0 (Eq. 22).
@@ -222,24 +202,7 @@ impl Sac {
     ) -> Option<DiscInfo> {
         let smoothing = self.label_smoothing;
         let d = self.disc.as_mut()?;
-        let le = d.net.logit(expert_obs, expert_act);
-        let lp = d.net.logit(policy_obs, policy_act);
-        let ones = le.ones_like() * (1.0 - smoothing);
-        let zeros = lp.zeros_like();
-        let loss =
-            le.binary_cross_entropy_with_logits::<Tensor>(&ones, None, None, tch::Reduction::Mean)
-                + lp.binary_cross_entropy_with_logits::<Tensor>(
-                    &zeros,
-                    None,
-                    None,
-                    tch::Reduction::Mean,
-                );
-        d.opt.backward_step(&loss);
-        Some(DiscInfo {
-            loss: loss.double_value(&[]),
-            d_expert: le.sigmoid().mean(Kind::Float).double_value(&[]),
-            d_policy: lp.sigmoid().mean(Kind::Float).double_value(&[]),
-        })
+        Some(d.update(expert_obs, expert_act, policy_obs, policy_act, smoothing))
     }
 
     /// One SAC gradient step on `batch` with an optional imitation term.
@@ -256,7 +219,7 @@ impl Sac {
             let mut r = batch.rew.shallow_clone();
             if self.gail_reward_coef > 0.0 {
                 if let Some(d) = &self.disc {
-                    r += d.net.logit(&batch.obs, &batch.act).softplus() * self.gail_reward_coef;
+                    r += d.logit(&batch.obs, &batch.act).softplus() * self.gail_reward_coef;
                 }
             }
             r + (batch.done.ones_like() - &batch.done) * gamma * (q_t - &alpha * logp2)
@@ -290,17 +253,13 @@ impl Sac {
                 Some(d) => {
                     let (l_gail, logp_g) = match states {
                         None => (
-                            d.net
-                                .logit(&batch.obs, &a)
-                                .neg()
-                                .softplus()
-                                .mean(Kind::Float),
+                            d.logit(&batch.obs, &a).neg().softplus().mean(Kind::Float),
                             logp.shallow_clone(),
                         ),
                         Some(s_e) => {
                             let (a_e, logp_e) = self.actor.sample(s_e);
                             (
-                                d.net.logit(s_e, &a_e).neg().softplus().mean(Kind::Float),
+                                d.logit(s_e, &a_e).neg().softplus().mean(Kind::Float),
                                 logp_e,
                             )
                         }
@@ -409,7 +368,7 @@ impl Sac {
         self.target_vs.save(dir.join("critic_target.safetensors"))?;
         self.alpha_vs.save(dir.join("alpha.safetensors"))?;
         if let Some(d) = &self.disc {
-            d.vs.save(dir.join("disc.safetensors"))?;
+            d.save(dir)?;
         }
         if let Some(ema) = &self.actor_ema_vs {
             ema.save(dir.join("actor_ema.safetensors"))?;
@@ -435,10 +394,7 @@ impl Sac {
         self.target_vs.load(dir.join("critic_target.safetensors"))?;
         self.alpha_vs.load(dir.join("alpha.safetensors"))?;
         if let Some(d) = &mut self.disc {
-            let f = dir.join("disc.safetensors");
-            if f.exists() {
-                d.vs.load(f)?;
-            }
+            d.load(dir)?;
         }
         // a checkpoint from a run without the average starts it at the actor
         let f = dir.join("actor_ema.safetensors");
@@ -472,151 +428,6 @@ pub(crate) fn read_spec(path: &Path) -> Result<NetSpec> {
         file: path.display().to_string(),
         reason: e.to_string(),
     })
-}
-
-/// A deployed policy: the actor alone, loaded from a `.safetensors` file.
-#[derive(Debug)]
-pub struct Policy {
-    pub spec: NetSpec,
-    _vs: nn::VarStore,
-    actor: Actor,
-    /// The same weights as plain row-major f32 matrices: batch-1 inference without
-    /// libtorch's per-call overhead (≈ 4× faster for 256×256; planning rolls the policy
-    /// out once per reference point).
-    dense: Vec<DenseLayer>,
-}
-
-/// One linear layer `y = W·x + b`, W row-major [out × in].
-#[derive(Debug)]
-struct DenseLayer {
-    inputs: usize,
-    w: Vec<f32>,
-    b: Vec<f32>,
-}
-
-impl DenseLayer {
-    fn forward(&self, x: &[f32], y: &mut Vec<f32>) {
-        y.clear();
-        y.extend(
-            self.w
-                .chunks_exact(self.inputs)
-                .zip(&self.b)
-                .map(|(row, b)| {
-                    // eight partial sums so the loop vectorises
-                    let mut acc = [0.0f32; 8];
-                    let mut rc = row.chunks_exact(8);
-                    let mut xc = x.chunks_exact(8);
-                    for (r, v) in (&mut rc).zip(&mut xc) {
-                        for l in 0..8 {
-                            acc[l] += r[l] * v[l];
-                        }
-                    }
-                    let tail: f32 = rc
-                        .remainder()
-                        .iter()
-                        .zip(xc.remainder())
-                        .map(|(a, b)| a * b)
-                        .sum();
-                    acc.iter().sum::<f32>() + tail + b
-                }),
-        );
-    }
-}
-
-/// The actor's linear layers in order, copied out of the variable store.
-fn dense_layers(vs: &nn::VarStore, spec: &NetSpec, file: &Path) -> Result<Vec<DenseLayer>> {
-    let vars = vs.variables();
-    let dims = spec.dims(spec.obs_dim, 2 * spec.act_dim);
-    let bad = |reason: String| RlError::Checkpoint {
-        file: file.display().to_string(),
-        reason,
-    };
-    (0..dims.len() - 1)
-        .map(|i| {
-            let get = |what: &str| -> Result<Vec<f32>> {
-                let name = format!("actor_l{i}.{what}");
-                let t = vars
-                    .get(&name)
-                    .ok_or_else(|| bad(format!("no tensor {name}")))?;
-                Vec::<f32>::try_from(t.flatten(0, -1).to_kind(Kind::Float))
-                    .map_err(|e| bad(format!("{name}: {e}")))
-            };
-            let (w, b) = (get("weight")?, get("bias")?);
-            let (inputs, outputs) = (dims[i] as usize, dims[i + 1] as usize);
-            if w.len() != inputs * outputs || b.len() != outputs {
-                return Err(bad(format!("layer {i} has the wrong shape")));
-            }
-            Ok(DenseLayer { inputs, w, b })
-        })
-        .collect()
-}
-
-impl Policy {
-    /// Load an actor saved by [`Sac::save`] (`dir/actor.safetensors`) or
-    /// [`Sac::save_policy`], building it with the same [`Actor::new`].
-    pub fn load(path: &Path, spec: NetSpec) -> Result<Self> {
-        Self::build(spec, path, |vs| {
-            vs.load(path).map_err(|e| RlError::Checkpoint {
-                file: path.display().to_string(),
-                reason: e.to_string(),
-            })
-        })
-    }
-
-    /// A copy of the actor weights held in `src` (a trainer's store); `name` is what errors
-    /// call it.
-    pub fn from_store(src: &nn::VarStore, spec: NetSpec, name: &Path) -> Result<Self> {
-        Self::build(spec, name, |vs| Ok(vs.copy(src)?))
-    }
-
-    /// The actor built by [`Actor::new`], its weights set by `fill`, frozen, with its dense
-    /// copy; `name` is what errors call it.
-    fn build(
-        spec: NetSpec,
-        name: &Path,
-        fill: impl FnOnce(&mut nn::VarStore) -> Result<()>,
-    ) -> Result<Self> {
-        let mut vs = nn::VarStore::new(Device::Cpu);
-        let actor = Actor::new(&vs.root(), &spec)?;
-        fill(&mut vs)?;
-        vs.freeze();
-        let dense = dense_layers(&vs, &spec, name)?;
-        Ok(Policy {
-            spec,
-            _vs: vs,
-            actor,
-            dense,
-        })
-    }
-
-    /// The deterministic action tanh μ(s) for one observation (the dense copy of the
-    /// weights; agrees with [`Policy::act_torch`] to float rounding).
-    pub fn act(&self, obs: &[f32]) -> Vec<f32> {
-        let mut x = obs.to_vec();
-        let mut y = Vec::with_capacity(256);
-        let last = self.dense.len().saturating_sub(1);
-        for (i, layer) in self.dense.iter().enumerate() {
-            layer.forward(&x, &mut y);
-            if i < last {
-                for v in &mut y {
-                    *v = v.max(0.0);
-                }
-            }
-            std::mem::swap(&mut x, &mut y);
-        }
-        x.truncate(self.spec.act_dim as usize);
-        for v in &mut x {
-            *v = v.tanh();
-        }
-        x
-    }
-
-    /// The same action through libtorch (the network as trained).
-    pub fn act_torch(&self, obs: &[f32]) -> Vec<f32> {
-        let t = Tensor::from_slice(obs).view([1, self.spec.obs_dim]);
-        let a = tch::no_grad(|| self.actor.act(&t));
-        a.flatten(0, -1).try_into().unwrap_or_default()
-    }
 }
 
 #[cfg(test)]

@@ -120,7 +120,7 @@ pub struct PathEval {
     /// `eval.json` and the whole agent at that moment in `checkpoint/`).
     pub best_policy: PathBuf,
     /// Metadata written beside the best policy (`episodes` set at each save).
-    pub meta: crate::plan::PolicyMeta,
+    pub meta: crate::policy::PolicyMeta,
 }
 
 /// One whole-path evaluation.
@@ -490,11 +490,11 @@ impl Trainer {
                 std::fs::create_dir_all(dir).map_err(|e| io_err(dir, "create", e))?;
             }
             self.agent.save_policy(&ev.best_policy)?;
-            let meta = crate::plan::PolicyMeta {
+            let meta = crate::policy::PolicyMeta {
                 episodes: self.episode,
                 ..ev.meta.clone()
             };
-            crate::plan::write_meta(&meta, &ev.best_policy)?;
+            crate::policy::write_meta(&meta, &ev.best_policy)?;
             let ej = ev.best_policy.with_file_name("eval.json");
             let text = serde_json::to_string_pretty(&rec).map_err(|e| io_err(&ej, "write", e))?;
             std::fs::write(&ej, text).map_err(|e| io_err(&ej, "write", e))?;

@@ -12,7 +12,8 @@ use uv_rl::env::toy::ToyEnv;
 use uv_rl::env::{check_env, Env};
 use uv_rl::nets::NetSpec;
 use uv_rl::params::{ExpertParams, RlParams};
-use uv_rl::sac::{Policy, Sac};
+use uv_rl::policy::Policy;
+use uv_rl::sac::Sac;
 use uv_rl::train::{evaluate, omega, Algo, Trainer};
 
 /// libtorch's generator and thread pool are process-wide: torch tests run one at a time.
@@ -230,7 +231,7 @@ fn planning_notes_a_reference_with_coarser_steps_than_the_policy_was_trained_on(
         trained_deg > 0.0 && trained_mm > 0.0,
         "the synthetic path moves and turns"
     );
-    let mut meta = uv_rl::plan::PolicyMeta {
+    let mut meta = uv_rl::policy::PolicyMeta {
         spec: NetSpec {
             obs_dim: 34,
             act_dim: 6,
@@ -247,15 +248,15 @@ fn planning_notes_a_reference_with_coarser_steps_than_the_policy_was_trained_on(
         max_step_mm: Some(trained_mm),
         checkpoint: None,
     };
-    let notes = |m: &uv_rl::plan::PolicyMeta| uv_rl::plan::reference_step_notes(&task, m);
+    let notes = |m: &uv_rl::policy::PolicyMeta| uv_rl::plan::reference_step_notes(&task, m);
     // the reference it was trained on: no note; an older file without the figures: none
     assert!(notes(&meta).is_empty());
     let json = serde_json::to_string(&meta).unwrap();
     assert_eq!(
-        serde_json::from_str::<uv_rl::plan::PolicyMeta>(&json).unwrap(),
+        serde_json::from_str::<uv_rl::policy::PolicyMeta>(&json).unwrap(),
         meta
     );
-    let older = uv_rl::plan::PolicyMeta {
+    let older = uv_rl::policy::PolicyMeta {
         max_rotation_step_deg: None,
         max_step_mm: None,
         checkpoint: None,
@@ -368,7 +369,7 @@ fn whole_path_evaluation_logs_every_round_and_keeps_the_best_policy() {
         every_env_steps: 100,
         csv: dir.join("eval.csv"),
         best_policy: best.clone(),
-        meta: uv_rl::plan::PolicyMeta {
+        meta: uv_rl::policy::PolicyMeta {
             spec: t.agent.spec.clone(),
             env: "print".into(),
             algo: "bc-sac".into(),
@@ -401,7 +402,7 @@ fn whole_path_evaluation_logs_every_round_and_keeps_the_best_policy() {
     let min = rows.iter().map(|r| r[3]).fold(f64::INFINITY, f64::min);
     assert!((b.max_error_mm - min).abs() < 1e-3, "{b:?} vs {min}");
     // the kept file is that policy: planning with it gives the logged figure again
-    let policy = uv_rl::plan::PrintPolicy::load(&best).unwrap();
+    let policy = uv_rl::policy::PrintPolicy::load(&best).unwrap();
     assert_eq!(policy.meta.episodes, b.episode);
     let r = uv_rl::plan::rollout(&mdp, Some(&policy.policy), task.expert_q[0]);
     assert!((r.max_position_error_mm() - b.max_error_mm).abs() < 1e-9);
@@ -487,7 +488,7 @@ fn a_corpus_job_trains_on_every_part_and_evaluates_each_selection_part() {
             .unwrap();
     let g = best.parts_geomean_max_error_mm.unwrap();
     assert!(g <= best.max_error_mm + 1e-12, "{best:?}");
-    let meta = uv_rl::plan::PrintPolicy::load(&dir.join("policy.safetensors"))
+    let meta = uv_rl::policy::PrintPolicy::load(&dir.join("policy.safetensors"))
         .unwrap()
         .meta;
     assert_eq!(meta.reference, "short + long");
