@@ -25,11 +25,14 @@
 //! expert planned with `optimal` once; both are kept in `RUN/experts/`.
 //!
 //! **Where it goes on.** Each seed's stage runs in `RUN/seed<S>/<stage>/` (RUN: `--out`, or
-//! `DIR/run`). A stage with `done.json` is finished; one with a checkpoint resumes from it up
+//! `DIR/run`; its `experts/` is git-ignored and planned again, each seed's directory is
+//! committed at a stop, since a new checkout holds only what the repository does). A stage
+//! with `done.json` is finished; one with a checkpoint resumes from it up
 //! to the episode count recorded in its `stage.json`; otherwise it starts from the previous
 //! stage's best checkpoint (its last one when no evaluation ran), the first stage from
 //! `from` (or from scratch). Ctrl-C or SIGTERM checkpoints and stops; the same command goes
-//! on from there.
+//! on from there. A seed whose directory is missing but whose policy shipped is restored from
+//! the ship ([`restore_shipped_seed`]).
 //!
 //! **Selection** (written down, and only on the selection parts): within a stage, `best/` is
 //! the policy whose whole-path evaluation over the selection parts is best by the recipe's
@@ -362,6 +365,8 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
     }
     let run_dir = a.out.clone().unwrap_or_else(|| a.dir.join("run"));
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
+    let policies = a.policies.clone().unwrap_or_else(uv_methods::policies_dir);
+    restore_shipped_seed(&exp, &run_dir, &policies.join(&exp.name))?;
     let tcp = a.robot.frame("tcp")?;
     let cfg = PlannerConfig::from_yaml_file(&PlannerConfig::default_path())?;
     let mut jobs: BTreeMap<String, PrintJob> = BTreeMap::new();
@@ -524,7 +529,6 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
     }
     let last_stage = exp.stages.last().context("no stage")?;
     let rule = stage_params(a.dir, &exp, last_stage)?.train.select;
-    let policies = a.policies.clone().unwrap_or_else(uv_methods::policies_dir);
     finish(
         &exp,
         &run_dir,
@@ -537,6 +541,74 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
         robot,
         tcp,
     )
+}
+
+/// A checkout without the run directory (it is the repository's only from the first stop
+/// that commits it; session 12 found a new checkout without the ignored `run/`, and seed 1
+/// would have been trained again from scratch) still knows the seed that shipped: its
+/// every stage is in the shipped `lineage.json`, its last stage's best policy and whole agent
+/// are the shipped `policy.safetensors` and `checkpoint/`, its logs are under `logs/`. Where
+/// that seed has no directory under `run_dir` and the lineage records all of the
+/// experiment's stages for it as complete, its stages are written back from there
+/// (`done.json`, logs, and the last stage's `best/`), so the experiment goes on with the
+/// next seed and can ship again. Other seeds' best policies do not ship, so they cannot be
+/// restored: they run again.
+fn restore_shipped_seed(exp: &Experiment, run_dir: &Path, ship_dir: &Path) -> anyhow::Result<()> {
+    let lineage = ship_dir.join("lineage.json");
+    let policy = ship_dir.join("policy.safetensors");
+    if !lineage.is_file() || !policy.is_file() {
+        return Ok(());
+    }
+    let records: Vec<StageRecord> = read_json(&lineage)?;
+    let seed = PrintPolicy::load(&policy)?.meta.seed;
+    let seed_dir = run_dir.join(format!("seed{seed}"));
+    if seed_dir.exists() || !exp.seeds.contains(&seed) {
+        return Ok(());
+    }
+    let mine: Vec<&StageRecord> = records.iter().filter(|r| r.seed == seed).collect();
+    let names: Vec<&str> = mine.iter().map(|r| r.stage.as_str()).collect();
+    let wanted: Vec<&str> = exp.stages.iter().map(|s| s.name.as_str()).collect();
+    if names != wanted || !mine.iter().all(|r| r.complete) {
+        return Ok(());
+    }
+    for (k, r) in mine.iter().enumerate() {
+        let sd = seed_dir.join(&r.stage);
+        std::fs::create_dir_all(&sd).with_context(|| format!("creating {}", sd.display()))?;
+        for f in ["rewards.csv", "eval.csv", "eval_parts.csv"] {
+            let shipped = ship_dir
+                .join("logs")
+                .join(format!("seed{}_{}_{f}", r.seed, r.stage));
+            if shipped.is_file() {
+                std::fs::copy(&shipped, sd.join(f))
+                    .with_context(|| format!("copying {}", shipped.display()))?;
+            }
+        }
+        if k + 1 == mine.len() {
+            let best = sd.join("best");
+            std::fs::create_dir_all(&best)?;
+            std::fs::copy(&policy, best.join("policy.safetensors"))
+                .with_context(|| format!("copying {}", policy.display()))?;
+            let meta = uv_rl::policy::meta_path(&policy);
+            std::fs::copy(
+                &meta,
+                uv_rl::policy::meta_path(&best.join("policy.safetensors")),
+            )
+            .with_context(|| format!("copying {}", meta.display()))?;
+            if ship_dir.join("checkpoint").join("state.json").is_file() {
+                copy_dir(&ship_dir.join("checkpoint"), &best.join("checkpoint"))?;
+            }
+            if let Some(b) = &r.best {
+                write_json(&best.join("eval.json"), b)?;
+            }
+        }
+        write_json(&sd.join("done.json"), r)?;
+    }
+    eprintln!(
+        "experiment {}: seed {seed} restored from {} (this checkout had no run directory for it)",
+        exp.name,
+        ship_dir.display()
+    );
+    Ok(())
 }
 
 fn best_eval(stage_dir: &Path) -> anyhow::Result<Option<EvalRecord>> {

@@ -150,6 +150,22 @@ fn stages_chain_resume_after_sigterm_and_ship_with_lineage() {
     // finished stages are not run again
     let again = run_to_end(&dir, &run, &ship, &[]);
     assert!(!again.contains("stage a"), "{again}");
+    // a checkout without the run directory restores the shipped seed instead of training it
+    // again, and ships the same lineage
+    let shipped_lineage = json(&ship.join("tiny/lineage.json"));
+    let shipped_policy = std::fs::read(ship.join("tiny/policy.safetensors")).unwrap();
+    std::fs::remove_dir_all(run.join("seed3")).unwrap();
+    let restored = run_to_end(&dir, &run, &ship, &[]);
+    assert!(restored.contains("seed 3 restored"), "{restored}");
+    assert!(!restored.contains("stage a"), "{restored}");
+    assert!(run.join("seed3/a/done.json").is_file());
+    assert_eq!(
+        std::fs::read(run.join("seed3/b/best/policy.safetensors")).unwrap(),
+        shipped_policy
+    );
+    assert!(run.join("seed3/b/best/checkpoint/state.json").is_file());
+    assert!(run.join("seed3/b/rewards.csv").is_file());
+    assert_eq!(json(&ship.join("tiny/lineage.json")), shipped_lineage);
 
     // 2. a long third stage, stopped twice: it starts from b, then goes on from its own
     let three = format!("{two}  - {{name: c, episodes: 1000000}}\n");

@@ -290,7 +290,7 @@ fn main_inner() -> anyhow::Result<()> {
     let mut learned = Vec::new();
     for (method, param, file) in policy_files {
         let policy = if file.is_file() {
-            Ok(uv_rl::plan::PrintPolicy::load(&file)
+            Ok(uv_rl::policy::PrintPolicy::load(&file)
                 .map_err(|e| params.invalid(param, e.to_string()))?)
         } else {
             Err(format!(
