@@ -781,7 +781,7 @@ fn trajectory_points(q_path: &[Joints], timing: &crate::timing::Timing) -> Vec<T
 /// Time any planner's joint path (one vector per reference point: MOVE, GA, PSO, a policy's
 /// rollout) the way the print-grade planner times its own, so that it starts and ends at rest
 /// and keeps every joint within the speed and acceleration limits as the RSI bridge will
-/// interpolate it ([`crate::Timing::WithinLimits`]). A jittery path is slowed down where its
+/// interpolate it ([`crate::TimingMode::WithinLimits`]). A jittery path is slowed down where its
 /// joint accelerations demand it (the notes say by how much). The nominal timing
 /// ([`crate::arc_length_times`]) instead moves at the print/link speeds from the first point
 /// on, as the paper's comparisons do.

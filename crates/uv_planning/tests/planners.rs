@@ -229,7 +229,7 @@ fn within_limits_timing_starts_and_ends_at_rest_inside_the_limits() {
     let nominal = plan(&robot, tcp, &reference, Method::Move, &cfg).unwrap();
     let v0 = nominal.trajectory.points[0].velocities_rad_s.unwrap();
     assert!(v0.iter().any(|v| v.abs() > 1e-3), "nominal starts at speed");
-    cfg.common.timing = uv_planning::Timing::WithinLimits;
+    cfg.common.timing = uv_planning::TimingMode::WithinLimits;
     cfg.ga.generations = 3;
     for method in [Method::Move, Method::Ga] {
         let p = plan(&robot, tcp, &reference, method, &cfg).unwrap();
@@ -298,7 +298,7 @@ fn within_limits_timing_starts_and_ends_at_rest_inside_the_limits() {
             method,
             &PlannerConfig {
                 common: uv_planning::PlannerParams {
-                    timing: uv_planning::Timing::Nominal,
+                    timing: uv_planning::TimingMode::Nominal,
                     ..cfg.common.clone()
                 },
                 ..cfg.clone()
@@ -321,7 +321,7 @@ fn the_timing_key_parses_and_rejects_unknown_values() {
         |value: &str| shipped.replacen("common:\n", &format!("common:\n  timing: {value}\n"), 1);
     std::fs::write(&file, with("within_limits")).unwrap();
     let cfg = PlannerConfig::from_yaml_file(&file).unwrap();
-    assert_eq!(cfg.common.timing, uv_planning::Timing::WithinLimits);
+    assert_eq!(cfg.common.timing, uv_planning::TimingMode::WithinLimits);
     std::fs::write(&file, with("fast")).unwrap();
     let err = PlannerConfig::from_yaml_file(&file)
         .unwrap_err()

@@ -17,7 +17,7 @@ use anyhow::Context as _;
 use clap::ValueEnum as _;
 use serde::Serialize;
 use uv_core::JointTrajectory;
-use uv_planning::{PlannerConfig, Timing};
+use uv_planning::{PlannerConfig, TimingMode};
 use uv_rsi::{Session, StreamConfig};
 use uv_toolpath::corpus::{corpus, default_placement, Expect};
 use uv_toolpath::params::PlacementParams;
@@ -197,7 +197,7 @@ pub fn run(a: &PartsArgs) -> anyhow::Result<()> {
     let tcp = robot.frame("tcp")?;
     let cfg_path = a.params.clone().unwrap_or_else(PlannerConfig::default_path);
     let mut cfg = PlannerConfig::from_yaml_file(&cfg_path)?;
-    cfg.common.timing = Timing::WithinLimits;
+    cfg.common.timing = TimingMode::WithinLimits;
     let parts_dir = a.parts.clone().unwrap_or_else(|| repo().join("parts"));
     let cases = cases(&parts_dir, &a.only)?;
     anyhow::ensure!(!cases.is_empty(), "no part matches --only {:?}", a.only);

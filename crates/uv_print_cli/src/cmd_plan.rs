@@ -79,11 +79,11 @@ pub enum TimingArg {
     WithinLimits,
 }
 
-impl From<TimingArg> for uv_planning::Timing {
+impl From<TimingArg> for uv_planning::TimingMode {
     fn from(t: TimingArg) -> Self {
         match t {
-            TimingArg::Nominal => uv_planning::Timing::Nominal,
-            TimingArg::WithinLimits => uv_planning::Timing::WithinLimits,
+            TimingArg::Nominal => uv_planning::TimingMode::Nominal,
+            TimingArg::WithinLimits => uv_planning::TimingMode::WithinLimits,
         }
     }
 }

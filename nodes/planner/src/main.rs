@@ -159,9 +159,12 @@ fn check_method(m: &str) -> Result<(), String> {
 }
 
 /// `timing` at start-up and at run time.
-fn parse_timing(t: &str) -> Result<uv_planning::Timing, String> {
-    uv_planning::Timing::parse(t).ok_or_else(|| {
-        let names: Vec<&str> = uv_planning::Timing::ALL.iter().map(|t| t.name()).collect();
+fn parse_timing(t: &str) -> Result<uv_planning::TimingMode, String> {
+    uv_planning::TimingMode::parse(t).ok_or_else(|| {
+        let names: Vec<&str> = uv_planning::TimingMode::ALL
+            .iter()
+            .map(|t| t.name())
+            .collect();
         format!("expected one of {}", names.join(", "))
     })
 }
@@ -272,14 +275,14 @@ fn main_inner() -> anyhow::Result<()> {
         PlannerConfig::from_yaml_file(&planner_file)
             .map_err(|e| params.invalid("planner_params_file", e.to_string()))?
     };
-    // `timing` overrides the planner params' common.timing (uv_planning::Timing)
+    // `timing` overrides the planner params' common.timing (uv_planning::TimingMode)
     let mut planner_params = planner_params;
     let timing: String = params.get_checked(
         "timing",
         planner_params.common.timing.name().to_owned(),
         |t: &String| parse_timing(t).map(|_| ()),
     )?;
-    if let Some(t) = uv_planning::Timing::parse(&timing) {
+    if let Some(t) = uv_planning::TimingMode::parse(&timing) {
         planner_params.common.timing = t;
     }
     let robot = params.robot_model()?;
