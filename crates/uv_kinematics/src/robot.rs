@@ -101,6 +101,217 @@ pub fn isometry_from_xyz_rpy_m(xyz_m: [f64; 3], rpy_rad: [f64; 3]) -> Isometry3<
     isometry_from_xyz_rpy(xyz_m, rpy_rad)
 }
 
+/// A URDF seen as a tree: each link's parent joint and the one root, with the steps
+/// [`Robot::from_urdf`] is made of.
+struct UrdfTree<'u> {
+    urdf: &'u urdf_rs::Robot,
+    joint_by_child: HashMap<&'u str, &'u urdf_rs::Joint>,
+    root: String,
+}
+
+fn is_actuated(j: &urdf_rs::Joint) -> bool {
+    matches!(
+        j.joint_type,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
+    )
+}
+
+impl<'u> UrdfTree<'u> {
+    fn not_6r(&self, reason: String) -> KinematicsError {
+        KinematicsError::NotSerial6R {
+            robot: self.urdf.name.clone(),
+            reason,
+        }
+    }
+
+    /// Each link's parent joint, the one root link, and only revolute, continuous and fixed
+    /// joints.
+    fn new(urdf: &'u urdf_rs::Robot) -> Result<Self, KinematicsError> {
+        let not_6r = |reason: String| KinematicsError::NotSerial6R {
+            robot: urdf.name.clone(),
+            reason,
+        };
+        let mut joint_by_child: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
+        for j in &urdf.joints {
+            if joint_by_child.insert(j.child.link.as_str(), j).is_some() {
+                return Err(not_6r(format!(
+                    "link '{}' has two parent joints",
+                    j.child.link
+                )));
+            }
+        }
+        let roots: Vec<&str> = urdf
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|n| !joint_by_child.contains_key(n))
+            .collect();
+        let root = match roots.as_slice() {
+            [r] => r.to_string(),
+            _ => return Err(not_6r(format!("expected one root link, found {roots:?}"))),
+        };
+        for j in &urdf.joints {
+            match j.joint_type {
+                urdf_rs::JointType::Revolute
+                | urdf_rs::JointType::Continuous
+                | urdf_rs::JointType::Fixed => {}
+                ref other => {
+                    return Err(not_6r(format!(
+                        "joint '{}' is of type {other:?}; only revolute, continuous and fixed are supported",
+                        j.name
+                    )))
+                }
+            }
+        }
+        Ok(UrdfTree {
+            urdf,
+            joint_by_child,
+            root,
+        })
+    }
+
+    /// The joints from the root to `link`.
+    fn path_of(&self, link: &str) -> Result<Vec<&'u urdf_rs::Joint>, KinematicsError> {
+        let mut path = Vec::new();
+        let mut cur = link;
+        while let Some(j) = self.joint_by_child.get(cur) {
+            path.push(*j);
+            cur = j.parent.link.as_str();
+            if path.len() > self.urdf.joints.len() {
+                return Err(self.not_6r(format!("kinematic loop through link '{link}'")));
+            }
+        }
+        path.reverse();
+        Ok(path)
+    }
+
+    /// The arm: the longest actuated path. All actuated joints must lie on it, six of them.
+    fn arm(&self) -> Result<Vec<&'u urdf_rs::Joint>, KinematicsError> {
+        let mut arm: Vec<&urdf_rs::Joint> = Vec::new();
+        for l in &self.urdf.links {
+            let p: Vec<&urdf_rs::Joint> = self
+                .path_of(&l.name)?
+                .into_iter()
+                .filter(|j| is_actuated(j))
+                .collect();
+            if p.len() > arm.len() {
+                arm = p;
+            }
+        }
+        let n_actuated = self.urdf.joints.iter().filter(|j| is_actuated(j)).count();
+        if arm.len() != N_JOINTS || n_actuated != N_JOINTS {
+            return Err(self.not_6r(format!(
+                "found {n_actuated} actuated joints, {} of them in series; need exactly {N_JOINTS} in series",
+                arm.len()
+            )));
+        }
+        Ok(arm)
+    }
+
+    /// Each arm joint's origin in its parent (the fixed joints before it folded in), its
+    /// axis and its limits.
+    #[allow(clippy::type_complexity)]
+    fn arm_joints(
+        &self,
+        arm: &[&urdf_rs::Joint],
+    ) -> Result<
+        (
+            [Isometry3<f64>; N_JOINTS],
+            [Unit<Vector3<f64>>; N_JOINTS],
+            Vec<JointSpec>,
+        ),
+        KinematicsError,
+    > {
+        let mut parent_from_joint = [Isometry3::identity(); N_JOINTS];
+        let mut axis_in_joint = [Vector3::z_axis(); N_JOINTS];
+        let mut joints = Vec::with_capacity(N_JOINTS);
+        for (i, j) in arm.iter().enumerate() {
+            let full = self.path_of(&j.child.link)?;
+            // joints on the path strictly after the previous actuated joint
+            let start = if i == 0 {
+                0
+            } else {
+                full.iter()
+                    .position(|x| x.name == arm[i - 1].name)
+                    .map(|p| p + 1)
+                    .ok_or_else(|| {
+                        self.not_6r(format!(
+                            "joint '{}' does not follow '{}'",
+                            j.name,
+                            arm[i - 1].name
+                        ))
+                    })?
+            };
+            let mut t = Isometry3::identity();
+            for x in &full[start..] {
+                t *= isometry_from_xyz_rpy(*x.origin.xyz, *x.origin.rpy);
+            }
+            parent_from_joint[i] = t;
+            let a = Vector3::from(*j.axis.xyz);
+            if a.norm().is_nan() || a.norm() <= 1e-12 {
+                return Err(self.not_6r(format!("joint '{}' has a zero axis", j.name)));
+            }
+            axis_in_joint[i] = Unit::new_normalize(a);
+            let (lower, upper) = match j.joint_type {
+                urdf_rs::JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+                _ => (j.limit.lower, j.limit.upper),
+            };
+            if lower.is_nan() || upper.is_nan() || lower > upper {
+                return Err(self.not_6r(format!(
+                    "joint '{}' has lower limit {lower} above upper {upper}",
+                    j.name
+                )));
+            }
+            joints.push(JointSpec {
+                name: j.name.clone(),
+                lower_rad: lower,
+                upper_rad: upper,
+                max_velocity_rad_s: j.limit.velocity,
+                max_effort: j.limit.effort,
+                max_acceleration_rad_s2: None,
+            });
+        }
+        Ok((parent_from_joint, axis_in_joint, joints))
+    }
+
+    /// Every link as a frame: the number of arm joints before it and its pose after the
+    /// last of them.
+    fn frames(&self, arm: &[&urdf_rs::Joint]) -> Result<Vec<Frame>, KinematicsError> {
+        let mut frames = Vec::with_capacity(self.urdf.links.len());
+        for l in &self.urdf.links {
+            let path = self.path_of(&l.name)?;
+            let mut after = 0;
+            let mut t = Isometry3::identity();
+            for x in &path {
+                if is_actuated(x) {
+                    after += 1;
+                    t = Isometry3::identity();
+                } else {
+                    t *= isometry_from_xyz_rpy(*x.origin.xyz, *x.origin.rpy);
+                }
+            }
+            // Actuated joints on this path must be a prefix of the arm.
+            let on_arm = path
+                .iter()
+                .filter(|x| is_actuated(x))
+                .zip(arm.iter())
+                .all(|(a, b)| a.name == b.name);
+            if !on_arm {
+                return Err(self.not_6r(format!(
+                    "link '{}' hangs off a joint that is not on the arm",
+                    l.name
+                )));
+            }
+            frames.push(Frame {
+                name: l.name.clone(),
+                after_joints: after,
+                link_from_frame: t,
+            });
+        }
+        Ok(frames)
+    }
+}
+
 impl Robot {
     /// Read a robot from a URDF file.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self, KinematicsError> {
@@ -124,167 +335,11 @@ impl Robot {
     /// Build the model from a parsed URDF. The chain must be a tree whose actuated joints
     /// (revolute; continuous ones get ±∞ limits) form one serial path of exactly six.
     pub fn from_urdf(urdf: &urdf_rs::Robot) -> Result<Self, KinematicsError> {
-        let not_6r = |reason: String| KinematicsError::NotSerial6R {
-            robot: urdf.name.clone(),
-            reason,
-        };
-        // parent link of each link, through which joint
-        let mut joint_by_child: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
-        for j in &urdf.joints {
-            if joint_by_child.insert(j.child.link.as_str(), j).is_some() {
-                return Err(not_6r(format!(
-                    "link '{}' has two parent joints",
-                    j.child.link
-                )));
-            }
-        }
-        let roots: Vec<&str> = urdf
-            .links
-            .iter()
-            .map(|l| l.name.as_str())
-            .filter(|n| !joint_by_child.contains_key(n))
-            .collect();
-        let root = match roots.as_slice() {
-            [r] => r.to_string(),
-            _ => return Err(not_6r(format!("expected one root link, found {roots:?}"))),
-        };
-
-        // Path from the root to every link: list of joints.
-        let path_of = |link: &str| -> Result<Vec<&urdf_rs::Joint>, KinematicsError> {
-            let mut path = Vec::new();
-            let mut cur = link;
-            while let Some(j) = joint_by_child.get(cur) {
-                path.push(*j);
-                cur = j.parent.link.as_str();
-                if path.len() > urdf.joints.len() {
-                    return Err(not_6r(format!("kinematic loop through link '{link}'")));
-                }
-            }
-            path.reverse();
-            Ok(path)
-        };
-
-        let is_actuated = |j: &urdf_rs::Joint| {
-            matches!(
-                j.joint_type,
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
-            )
-        };
-        for j in &urdf.joints {
-            match j.joint_type {
-                urdf_rs::JointType::Revolute
-                | urdf_rs::JointType::Continuous
-                | urdf_rs::JointType::Fixed => {}
-                ref other => {
-                    return Err(not_6r(format!(
-                        "joint '{}' is of type {other:?}; only revolute, continuous and fixed are supported",
-                        j.name
-                    )))
-                }
-            }
-        }
-        // The arm: the longest actuated path. All actuated joints must lie on it.
-        let mut arm: Vec<&urdf_rs::Joint> = Vec::new();
-        for l in &urdf.links {
-            let p: Vec<&urdf_rs::Joint> = path_of(&l.name)?
-                .into_iter()
-                .filter(|j| is_actuated(j))
-                .collect();
-            if p.len() > arm.len() {
-                arm = p;
-            }
-        }
-        let n_actuated = urdf.joints.iter().filter(|j| is_actuated(j)).count();
-        if arm.len() != N_JOINTS || n_actuated != N_JOINTS {
-            return Err(not_6r(format!(
-                "found {n_actuated} actuated joints, {} of them in series; need exactly {N_JOINTS} in series",
-                arm.len()
-            )));
-        }
-        // Consecutive actuated joints may only be separated by fixed joints: fold those
-        // into the next joint's origin.
-        let mut parent_from_joint = [Isometry3::identity(); N_JOINTS];
-        let mut axis_in_joint = [Vector3::z_axis(); N_JOINTS];
-        let mut joints = Vec::with_capacity(N_JOINTS);
-        for (i, j) in arm.iter().enumerate() {
-            let full = path_of(&j.child.link)?;
-            // joints on the path strictly after the previous actuated joint
-            let start = if i == 0 {
-                0
-            } else {
-                full.iter()
-                    .position(|x| x.name == arm[i - 1].name)
-                    .map(|p| p + 1)
-                    .ok_or_else(|| {
-                        not_6r(format!(
-                            "joint '{}' does not follow '{}'",
-                            j.name,
-                            arm[i - 1].name
-                        ))
-                    })?
-            };
-            let mut t = Isometry3::identity();
-            for x in &full[start..] {
-                t *= isometry_from_xyz_rpy(*x.origin.xyz, *x.origin.rpy);
-            }
-            parent_from_joint[i] = t;
-            let a = Vector3::from(*j.axis.xyz);
-            if a.norm().is_nan() || a.norm() <= 1e-12 {
-                return Err(not_6r(format!("joint '{}' has a zero axis", j.name)));
-            }
-            axis_in_joint[i] = Unit::new_normalize(a);
-            let (lower, upper) = match j.joint_type {
-                urdf_rs::JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-                _ => (j.limit.lower, j.limit.upper),
-            };
-            if lower.is_nan() || upper.is_nan() || lower > upper {
-                return Err(not_6r(format!(
-                    "joint '{}' has lower limit {lower} above upper {upper}",
-                    j.name
-                )));
-            }
-            joints.push(JointSpec {
-                name: j.name.clone(),
-                lower_rad: lower,
-                upper_rad: upper,
-                max_velocity_rad_s: j.limit.velocity,
-                max_effort: j.limit.effort,
-                max_acceleration_rad_s2: None,
-            });
-        }
-
-        // Every link becomes a frame.
-        let mut frames = Vec::with_capacity(urdf.links.len());
-        for l in &urdf.links {
-            let path = path_of(&l.name)?;
-            let mut after = 0;
-            let mut t = Isometry3::identity();
-            for x in &path {
-                if is_actuated(x) {
-                    after += 1;
-                    t = Isometry3::identity();
-                } else {
-                    t *= isometry_from_xyz_rpy(*x.origin.xyz, *x.origin.rpy);
-                }
-            }
-            // Actuated joints on this path must be a prefix of the arm.
-            let on_arm = path
-                .iter()
-                .filter(|x| is_actuated(x))
-                .zip(arm.iter())
-                .all(|(a, b)| a.name == b.name);
-            if !on_arm {
-                return Err(not_6r(format!(
-                    "link '{}' hangs off a joint that is not on the arm",
-                    l.name
-                )));
-            }
-            frames.push(Frame {
-                name: l.name.clone(),
-                after_joints: after,
-                link_from_frame: t,
-            });
-        }
+        let tree = UrdfTree::new(urdf)?;
+        let arm = tree.arm()?;
+        let (parent_from_joint, axis_in_joint, joints) = tree.arm_joints(&arm)?;
+        let frames = tree.frames(&arm)?;
+        let root = tree.root;
 
         let joint_rot_cos = parent_from_joint.map(|t| t.rotation.into_inner());
         let joint_rot_sin = std::array::from_fn(|i| {
