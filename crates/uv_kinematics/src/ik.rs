@@ -410,6 +410,9 @@ fn closest_points(
 impl OpwSolver {
     /// Derive the solver's geometry from the robot, or say why the robot is not of
     /// the ortho-parallel / spherical-wrist kind.
+    ///
+    /// Long on purpose: each geometric condition of the OPW form is checked in turn with
+    /// its own message, then the parameters are read off the same geometry.
     pub fn from_robot(robot: &Robot) -> Result<Self, KinematicsError> {
         let bad = |reason: String| KinematicsError::NotOrthoParallel {
             robot: robot.name().to_string(),
@@ -562,6 +565,11 @@ impl OpwSolver {
     }
 
     /// All solutions for a target pose of link 6 (the last joint's child link).
+    ///
+    /// Long on purpose: the closed-form solution is one derivation (wrist centre, the
+    /// shoulder's two choices, the elbow's two, the wrist's two, then the labels and
+    /// singularity measures), read top to bottom beside the OPW paper's steps; split, its
+    /// intermediate terms would travel between the pieces as long argument lists.
     pub fn solve_link6(
         &self,
         base_from_link6: &Isometry3<f64>,

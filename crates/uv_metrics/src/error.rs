@@ -16,29 +16,6 @@ pub enum MetricsError {
         action: &'static str,
         os_error: std::io::Error,
     },
-    /// `traj.json` is not valid JSON of the documented layout.
-    #[error("{file}:{line}:{col}: not a trajectory (traj.json): {why}")]
-    Document {
-        file: String,
-        line: usize,
-        col: usize,
-        why: String,
-    },
-    /// A value of the trajectory breaks a rule (NaN, wrong count, time not increasing …).
-    #[error("{file}: {field}: {why}")]
-    InvalidValue {
-        file: String,
-        /// e.g. `points[12].positions_rad[3]`.
-        field: String,
-        why: String,
-    },
-    /// The trajectory's joints are not the robot's.
-    #[error("{file}: joint_names {found:?} do not match the robot's {expected:?}")]
-    JointNames {
-        file: String,
-        found: Vec<String>,
-        expected: Vec<String>,
-    },
     /// Without `ref_index`, point k is compared with reference point k: counts must match.
     #[error(
         "{file}: {trajectory_points} trajectory points but {reference_points} reference points; \

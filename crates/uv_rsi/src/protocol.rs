@@ -261,6 +261,9 @@ impl RobotFrame {
     /// (the `Type` attribute is matched case-insensitively and its value is not checked).
     /// Rejects malformed XML, missing `AIPos`/`IPOC`, duplicated known elements, and
     /// non-numeric or non-finite values, naming the element, attribute and byte offset.
+    ///
+    /// Long on purpose: a single-pass, allocation-free scanner of the robot's packet (it
+    /// runs every 4 ms), one branch per element it knows.
     pub fn parse(buf: &[u8]) -> Result<RobotFrame, RsiError> {
         let mut r_ist = None;
         let mut r_sol = None;

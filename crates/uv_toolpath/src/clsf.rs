@@ -219,6 +219,9 @@ fn is_blank(b: u8) -> bool {
 }
 
 /// Reads one record starting at `i`; returns the index of the `\n` that ends it.
+///
+/// Long on purpose: one arm per CLSF/APT record kind (GOTO, TLAXIS, MSYS, UNITS, RAPID,
+/// …), each with its own checks and message.
 fn record(st: &mut State<'_>, mut i: usize) -> Result<usize> {
     let bytes = st.bytes;
     st.rec_line = st.line;

@@ -181,6 +181,8 @@ fn placement(position_m: [f64; 3], rpy_deg: [f64; 3]) -> PlacementParams {
 }
 
 /// The corpus (the windshield, shipped separately, is not in this list).
+///
+/// Long on purpose: a table, one entry per part.
 pub fn corpus() -> Vec<CorpusPart> {
     let base = CorpusPart {
         name: "",

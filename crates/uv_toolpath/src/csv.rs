@@ -12,6 +12,9 @@ use crate::lex::parse_number;
 use crate::ToolPose;
 
 /// Parses CSV text into tool poses.
+///
+/// Long on purpose: a line-by-line scanner with the header, column-count, number and
+/// flag checks of the format, each naming the line and column.
 pub fn parse_csv(file: &str, bytes: &[u8]) -> Result<Vec<ToolPose>> {
     let mut poses = Vec::with_capacity(bytes.len() / 40 + 1);
     let mut line_no = 0u32;

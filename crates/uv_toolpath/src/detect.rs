@@ -111,6 +111,9 @@ fn first_non_text(bytes: &[u8]) -> Option<(usize, String)> {
 }
 
 /// [`detect_format`] with the reason, for the import summary.
+///
+/// Long on purpose: the detection rules in their order of precedence, each with the reason
+/// it gives.
 pub fn detect_format_with_reason(file: &str, bytes: &[u8]) -> Result<Detected> {
     if let Some(at) = bytes.iter().position(|&b| b == 0) {
         return Err(not_text(

@@ -455,6 +455,11 @@ fn word_end(bytes: &[u8], i: usize) -> usize {
     j
 }
 
+/// Reads one word (letter and value, or an expression or comment) of a block starting at
+/// byte `start`; returns where the next word starts.
+///
+/// Long on purpose: a byte-level scanner whose branches are the lexical forms of the
+/// dialects read (numbers, `[…]` expressions, `#` parameters, `(…)` and `;` comments).
 fn scan_word(p: &Parser<'_>, block: &mut Block, start: usize) -> Result<usize> {
     let bytes = p.bytes;
     let letter = bytes[start].to_ascii_uppercase();
@@ -787,6 +792,10 @@ fn g_word(p: &Parser<'_>, block: &mut Block, span: Span, value: f64) -> Result<(
     Ok(())
 }
 
+/// The effect of one parsed block: modal state, units, TCP mode, the move it makes.
+///
+/// Long on purpose: one arm per G/M group of the dialect, in the order the controller
+/// applies them within a block; each refuses what it does not execute, naming the word.
 fn finish_block(
     p: &mut Parser<'_>,
     modal: &mut Modal,
@@ -1058,6 +1067,9 @@ fn home_return(p: &mut Parser<'_>, modal: &mut Modal, block: &Block, home: Span)
 
 /// `G2`/`G3` from `start` to the modal position, cut into chords within
 /// [`ARC_CHORD_ERROR_MM`]; the axes other than the plane's two are interpolated linearly.
+///
+/// Long on purpose: the arc words of every plane and format (I/J/K centres, R radii, full
+/// circles, helices) resolved and checked in one place, each refusal with its word.
 fn arc(
     p: &mut Parser<'_>,
     modal: &mut Modal,
