@@ -133,65 +133,13 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
     crate::set_torch_threads(job.params.train.torch_threads);
     std::fs::create_dir_all(&job.out)
         .map_err(|e| io_err(&job.out, "create the output directory", e))?;
-    let tasks: Vec<Arc<PrintTask>> = match job.env {
-        EnvKind::Print => job
-            .print
-            .iter()
-            .map(|p| print_task(&robot, tcp, p))
-            .collect::<Result<_>>()?,
-        EnvKind::Reacher => Vec::new(),
-    };
-    let select: Vec<(String, Arc<PrintTask>)> = if job.select.is_empty() {
-        job.print
-            .iter()
-            .map(|p| p.reference_name.clone())
-            .zip(tasks.iter().cloned())
-            .collect()
-    } else {
-        job.select
-            .iter()
-            .map(|p| Ok((p.reference_name.clone(), print_task(&robot, tcp, p)?)))
-            .collect::<Result<_>>()?
-    };
+    let (tasks, select) = tasks_and_selection(job, &robot, tcp)?;
     let mdp_of = |t: &Arc<PrintTask>| PrintMdp {
         task: t.clone(),
         params: job.params.print.clone(),
     };
     let envs = make_envs(job, &robot, tcp, &tasks)?;
-    let expert = if job.algo.needs_expert() {
-        Some(match job.env {
-            EnvKind::Print => {
-                let mut all: Option<crate::expert::ExpertBuffer> = None;
-                for (k, t) in tasks.iter().enumerate() {
-                    // one seed per part, the first part's as before
-                    let demos = crate::expert::print_demos(
-                        &mdp_of(t),
-                        &t.expert_q,
-                        &job.params.expert,
-                        job.seed.wrapping_add(k as u64 * 7_919),
-                    )?;
-                    match &mut all {
-                        None => all = Some(demos),
-                        Some(a) => a.append(&demos)?,
-                    }
-                }
-                all.ok_or_else(|| RlError::Reference {
-                    reason: "the printing environment needs --reference".into(),
-                })?
-            }
-            EnvKind::Reacher => {
-                let mut env = ReacherEnv::new(robot.clone(), tcp, job.params.reacher.clone(), 0);
-                // demonstrations on other seeds than the training episodes
-                crate::expert::reacher_demos(
-                    &mut env,
-                    job.params.expert.reacher_demos,
-                    job.seed.wrapping_add(1_000_000),
-                )
-            }
-        })
-    } else {
-        None
-    };
+    let expert = expert_buffer(job, &robot, tcp, &tasks)?;
     let base_pairs = expert.as_ref().map_or(0, |e| e.len());
     let mut trainer = Trainer::new(job.algo, job.params.clone(), envs, expert, job.seed)?;
     if let (Some((first, rest)), true) = (
@@ -209,30 +157,7 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
         trainer.agent.load_actor(f)?;
     }
     let env_name = job.env.name();
-    let meta = PolicyMeta {
-        spec: trainer.agent.spec.clone(),
-        env: env_name.into(),
-        algo: job.algo.name().into(),
-        print: job.params.print.clone(),
-        recipe: match &job.init_actor {
-            Some(f) => format!("{}; actor warm start {}", job.params_name, f.display()),
-            None => job.params_name.clone(),
-        },
-        seed: job.seed,
-        episodes: 0,
-        reference: job
-            .print
-            .iter()
-            .map(|p| p.reference_name.as_str())
-            .collect::<Vec<_>>()
-            .join(" + "),
-        max_rotation_step_deg: tasks
-            .iter()
-            .map(|t| t.max_rotation_step_deg())
-            .reduce(f64::max),
-        max_step_mm: tasks.iter().map(|t| t.max_step_mm()).reduce(f64::max),
-        checkpoint: None,
-    };
+    let meta = policy_meta(job, &trainer, &tasks);
     let best_policy = job.out.join("best").join("policy.safetensors");
     let eval_csv = job.out.join("eval.csv");
     if !select.is_empty() && job.params.train.eval_every_env_steps > 0 {
@@ -246,39 +171,7 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
     }
     let csv = job.out.join("rewards.csv");
     let ckpt = job.out.join("checkpoint");
-    if let Some(dir) = &job.resume {
-        let st = trainer.load_checkpoint(dir)?;
-        if job.reseed {
-            trainer.reseed(job.seed);
-        }
-        if st.env != job.env.name() {
-            return Err(RlError::Checkpoint {
-                file: dir.display().to_string(),
-                reason: format!("was trained on {}, not {}", st.env, job.env.name()),
-            });
-        }
-        // the best policy so far stays the one to beat
-        let ej = best_policy.with_file_name("eval.json");
-        if trainer.eval.is_some() && ej.exists() {
-            let text = std::fs::read_to_string(&ej).map_err(|e| io_err(&ej, "read", e))?;
-            trainer.best_eval =
-                Some(
-                    serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
-                        file: ej.display().to_string(),
-                        reason: e.to_string(),
-                    })?,
-                );
-        }
-    } else {
-        for f in [&csv, &eval_csv, &eval_csv.with_file_name("eval_parts.csv")] {
-            if f.exists() {
-                std::fs::remove_file(f).map_err(|e| io_err(f, "replace", e))?;
-            }
-        }
-        if let Some(dir) = best_policy.parent().filter(|d| d.exists()) {
-            std::fs::remove_dir_all(dir).map_err(|e| io_err(dir, "replace", e))?;
-        }
-    }
+    resume_or_start_clean(job, &mut trainer, &best_policy, &csv, &eval_csv)?;
     let yaml =
         serde_yaml::to_string(&job.params).map_err(|e| io_err(&job.out, "write params.yaml", e))?;
     std::fs::write(job.out.join("params.yaml"), yaml)
@@ -292,37 +185,7 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
             recent.remove(0);
         }
         if job.progress {
-            let (r, s) = mean(&recent);
-            let bar_w = 30;
-            let done = (log.episode * bar_w / job.episodes.max(1)).min(bar_w);
-            eprint!(
-                "\r[{}{}] ep {}/{} reward {:9.3} (avg100 {:9.3}) success {:5.1}% {:7.0} steps/s α {:.4} ω {:.3}{}   ",
-                "#".repeat(done),
-                " ".repeat(bar_w - done),
-                log.episode,
-                job.episodes,
-                log.reward,
-                r,
-                100.0 * s,
-                log.env_steps as f64 / log.wall_s.max(1e-9),
-                log.alpha,
-                log.omega,
-                t.last_dagger
-                    .map(|d| format!(
-                        " dagger {} pairs, rollout max {:.2} mm",
-                        t.expert_len(),
-                        d.max_error_mm
-                    ))
-                    .unwrap_or_default()
-                    + &t.last_eval
-                        .zip(t.best_eval)
-                        .map(|(l, b)| format!(
-                            " eval {:.2} mm (best {:.2} at ep {})",
-                            l.max_error_mm, b.max_error_mm, b.episode
-                        ))
-                        .unwrap_or_default()
-            );
-            let _ = std::io::stderr().flush();
+            print_progress(job, log, t, &recent);
         }
         if log.episode % every == 0 {
             t.save_checkpoint(&ckpt, env_name)?;
@@ -369,6 +232,194 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
         final_success,
         interrupted: trainer.episode < job.episodes,
     })
+}
+
+/// The MDP tasks of the training parts, and the parts policies are selected on (the
+/// training parts when the job names none), by name.
+#[allow(clippy::type_complexity)]
+fn tasks_and_selection(
+    job: &Job,
+    robot: &Arc<Robot>,
+    tcp: FrameId,
+) -> Result<(Vec<Arc<PrintTask>>, Vec<(String, Arc<PrintTask>)>)> {
+    let tasks: Vec<Arc<PrintTask>> = match job.env {
+        EnvKind::Print => job
+            .print
+            .iter()
+            .map(|p| print_task(robot, tcp, p))
+            .collect::<Result<_>>()?,
+        EnvKind::Reacher => Vec::new(),
+    };
+    let select: Vec<(String, Arc<PrintTask>)> = if job.select.is_empty() {
+        job.print
+            .iter()
+            .map(|p| p.reference_name.clone())
+            .zip(tasks.iter().cloned())
+            .collect()
+    } else {
+        job.select
+            .iter()
+            .map(|p| Ok((p.reference_name.clone(), print_task(robot, tcp, p)?)))
+            .collect::<Result<_>>()?
+    };
+    Ok((tasks, select))
+}
+
+/// The expert demonstrations the algorithm needs (none for SAC and HER-SAC): on the
+/// printing MDP one buffer over every part, each part with a seed of its own (the first
+/// part's as before); on Reacher, demonstrations on seeds apart from the episodes'.
+fn expert_buffer(
+    job: &Job,
+    robot: &Arc<Robot>,
+    tcp: FrameId,
+    tasks: &[Arc<PrintTask>],
+) -> Result<Option<crate::expert::ExpertBuffer>> {
+    let mdp_of = |t: &Arc<PrintTask>| PrintMdp {
+        task: t.clone(),
+        params: job.params.print.clone(),
+    };
+    Ok(if job.algo.needs_expert() {
+        Some(match job.env {
+            EnvKind::Print => {
+                let mut all: Option<crate::expert::ExpertBuffer> = None;
+                for (k, t) in tasks.iter().enumerate() {
+                    // one seed per part, the first part's as before
+                    let demos = crate::expert::print_demos(
+                        &mdp_of(t),
+                        &t.expert_q,
+                        &job.params.expert,
+                        job.seed.wrapping_add(k as u64 * 7_919),
+                    )?;
+                    match &mut all {
+                        None => all = Some(demos),
+                        Some(a) => a.append(&demos)?,
+                    }
+                }
+                all.ok_or_else(|| RlError::Reference {
+                    reason: "the printing environment needs --reference".into(),
+                })?
+            }
+            EnvKind::Reacher => {
+                let mut env = ReacherEnv::new(robot.clone(), tcp, job.params.reacher.clone(), 0);
+                // demonstrations on other seeds than the training episodes
+                crate::expert::reacher_demos(
+                    &mut env,
+                    job.params.expert.reacher_demos,
+                    job.seed.wrapping_add(1_000_000),
+                )
+            }
+        })
+    } else {
+        None
+    })
+}
+
+/// What the policies this job writes carry beside their weights.
+fn policy_meta(job: &Job, trainer: &Trainer, tasks: &[Arc<PrintTask>]) -> PolicyMeta {
+    PolicyMeta {
+        spec: trainer.agent.spec.clone(),
+        env: job.env.name().into(),
+        algo: job.algo.name().into(),
+        print: job.params.print.clone(),
+        recipe: match &job.init_actor {
+            Some(f) => format!("{}; actor warm start {}", job.params_name, f.display()),
+            None => job.params_name.clone(),
+        },
+        seed: job.seed,
+        episodes: 0,
+        reference: job
+            .print
+            .iter()
+            .map(|p| p.reference_name.as_str())
+            .collect::<Vec<_>>()
+            .join(" + "),
+        max_rotation_step_deg: tasks
+            .iter()
+            .map(|t| t.max_rotation_step_deg())
+            .reduce(f64::max),
+        max_step_mm: tasks.iter().map(|t| t.max_step_mm()).reduce(f64::max),
+        checkpoint: None,
+    }
+}
+
+/// Resume from `job.resume` (the best policy so far stays the one to beat), or start clean:
+/// the logs and the best policy of an earlier run in the same folder are removed.
+fn resume_or_start_clean(
+    job: &Job,
+    trainer: &mut Trainer,
+    best_policy: &Path,
+    csv: &Path,
+    eval_csv: &Path,
+) -> Result<()> {
+    if let Some(dir) = &job.resume {
+        let st = trainer.load_checkpoint(dir)?;
+        if job.reseed {
+            trainer.reseed(job.seed);
+        }
+        if st.env != job.env.name() {
+            return Err(RlError::Checkpoint {
+                file: dir.display().to_string(),
+                reason: format!("was trained on {}, not {}", st.env, job.env.name()),
+            });
+        }
+        // the best policy so far stays the one to beat
+        let ej = best_policy.with_file_name("eval.json");
+        if trainer.eval.is_some() && ej.exists() {
+            let text = std::fs::read_to_string(&ej).map_err(|e| io_err(&ej, "read", e))?;
+            trainer.best_eval =
+                Some(
+                    serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
+                        file: ej.display().to_string(),
+                        reason: e.to_string(),
+                    })?,
+                );
+        }
+    } else {
+        for f in [csv, eval_csv, &eval_csv.with_file_name("eval_parts.csv")] {
+            if f.exists() {
+                std::fs::remove_file(f).map_err(|e| io_err(f, "replace", e))?;
+            }
+        }
+        if let Some(dir) = best_policy.parent().filter(|d| d.exists()) {
+            std::fs::remove_dir_all(dir).map_err(|e| io_err(dir, "replace", e))?;
+        }
+    }
+    Ok(())
+}
+
+/// The one-line progress bar on stderr, redrawn each episode.
+fn print_progress(job: &Job, log: &EpisodeLog, t: &Trainer, recent: &[(f64, bool)]) {
+    let (r, s) = mean(recent);
+    let bar_w = 30;
+    let done = (log.episode * bar_w / job.episodes.max(1)).min(bar_w);
+    eprint!(
+            "\r[{}{}] ep {}/{} reward {:9.3} (avg100 {:9.3}) success {:5.1}% {:7.0} steps/s α {:.4} ω {:.3}{}   ",
+            "#".repeat(done),
+            " ".repeat(bar_w - done),
+            log.episode,
+            job.episodes,
+            log.reward,
+            r,
+            100.0 * s,
+            log.env_steps as f64 / log.wall_s.max(1e-9),
+            log.alpha,
+            log.omega,
+            t.last_dagger
+                .map(|d| format!(
+                    " dagger {} pairs, rollout max {:.2} mm",
+                    t.expert_len(),
+                    d.max_error_mm
+                ))
+                .unwrap_or_default()
+                + &t.last_eval
+                    .zip(t.best_eval)
+                    .map(|(l, b)| format!(
+                        " eval {:.2} mm (best {:.2} at ep {})",
+                        l.max_error_mm, b.max_error_mm, b.episode
+                    ))
+                    .unwrap_or_default()
+        );
+    let _ = std::io::stderr().flush();
 }
 
 fn mean(v: &[(f64, bool)]) -> (f64, f64) {
