@@ -214,9 +214,21 @@ pub fn write_figures(
     })?;
     let names: Vec<&str> = runs.iter().map(|r| r.name).collect();
     let subtitle = names.join(" vs ");
-    let mut written = Vec::new();
+    Ok(vec![
+        fig10(dir, &subtitle, runs, reference_in_base_m)?,
+        fig11(dir, &subtitle, runs)?,
+        fig12(dir, &subtitle, runs)?,
+        fig16(dir, &subtitle, runs)?,
+    ])
+}
 
-    // Fig. 10: projections
+/// Fig. 10: the reference and each run's TCP path projected on the X-Z, X-Y and Y-Z planes.
+fn fig10(
+    dir: &Path,
+    subtitle: &str,
+    runs: &[Run<'_>],
+    reference_in_base_m: &[Vector3<f64>],
+) -> Result<PathBuf> {
     let f10 = dir.join("fig10_path_projections.png");
     let planes = [
         ("X-Z plane", 0usize, 2usize),
@@ -263,9 +275,11 @@ pub fn write_figures(
             )
         },
     )?;
-    written.push(f10);
+    Ok(f10)
+}
 
-    // Fig. 11: errors along the path
+/// Fig. 11: position error, path deviation and orientation error along the reference.
+fn fig11(dir: &Path, subtitle: &str, runs: &[Run<'_>]) -> Result<PathBuf> {
     let f11 = dir.join("fig11_error_along_path.png");
     type Pick = fn(&crate::metrics::Series) -> &Vec<f64>;
     let rows: [(&str, &str, Pick); 3] = [
@@ -308,9 +322,11 @@ pub fn write_figures(
             panel(area, &f11, title, "reference arc length s (mm)", y, &lines)
         },
     )?;
-    written.push(f11);
+    Ok(f11)
+}
 
-    // Fig. 12: joint velocities
+/// Fig. 12: each joint's velocity over time.
+fn fig12(dir: &Path, subtitle: &str, runs: &[Run<'_>]) -> Result<PathBuf> {
     let f12 = dir.join("fig12_joint_velocities.png");
     figure(
         &f12,
@@ -345,9 +361,12 @@ pub fn write_figures(
             )
         },
     )?;
-    written.push(f12);
+    Ok(f12)
+}
 
-    // Fig. 16: TCP velocity per axis
+/// Fig. 16: the TCP velocity per base_link axis over time.
+fn fig16(dir: &Path, subtitle: &str, runs: &[Run<'_>]) -> Result<PathBuf> {
+    let axis = ["x", "y", "z"];
     let f16 = dir.join("fig16_tcp_velocity.png");
     figure(
         &f16,
@@ -383,6 +402,5 @@ pub fn write_figures(
             )
         },
     )?;
-    written.push(f16);
-    Ok(written)
+    Ok(f16)
 }
