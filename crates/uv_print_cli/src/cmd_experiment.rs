@@ -396,35 +396,8 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
                 continue;
             }
             if a.finish_now {
-                // the stage in progress counts as the last, marked incomplete, once it has a
-                // checkpoint and an evaluated best policy (its own files, of this attempt);
-                // before that the previous stage is the seed's last
-                let ck = sd.join("checkpoint");
-                let usable = sd.join("stage.json").is_file()
-                    && ck.join("state.json").is_file()
-                    && sd.join("best").join("policy.safetensors").is_file();
-                if !usable && sd.exists() {
-                    eprintln!(
-                        "experiment {}: seed {seed}, stage {} has no checkpoint with an evaluated policy yet; the stage before it ships",
-                        exp.name, stage.name
-                    );
-                }
-                if usable {
-                    let start: StageStart = read_json(&sd.join("stage.json"))?;
-                    let st = checkpoint_state(&ck)?;
-                    records.push(StageRecord {
-                        seed,
-                        stage: stage.name.clone(),
-                        overlay: stage.overlay.clone(),
-                        source: start.source,
-                        start_episode: start.start_episode,
-                        end_episode: st.episode,
-                        env_steps: st.env_steps,
-                        wall_s: st.wall_s,
-                        steps_per_s: 0.0,
-                        best: best_eval(&sd)?,
-                        complete: false,
-                    });
+                if let Some(r) = stopped_stage_record(&exp, seed, stage, &sd)? {
+                    records.push(r);
                 }
                 continue 'seeds;
             }
@@ -434,39 +407,7 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
             let start: StageStart = if from_own {
                 read_json(&sd.join("stage.json"))?
             } else {
-                let source = if k == 0 {
-                    exp.from
-                        .as_ref()
-                        .map(|f| -> anyhow::Result<PathBuf> {
-                            Ok(crate::cmd_train::from_checkpoint(
-                                &crate::cmd_parts::repo().join(f),
-                            )?
-                            .dir)
-                        })
-                        .transpose()?
-                } else {
-                    Some(handed_on(&seed_dir.join(&exp.stages[k - 1].name)))
-                };
-                let start_episode = source
-                    .as_deref()
-                    .map(|d| checkpoint_state(d).map(|st| st.episode))
-                    .transpose()?
-                    .unwrap_or(0);
-                let s = StageStart {
-                    source,
-                    start_episode,
-                    target_episodes: start_episode + stage.episodes,
-                };
-                // an attempt that died before its first checkpoint leaves logs and a best
-                // policy of a run that is now thrown away: start the stage clean
-                if sd.exists() {
-                    std::fs::remove_dir_all(&sd)
-                        .with_context(|| format!("clearing {}", sd.display()))?;
-                }
-                std::fs::create_dir_all(&sd)
-                    .with_context(|| format!("creating {}", sd.display()))?;
-                write_json(&sd.join("stage.json"), &s)?;
-                s
+                start_stage_clean(&exp, k, &seed_dir, &sd)?
             };
             let resume = if from_own {
                 Some(own)
@@ -541,6 +482,90 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
         robot,
         tcp,
     )
+}
+
+/// With `--finish-now`: the stage in progress counts as the seed's last, marked incomplete,
+/// once it has a checkpoint and an evaluated best policy (its own files, of this attempt);
+/// before that the previous stage is the seed's last (None).
+fn stopped_stage_record(
+    exp: &Experiment,
+    seed: u64,
+    stage: &Stage,
+    sd: &Path,
+) -> anyhow::Result<Option<StageRecord>> {
+    // the stage in progress counts as the last, marked incomplete, once it has a
+    // checkpoint and an evaluated best policy (its own files, of this attempt);
+    // before that the previous stage is the seed's last
+    let ck = sd.join("checkpoint");
+    let usable = sd.join("stage.json").is_file()
+        && ck.join("state.json").is_file()
+        && sd.join("best").join("policy.safetensors").is_file();
+    if !usable && sd.exists() {
+        eprintln!(
+            "experiment {}: seed {seed}, stage {} has no checkpoint with an evaluated policy yet; the stage before it ships",
+            exp.name, stage.name
+        );
+    }
+    if !usable {
+        return Ok(None);
+    }
+    let start: StageStart = read_json(&sd.join("stage.json"))?;
+    let st = checkpoint_state(&ck)?;
+    Ok(Some(StageRecord {
+        seed,
+        stage: stage.name.clone(),
+        overlay: stage.overlay.clone(),
+        source: start.source,
+        start_episode: start.start_episode,
+        end_episode: st.episode,
+        env_steps: st.env_steps,
+        wall_s: st.wall_s,
+        steps_per_s: 0.0,
+        best: best_eval(sd)?,
+        complete: false,
+    }))
+}
+
+/// Where stage `k` of a seed starts when it has no checkpoint of its own: the experiment's
+/// `from` (the first stage) or the previous stage's handed-on checkpoint, at that
+/// checkpoint's episode. The stage directory is cleared (an attempt that died before its
+/// first checkpoint leaves logs and a best policy of a run now thrown away) and its
+/// `stage.json` written.
+fn start_stage_clean(
+    exp: &Experiment,
+    k: usize,
+    seed_dir: &Path,
+    sd: &Path,
+) -> anyhow::Result<StageStart> {
+    let stage = &exp.stages[k];
+    let source = if k == 0 {
+        exp.from
+            .as_ref()
+            .map(|f| -> anyhow::Result<PathBuf> {
+                Ok(crate::cmd_train::from_checkpoint(&crate::cmd_parts::repo().join(f))?.dir)
+            })
+            .transpose()?
+    } else {
+        Some(handed_on(&seed_dir.join(&exp.stages[k - 1].name)))
+    };
+    let start_episode = source
+        .as_deref()
+        .map(|d| checkpoint_state(d).map(|st| st.episode))
+        .transpose()?
+        .unwrap_or(0);
+    let s = StageStart {
+        source,
+        start_episode,
+        target_episodes: start_episode + stage.episodes,
+    };
+    // an attempt that died before its first checkpoint leaves logs and a best
+    // policy of a run that is now thrown away: start the stage clean
+    if sd.exists() {
+        std::fs::remove_dir_all(sd).with_context(|| format!("clearing {}", sd.display()))?;
+    }
+    std::fs::create_dir_all(sd).with_context(|| format!("creating {}", sd.display()))?;
+    write_json(&sd.join("stage.json"), &s)?;
+    Ok(s)
 }
 
 /// A checkout without the run directory (it is the repository's only from the first stop
