@@ -142,9 +142,8 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             .plan(m.name(), &robot, tcp, &reference, &cfg)
             .with_context(|| format!("planning with {}", m.name()))?;
         let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let traj_path = a.out.join(format!("traj_{}.json", m.name()));
-        p.trajectory.save(&traj_path)?;
-        let ev = evaluator.evaluate(&p.trajectory, &traj_path.display().to_string())?;
+        let (r, ev) = save_and_evaluate(&a.out, *m, m.name(), &p, plan_ms, &evaluator, &mut notes)?;
+        rows.push(r);
         eprintln!(
             "[demo]     {} in {:.0} ms: max error {:.3} mm, TCP speed CV {}",
             m.name(),
@@ -154,17 +153,6 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
                 .tcp_speed_cv
                 .map_or("-".into(), |v| format!("{v:.4}"))
         );
-        for n in &p.notes {
-            notes.push(format!("{}: {n}", m.name()));
-        }
-        let paper = PAPER.iter().find(|r| r.method == m.name());
-        rows.push(row(
-            m.name(),
-            plan_ms,
-            &ev.metrics,
-            p.diagnostics.len(),
-            paper,
-        ));
         evaluations.push((m.name().to_string(), ev));
     }
     // The learned methods: the shipped policy of each, else an experimental one (table
@@ -198,24 +186,12 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         let t0 = Instant::now();
         let p = learned_planner(m, Some(&policy), None)?.plan(&robot, tcp, &reference, &cfg)?;
         let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let traj_path = a.out.join(format!("traj_{}.json", m.name()));
-        p.trajectory.save(&traj_path)?;
-        let ev = evaluator.evaluate(&p.trajectory, &traj_path.display().to_string())?;
+        let (r, ev) = save_and_evaluate(&a.out, m, &label, &p, plan_ms, &evaluator, &mut notes)?;
+        rows.push(r);
         eprintln!(
             "[demo]     {label} in {plan_ms:.0} ms: max error {:.3} mm",
             ev.metrics.max_position_error_mm
         );
-        for n in &p.notes {
-            notes.push(format!("{label}: {n}"));
-        }
-        let paper = PAPER.iter().find(|r| r.method == m.name());
-        rows.push(row(
-            &label,
-            plan_ms,
-            &ev.metrics,
-            p.diagnostics.len(),
-            paper,
-        ));
         let err_mm = ev.metrics.max_position_error_mm;
         if label == m.name() && err_mm <= PLOT_MAX_ERROR_MM {
             evaluations.insert(plotted, (label, ev));
@@ -242,22 +218,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     )?;
     figures.extend(training_figures(&a.out.join("figures"), &mut notes)?);
 
-    let table = text_table(&rows);
-    println!("{table}");
-    for n in &notes {
-        println!("note: {n}");
-    }
-    std::fs::write(
-        a.out.join("table.json"),
-        serde_json::to_string_pretty(&rows)?,
-    )?;
-    std::fs::write(a.out.join("table.csv"), csv_table(&rows))?;
-    let rel: Vec<String> = figures
-        .iter()
-        .filter_map(|f| f.strip_prefix(&a.out).ok().map(|p| p.display().to_string()))
-        .collect();
-    std::fs::write(a.out.join("report.md"), markdown(&cnc, &rows, &notes, &rel))?;
-    std::fs::write(a.out.join("report.html"), html(&cnc, &rows, &notes, &rel))?;
+    write_reports(&a.out, &cnc, &rows, &notes, &figures)?;
     eprintln!(
         "[demo] done in {:.1} s: {}",
         t_all.elapsed().as_secs_f64(),
@@ -291,6 +252,53 @@ const TRAINING_FIGURES: [(&str, &str, usize, &[&str]); 2] = [
         &["windshield_sac", "windshield_bc_sac", "windshield_gail_sac"],
     ),
 ];
+
+/// Save method `m`'s plan as `traj_<name>.json` in `out` and evaluate it: its table row
+/// (labelled `label`) and evaluation; its notes go to `notes`.
+fn save_and_evaluate(
+    out: &Path,
+    m: MethodId,
+    label: &str,
+    p: &uv_methods::PlannedPath,
+    plan_ms: f64,
+    evaluator: &Evaluator,
+    notes: &mut Vec<String>,
+) -> anyhow::Result<(Row, Evaluation)> {
+    let traj_path = out.join(format!("traj_{}.json", m.name()));
+    p.trajectory.save(&traj_path)?;
+    let ev = evaluator.evaluate(&p.trajectory, &traj_path.display().to_string())?;
+    for n in &p.notes {
+        notes.push(format!("{label}: {n}"));
+    }
+    let paper = PAPER.iter().find(|r| r.method == m.name());
+    let r = row(label, plan_ms, &ev.metrics, p.diagnostics.len(), paper);
+    Ok((r, ev))
+}
+
+/// The table on stdout with the notes, and `table.json`, `table.csv`, `report.md` and
+/// `report.html` in `out` (figures linked relative to it).
+fn write_reports(
+    out: &Path,
+    cnc: &Path,
+    rows: &[Row],
+    notes: &[String],
+    figures: &[PathBuf],
+) -> anyhow::Result<()> {
+    let table = text_table(rows);
+    println!("{table}");
+    for n in notes {
+        println!("note: {n}");
+    }
+    std::fs::write(out.join("table.json"), serde_json::to_string_pretty(rows)?)?;
+    std::fs::write(out.join("table.csv"), csv_table(rows))?;
+    let rel: Vec<String> = figures
+        .iter()
+        .filter_map(|f| f.strip_prefix(out).ok().map(|p| p.display().to_string()))
+        .collect();
+    std::fs::write(out.join("report.md"), markdown(cnc, rows, notes, &rel))?;
+    std::fs::write(out.join("report.html"), html(cnc, rows, notes, &rel))?;
+    Ok(())
+}
 
 fn training_figures(dir: &Path, notes: &mut Vec<String>) -> anyhow::Result<Vec<PathBuf>> {
     let training = uv_methods::policies_dir().join("training");
