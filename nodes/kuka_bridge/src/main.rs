@@ -98,6 +98,59 @@ fn snapshot(shared: &Mutex<Snapshot>) -> Snapshot {
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
+/// With `simulator`: the robot-side RSI simulator on a thread of its own, sending to
+/// `pc_addr`; else a log line that the bridge waits for the robot's packets (and a warning
+/// when no robot address is set).
+fn start_simulator_or_wait(
+    s: &Settings,
+    pc_addr: std::net::SocketAddr,
+    done: &Arc<AtomicBool>,
+) -> anyhow::Result<Option<SimThread>> {
+    Ok(if s.simulator {
+        let robot = UdpSocket::bind("127.0.0.1:0").context("bind the simulator socket")?;
+        let mut cfg = uv_rsi::sim::SimConfig::new(pc_addr, s.start_joints_deg);
+        cfg.cycle_s = s.stream.cycle_s;
+        cfg.max_cycles = u64::MAX;
+        cfg.late_limit = u64::MAX;
+        let d = Arc::clone(done);
+        log::info!("RSI simulator on {} → {pc_addr}", robot.local_addr()?);
+        Some(std::thread::spawn(move || {
+            uv_rsi::sim::run_simulator(&cfg, &robot, &d)
+        }))
+    } else {
+        if s.stream.robot_address.is_empty() {
+            log::warn!(
+                "robot_address is not set: the first RSI sender is taken for the robot; set it to the controller's IP"
+            );
+        }
+        log::info!(
+            "waiting for the robot's RSI packets on {pc_addr} (robot_address: {})",
+            if s.stream.robot_address.is_empty() {
+                "the first sender"
+            } else {
+                &s.stream.robot_address
+            }
+        );
+        None
+    })
+}
+
+/// The simulator's thread: its statistics at the end, or why it stopped.
+type SimThread = std::thread::JoinHandle<Result<uv_rsi::sim::SimStats, uv_rsi::RsiError>>;
+
+/// Join the simulator's thread and log how it ended.
+fn log_simulator_end(sim: SimThread) {
+    match sim.join() {
+        Ok(Ok(stats)) => log::info!(
+            "simulator: {} cycles, {} late",
+            stats.cycles,
+            stats.late_replies
+        ),
+        Ok(Err(e)) => log::warn!("simulator: {e}"),
+        Err(_) => log::warn!("the simulator thread panicked"),
+    }
+}
+
 fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
     let mut trajs =
         node.subscription::<JointTrajectoryMsg>("planned_trajectory", &qos_default())?;
@@ -121,33 +174,7 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
     let done = Arc::new(AtomicBool::new(false));
     let (cmd_tx, cmd_rx) = mpsc::channel();
     let (ev_tx, ev_rx) = mpsc::channel();
-    let sim = if s.simulator {
-        let robot = UdpSocket::bind("127.0.0.1:0").context("bind the simulator socket")?;
-        let mut cfg = uv_rsi::sim::SimConfig::new(pc_addr, s.start_joints_deg);
-        cfg.cycle_s = s.stream.cycle_s;
-        cfg.max_cycles = u64::MAX;
-        cfg.late_limit = u64::MAX;
-        let d = Arc::clone(&done);
-        log::info!("RSI simulator on {} → {pc_addr}", robot.local_addr()?);
-        Some(std::thread::spawn(move || {
-            uv_rsi::sim::run_simulator(&cfg, &robot, &d)
-        }))
-    } else {
-        if s.stream.robot_address.is_empty() {
-            log::warn!(
-                "robot_address is not set: the first RSI sender is taken for the robot; set it to the controller's IP"
-            );
-        }
-        log::info!(
-            "waiting for the robot's RSI packets on {pc_addr} (robot_address: {})",
-            if s.stream.robot_address.is_empty() {
-                "the first sender"
-            } else {
-                &s.stream.robot_address
-            }
-        );
-        None
-    };
+    let sim = start_simulator_or_wait(&s, pc_addr, &done)?;
     let (d, sh, stream) = (Arc::clone(&done), Arc::clone(&shared), s.stream.clone());
     let rsi = std::thread::Builder::new()
         .name("rsi".into())
@@ -273,15 +300,7 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
         .join()
         .map_err(|_| anyhow::anyhow!("the RSI thread panicked"))?;
     if let Some(sim) = sim {
-        match sim.join() {
-            Ok(Ok(stats)) => log::info!(
-                "simulator: {} cycles, {} late",
-                stats.cycles,
-                stats.late_replies
-            ),
-            Ok(Err(e)) => log::warn!("simulator: {e}"),
-            Err(_) => log::warn!("the simulator thread panicked"),
-        }
+        log_simulator_end(sim);
     }
     log::info!("shutting down");
     rsi_result
