@@ -26,14 +26,6 @@ pub enum MetricsError {
         trajectory_points: usize,
         reference_points: usize,
     },
-    /// A `ref_index` outside the reference, or not increasing along the trajectory.
-    #[error("{file}: points[{point}].ref_index = {ref_index}: {why}")]
-    RefIndex {
-        file: String,
-        point: usize,
-        ref_index: usize,
-        why: String,
-    },
     /// The reference path cannot be used (empty, non-finite).
     #[error("reference path: {why}")]
     Reference { why: String },

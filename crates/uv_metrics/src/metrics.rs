@@ -322,12 +322,13 @@ impl<'a> Evaluator<'a> {
         for (k, p) in traj.points.iter().enumerate() {
             if let Some(r) = p.ref_index {
                 if r >= n_ref {
-                    return Err(MetricsError::RefIndex {
+                    return Err(uv_core::CoreError::RefIndex {
                         file: file.to_owned(),
                         point: k,
                         ref_index: r,
                         why: format!("the reference has {n_ref} points (0..={})", n_ref - 1),
-                    });
+                    }
+                    .into());
                 }
                 pairs.push((k, r));
             }
