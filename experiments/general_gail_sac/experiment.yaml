@@ -1,6 +1,9 @@
 # A GAIL-SAC policy for parts it has never seen (issue 21): `uv_print train --experiment
 # experiments/general_gail_sac/` runs it (and goes on after an interruption) and ships
 # policies/general_gail_sac/. The cmd_experiment module docs say what each key means.
+# Its state is run/seed<S>/ (committed at each stop, so that a new checkout goes on; run/experts/
+# is planned again); a seed whose run directory is missing but whose policy shipped is restored
+# from policies/general_gail_sac/.
 #
 # Parts (each whole part, at both placements, in one set only):
 # - train: the parts the policy learns on (demonstrations, episodes, DAgger rollouts);
