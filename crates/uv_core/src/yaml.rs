@@ -28,8 +28,9 @@ pub enum YamlError {
         os_error: String,
     },
     /// The text is not YAML, or not of the expected shape (unknown key, wrong type,
-    /// missing field).
-    #[error("{file}:{line}:{column}: {why}")]
+    /// missing field). The location is left out of the message when the decoder cannot
+    /// tell it (values not from text).
+    #[error("{file}{}: {why}", location(*line, *column))]
     Decode {
         /// File name (or where the values came from).
         file: String,
@@ -51,6 +52,15 @@ pub enum YamlError {
         /// What is wrong, with the value and the limit.
         why: String,
     },
+}
+
+/// `:line:column`, or nothing when unknown (0).
+fn location(line: usize, column: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}:{column}")
+    }
 }
 
 impl YamlError {
@@ -144,7 +154,7 @@ mod tests {
         let e = from_value::<Doc>("node parameters", v)
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("node parameters:0:0: "), "{e}");
+        assert!(e.starts_with("node parameters: invalid type"), "{e}");
     }
 
     #[test]

@@ -69,7 +69,8 @@ struct Frame {
 }
 
 /// A serial 6R robot: forward kinematics for every frame, geometric Jacobian and, for
-/// ortho-parallel arms with a spherical wrist, closed-form IK ([`Robot::ik`]).
+/// ortho-parallel arms with a spherical wrist, closed-form IK ([`crate::Kinematics`], which
+/// pairs a robot with its [`crate::OpwSolver`]).
 #[derive(Debug, Clone)]
 pub struct Robot {
     name: String,

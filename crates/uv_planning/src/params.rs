@@ -30,12 +30,12 @@ pub struct PlannerParams {
     pub timing: TimingMode,
 }
 
-/// TimingMode of a joint path that is not the print-grade planner's own.
+/// How a joint path that is not the print-grade planner's own is timed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TimingMode {
     /// Each reference step at the print / link speed from the first point on
-    /// ([`arc_length_times`]): the paper's comparison, but it starts at speed and changes
+    /// ([`crate::arc_length_times`]): the paper's comparison, but it starts at speed and changes
     /// speed in one step, so its joint accelerations exceed the limits many times over and
     /// `kuka_bridge` refuses it.
     #[default]

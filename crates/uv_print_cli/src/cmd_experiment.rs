@@ -228,10 +228,10 @@ fn stage_params(dir: &Path, exp: &Experiment, stage: &Stage) -> anyhow::Result<R
         merge_yaml(&mut v, read(o)?);
         name = format!("{name} + {}", o.display());
     }
-    let text = serde_yaml::to_string(&v)?;
-    Ok(RlParams::from_yaml_str(
+    // from the merged value: a line number of its re-serialised text would point nowhere
+    Ok(RlParams::from_yaml_value(
         &format!("{} ({name})", dir.display()),
-        &text,
+        v,
     )?)
 }
 
@@ -366,7 +366,7 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
     let run_dir = a.out.clone().unwrap_or_else(|| a.dir.join("run"));
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let policies = a.policies.clone().unwrap_or_else(uv_methods::policies_dir);
-    restore_shipped_seed(&exp, &run_dir, &policies.join(&exp.name))?;
+    restore_shipped_seed(&exp, &run_dir, &policies.join(&exp.name));
     let tcp = a.robot.frame("tcp")?;
     let cfg = PlannerConfig::from_yaml_file(&PlannerConfig::default_path())?;
     let mut jobs: BTreeMap<String, PrintJob> = BTreeMap::new();
@@ -493,9 +493,6 @@ fn stopped_stage_record(
     stage: &Stage,
     sd: &Path,
 ) -> anyhow::Result<Option<StageRecord>> {
-    // the stage in progress counts as the last, marked incomplete, once it has a
-    // checkpoint and an evaluated best policy (its own files, of this attempt);
-    // before that the previous stage is the seed's last
     let ck = sd.join("checkpoint");
     let usable = sd.join("stage.json").is_file()
         && ck.join("state.json").is_file()
@@ -569,35 +566,92 @@ fn start_stage_clean(
 }
 
 /// A checkout without the run directory (it is the repository's only from the first stop
-/// that commits it; session 12 found a new checkout without the ignored `run/`, and seed 1
-/// would have been trained again from scratch) still knows the seed that shipped: its
-/// every stage is in the shipped `lineage.json`, its last stage's best policy and whole agent
-/// are the shipped `policy.safetensors` and `checkpoint/`, its logs are under `logs/`. Where
-/// that seed has no directory under `run_dir` and the lineage records all of the
-/// experiment's stages for it as complete, its stages are written back from there
-/// (`done.json`, logs, and the last stage's `best/`), so the experiment goes on with the
-/// next seed and can ship again. Other seeds' best policies do not ship, so they cannot be
-/// restored: they run again.
-fn restore_shipped_seed(exp: &Experiment, run_dir: &Path, ship_dir: &Path) -> anyhow::Result<()> {
+/// that commits it; session 12 found a new checkout without the then git-ignored `run/`, and
+/// seed 1 would have been trained again from scratch) still knows the seed that shipped: its
+/// stages are in the shipped `lineage.json`, its last stage's best policy and whole agent are
+/// the shipped `policy.safetensors` and `checkpoint/`, its logs are under `logs/`. Where that
+/// seed has no directory under `run_dir`, its policy is of the experiment's algorithm, and the
+/// lineage records the experiment's first stages for it as complete, with the same overlays
+/// and episode counts (all of them, or a prefix when stages were added since), those stages are
+/// written back (`done.json`, logs, the last one's `best/`), so that the experiment goes on
+/// with the next stage or seed and can ship again. The directory is built beside and renamed
+/// into place, so a restore that fails leaves nothing half-made. Anything else (no ship, a
+/// ship of another recipe, a failure) is a warning and the seed trains as before; other
+/// seeds' best policies do not ship, so they cannot be restored.
+fn restore_shipped_seed(exp: &Experiment, run_dir: &Path, ship_dir: &Path) {
+    match try_restore_shipped_seed(exp, run_dir, ship_dir) {
+        Ok(Some((seed, n))) => eprintln!(
+            "experiment {}: seed {seed} restored from {} ({n} stage(s); this checkout had no run directory for it)",
+            exp.name,
+            ship_dir.display()
+        ),
+        Ok(None) => {}
+        Err(e) => eprintln!(
+            "experiment {}: the shipped seed in {} is not restored ({e:#}); it trains again",
+            exp.name,
+            ship_dir.display()
+        ),
+    }
+}
+
+/// [`restore_shipped_seed`]: the seed and the number of stages restored, or None when there
+/// is nothing to restore.
+fn try_restore_shipped_seed(
+    exp: &Experiment,
+    run_dir: &Path,
+    ship_dir: &Path,
+) -> anyhow::Result<Option<(u64, usize)>> {
     let lineage = ship_dir.join("lineage.json");
     let policy = ship_dir.join("policy.safetensors");
-    if !lineage.is_file() || !policy.is_file() {
-        return Ok(());
+    let meta_file = uv_rl::policy::meta_path(&policy);
+    if !lineage.is_file() || !policy.is_file() || !meta_file.is_file() {
+        return Ok(None);
     }
-    let records: Vec<StageRecord> = read_json(&lineage)?;
-    let seed = PrintPolicy::load(&policy)?.meta.seed;
+    let meta: uv_rl::policy::PolicyMeta = read_json(&meta_file)?;
+    let seed = meta.seed;
     let seed_dir = run_dir.join(format!("seed{seed}"));
     if seed_dir.exists() || !exp.seeds.contains(&seed) {
-        return Ok(());
+        return Ok(None);
     }
+    ensure!(
+        meta.algo == exp.algo,
+        "its policy is {}, the experiment {}",
+        meta.algo,
+        exp.algo
+    );
+    let records: Vec<StageRecord> = read_json(&lineage)?;
     let mine: Vec<&StageRecord> = records.iter().filter(|r| r.seed == seed).collect();
-    let names: Vec<&str> = mine.iter().map(|r| r.stage.as_str()).collect();
-    let wanted: Vec<&str> = exp.stages.iter().map(|s| s.name.as_str()).collect();
-    if names != wanted || !mine.iter().all(|r| r.complete) {
-        return Ok(());
+    ensure!(
+        !mine.is_empty() && mine.len() <= exp.stages.len(),
+        "the lineage has {} stage(s) of seed {seed}, the experiment {}",
+        mine.len(),
+        exp.stages.len()
+    );
+    for (r, stage) in mine.iter().zip(&exp.stages) {
+        ensure!(
+            r.stage == stage.name && r.overlay == stage.overlay && r.complete,
+            "its stage {} (overlay {:?}, complete: {}) is not the experiment's stage {} (overlay {:?})",
+            r.stage,
+            r.overlay,
+            r.complete,
+            stage.name,
+            stage.overlay
+        );
+        ensure!(
+            r.end_episode.checked_sub(r.start_episode) == Some(stage.episodes),
+            "its stage {} ran {} episodes, the experiment's {}",
+            r.stage,
+            r.end_episode.saturating_sub(r.start_episode),
+            stage.episodes
+        );
+    }
+    let building = run_dir.join(format!("seed{seed}.restoring"));
+    if building.exists() {
+        std::fs::remove_dir_all(&building)
+            .with_context(|| format!("clearing {}", building.display()))?;
     }
     for (k, r) in mine.iter().enumerate() {
-        let sd = seed_dir.join(&r.stage);
+        let sd = building.join(&r.stage);
         std::fs::create_dir_all(&sd).with_context(|| format!("creating {}", sd.display()))?;
         for f in ["rewards.csv", "eval.csv", "eval_parts.csv"] {
             let shipped = ship_dir
@@ -611,29 +665,27 @@ fn restore_shipped_seed(exp: &Experiment, run_dir: &Path, ship_dir: &Path) -> an
         if k + 1 == mine.len() {
             let best = sd.join("best");
             std::fs::create_dir_all(&best)?;
-            std::fs::copy(&policy, best.join("policy.safetensors"))
+            let dest = best.join("policy.safetensors");
+            std::fs::copy(&policy, &dest)
                 .with_context(|| format!("copying {}", policy.display()))?;
-            let meta = uv_rl::policy::meta_path(&policy);
-            std::fs::copy(
-                &meta,
-                uv_rl::policy::meta_path(&best.join("policy.safetensors")),
-            )
-            .with_context(|| format!("copying {}", meta.display()))?;
-            if ship_dir.join("checkpoint").join("state.json").is_file() {
-                copy_dir(&ship_dir.join("checkpoint"), &best.join("checkpoint"))?;
-            }
+            std::fs::copy(&meta_file, uv_rl::policy::meta_path(&dest))
+                .with_context(|| format!("copying {}", meta_file.display()))?;
+            let ck = ship_dir.join("checkpoint");
+            ensure!(
+                ck.join("state.json").is_file(),
+                "{} has no checkpoint to hand on",
+                ship_dir.display()
+            );
+            copy_dir(&ck, &best.join("checkpoint"))?;
             if let Some(b) = &r.best {
                 write_json(&best.join("eval.json"), b)?;
             }
         }
         write_json(&sd.join("done.json"), r)?;
     }
-    eprintln!(
-        "experiment {}: seed {seed} restored from {} (this checkout had no run directory for it)",
-        exp.name,
-        ship_dir.display()
-    );
-    Ok(())
+    std::fs::rename(&building, &seed_dir)
+        .with_context(|| format!("moving {} into place", building.display()))?;
+    Ok(Some((seed, mine.len())))
 }
 
 fn best_eval(stage_dir: &Path) -> anyhow::Result<Option<EvalRecord>> {

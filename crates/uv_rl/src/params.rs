@@ -417,6 +417,17 @@ impl RlParams {
         Self::from_yaml_str(&file, &text)
     }
 
+    /// From a YAML value (e.g. a recipe merged from a base and an overlay); `file` says
+    /// where it came from.
+    pub fn from_yaml_value(file: &str, value: serde_yaml::Value) -> Result<Self> {
+        let p: RlParams = uv_core::yaml::from_value(file, value)?;
+        p.validate().map_err(|reason| RlError::Params {
+            file: file.into(),
+            reason,
+        })?;
+        Ok(p)
+    }
+
     pub fn from_yaml_str(file: &str, text: &str) -> Result<Self> {
         let p: RlParams = uv_core::yaml::from_str(file, text)?;
         p.validate().map_err(|reason| RlError::Params {

@@ -161,8 +161,8 @@ fn dense_layers(vs: &nn::VarStore, spec: &NetSpec, file: &Path) -> Result<Vec<De
 }
 
 impl Policy {
-    /// Load an actor saved by [`Sac::save`] (`dir/actor.safetensors`) or
-    /// [`Sac::save_policy`], building it with the same [`Actor::new`].
+    /// Load an actor saved by [`crate::sac::Sac::save`] (`dir/actor.safetensors`) or
+    /// [`crate::sac::Sac::save_policy`], building it with the same [`Actor::new`].
     pub fn load(path: &Path, spec: NetSpec) -> Result<Self> {
         Self::build(spec, path, |vs| {
             vs.load(path).map_err(|e| RlError::Checkpoint {

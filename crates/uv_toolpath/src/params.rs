@@ -371,7 +371,6 @@ fn valid_machine_name(name: &str) -> bool {
             .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
 }
 
-/// A YAML error of `file` (a parameter or machine file, `what`) with its line and column.
 /// Best-effort line and column of a dotted field path (`machine.rotary_axes[1].sign`) in
 /// YAML text: each name is searched after the previous one, `[k]` skips k list items.
 /// Returns (0, 0) when not found.
