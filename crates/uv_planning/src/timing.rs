@@ -25,6 +25,17 @@ pub struct TimingLimits {
     pub max_acceleration_rad_s2: [f64; N_JOINTS],
 }
 
+impl TimingLimits {
+    /// The speed and acceleration limits with `p`'s safety factors applied: what the
+    /// profile and the sampled check both time against.
+    pub fn scaled(&self, p: &TimingParams) -> (Joints, Joints) {
+        (
+            std::array::from_fn(|j| self.max_velocity_rad_s[j] * p.velocity_factor),
+            std::array::from_fn(|j| self.max_acceleration_rad_s2[j] * p.acceleration_factor),
+        )
+    }
+}
+
 /// Speeds and safety factors.
 #[derive(Debug, Clone, Copy)]
 pub struct TimingParams {
@@ -363,6 +374,7 @@ impl<'a> Profile<'a> {
         x_scale: Option<&'a [f64]>,
     ) -> Self {
         let (d1, d2) = path_derivatives(q, s_mm);
+        let (vmax, amax) = lim.scaled(p);
         let mut swath_of = vec![None; q.len()];
         for (w, &(a, b)) in swaths.iter().enumerate() {
             for s in swath_of.iter_mut().take(b + 1).skip(a) {
@@ -374,8 +386,8 @@ impl<'a> Profile<'a> {
             p,
             d1,
             d2,
-            vmax: std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor),
-            amax: std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor),
+            vmax,
+            amax,
             swath_of,
             x_scale,
         }
@@ -638,9 +650,7 @@ pub fn sampled_over_limits(
     p: &TimingParams,
 ) -> Vec<OverLimit> {
     let n = q.len().min(t_s.len());
-    let vmax: Joints = std::array::from_fn(|j| lim.max_velocity_rad_s[j] * p.velocity_factor);
-    let amax: Joints =
-        std::array::from_fn(|j| lim.max_acceleration_rad_s2[j] * p.acceleration_factor);
+    let (vmax, amax) = lim.scaled(p);
     let v = central_velocities(&q[..n], &t_s[..n]);
     let mut over = Vec::new();
     for k in 1..n {

@@ -653,10 +653,8 @@ fn try_restore_shipped_seed(
     for (k, r) in mine.iter().enumerate() {
         let sd = building.join(&r.stage);
         std::fs::create_dir_all(&sd).with_context(|| format!("creating {}", sd.display()))?;
-        for f in ["rewards.csv", "eval.csv", "eval_parts.csv"] {
-            let shipped = ship_dir
-                .join("logs")
-                .join(format!("seed{}_{}_{f}", r.seed, r.stage));
+        for f in STAGE_LOGS {
+            let shipped = ship_dir.join("logs").join(shipped_log_name(r, f));
             if shipped.is_file() {
                 std::fs::copy(&shipped, sd.join(f))
                     .with_context(|| format!("copying {}", shipped.display()))?;
@@ -686,6 +684,14 @@ fn try_restore_shipped_seed(
     std::fs::rename(&building, &seed_dir)
         .with_context(|| format!("moving {} into place", building.display()))?;
     Ok(Some((seed, mine.len())))
+}
+
+/// The logs a stage writes, shipped under `logs/` ([`shipped_log_name`]).
+const STAGE_LOGS: [&str; 3] = ["rewards.csv", "eval.csv", "eval_parts.csv"];
+
+/// The name under the ship's `logs/` of stage log `file` of the stage `r` records.
+fn shipped_log_name(r: &StageRecord, file: &str) -> String {
+    format!("seed{}_{}_{file}", r.seed, r.stage)
 }
 
 fn best_eval(stage_dir: &Path) -> anyhow::Result<Option<EvalRecord>> {
@@ -843,13 +849,9 @@ fn finish(
     write_json(&ship.join("lineage.json"), &shipped_records)?;
     for r in records {
         let sd = run_dir.join(format!("seed{}", r.seed)).join(&r.stage);
-        for f in ["rewards.csv", "eval.csv", "eval_parts.csv"] {
+        for f in STAGE_LOGS {
             if sd.join(f).is_file() {
-                std::fs::copy(
-                    sd.join(f),
-                    ship.join("logs")
-                        .join(format!("seed{}_{}_{f}", r.seed, r.stage)),
-                )?;
+                std::fs::copy(sd.join(f), ship.join("logs").join(shipped_log_name(r, f)))?;
             }
         }
     }

@@ -119,6 +119,14 @@ fn make_envs(
         .collect()
 }
 
+/// The printing MDP of one part's task with the job's MDP parameters.
+fn print_mdp(job: &Job, task: &Arc<PrintTask>) -> PrintMdp {
+    PrintMdp {
+        task: task.clone(),
+        params: job.params.print.clone(),
+    }
+}
+
 /// The MDP task of one part (its window applied).
 fn print_task(robot: &Arc<Robot>, tcp: FrameId, p: &PrintJob) -> Result<Arc<PrintTask>> {
     let full = PrintTask::new(robot.clone(), tcp, &p.reference, Some(&p.expert))?;
@@ -134,10 +142,7 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
     std::fs::create_dir_all(&job.out)
         .map_err(|e| io_err(&job.out, "create the output directory", e))?;
     let (tasks, select) = tasks_and_selection(job, &robot, tcp)?;
-    let mdp_of = |t: &Arc<PrintTask>| PrintMdp {
-        task: t.clone(),
-        params: job.params.print.clone(),
-    };
+    let mdp_of = |t: &Arc<PrintTask>| print_mdp(job, t);
     let envs = make_envs(job, &robot, tcp, &tasks)?;
     let expert = expert_buffer(job, &robot, tcp, &tasks)?;
     let base_pairs = expert.as_ref().map_or(0, |e| e.len());
@@ -274,10 +279,7 @@ fn expert_buffer(
     tcp: FrameId,
     tasks: &[Arc<PrintTask>],
 ) -> Result<Option<crate::expert::ExpertBuffer>> {
-    let mdp_of = |t: &Arc<PrintTask>| PrintMdp {
-        task: t.clone(),
-        params: job.params.print.clone(),
-    };
+    let mdp_of = |t: &Arc<PrintTask>| print_mdp(job, t);
     Ok(if job.algo.needs_expert() {
         Some(match job.env {
             EnvKind::Print => {
