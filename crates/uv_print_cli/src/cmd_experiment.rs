@@ -607,7 +607,7 @@ fn try_restore_shipped_seed(
     if !lineage.is_file() || !policy.is_file() || !meta_file.is_file() {
         return Ok(None);
     }
-    let meta: uv_rl::policy::PolicyMeta = read_json(&meta_file)?;
+    let meta = uv_rl::policy::read_meta(&policy)?;
     let seed = meta.seed;
     let seed_dir = run_dir.join(format!("seed{seed}"));
     if seed_dir.exists() || !exp.seeds.contains(&seed) {

@@ -142,16 +142,8 @@ pub(crate) fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
     let dir = if policy.is_dir() {
         policy.to_path_buf()
     } else {
-        let meta_file = uv_rl::policy::meta_path(policy);
-        let text = std::fs::read_to_string(&meta_file).with_context(|| {
-            format!(
-                "--from {}: reading {}",
-                policy.display(),
-                meta_file.display()
-            )
-        })?;
-        let meta: uv_rl::policy::PolicyMeta = serde_json::from_str(&text)
-            .with_context(|| format!("--from: {}", meta_file.display()))?;
+        let meta = uv_rl::policy::read_meta(policy)
+            .with_context(|| format!("--from {}", policy.display()))?;
         let rel = meta.checkpoint.with_context(|| {
             format!(
                 "--from {}: its metadata names no checkpoint (an actor alone does not fine-tune; give a run's OUT/best/checkpoint)",

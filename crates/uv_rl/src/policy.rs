@@ -59,15 +59,20 @@ pub fn meta_path(policy: &Path) -> PathBuf {
     policy.with_extension("json")
 }
 
+/// The metadata of the policy file `policy` ([`meta_path`]), without its weights.
+pub fn read_meta(policy: &Path) -> Result<PolicyMeta> {
+    let mp = meta_path(policy);
+    let text =
+        std::fs::read_to_string(&mp).map_err(|e| io_err(&mp, "read the policy's metadata", e))?;
+    serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
+        file: mp.display().to_string(),
+        reason: e.to_string(),
+    })
+}
+
 impl PrintPolicy {
     pub fn load(path: &Path) -> Result<Self> {
-        let mp = meta_path(path);
-        let text = std::fs::read_to_string(&mp)
-            .map_err(|e| io_err(&mp, "read the policy's metadata", e))?;
-        let meta: PolicyMeta = serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
-            file: mp.display().to_string(),
-            reason: e.to_string(),
-        })?;
+        let meta = read_meta(path)?;
         let policy = Policy::load(path, meta.spec.clone())?;
         Ok(PrintPolicy { policy, meta })
     }
