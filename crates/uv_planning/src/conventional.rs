@@ -147,21 +147,22 @@ pub(crate) fn rotation_between(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
     ((tr - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
 }
 
-/// Build `traj.json` from joint values at given times; velocities by central differences
-/// (one-sided at the ends). Point k carries `ref_index = k`.
+/// Build `traj.json` from joint values at given times. Velocities: the slope of the
+/// parabola through each point and its neighbours, zero at both ends
+/// (`uv_rsi::interp::parabola_tangent`): the tangents the bridge interpolates with, so the
+/// trajectory streams as the bridge has always streamed it. (Before issue 19's given
+/// tangents these were central differences, one-sided at the ends, which the bridge
+/// ignored.) Point k carries `ref_index = k`.
 pub fn timed_trajectory(robot: &Robot, q_path: &[Joints], times: &[f64]) -> JointTrajectory {
     let n = q_path.len().min(times.len());
+    let samples = uv_rsi::interp::Split {
+        q_rad: &q_path[..n],
+        t_s: &times[..n],
+        v_rad_s: None,
+    };
     let mut points = Vec::with_capacity(n);
     for k in 0..n {
-        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-        let dt = times[b] - times[a];
-        let v: Joints = std::array::from_fn(|j| {
-            if dt > 0.0 {
-                (q_path[b][j] - q_path[a][j]) / dt
-            } else {
-                0.0
-            }
-        });
+        let v: Joints = uv_rsi::interp::parabola_tangent(&samples, k);
         points.push(TrajectoryPoint {
             t_s: times[k],
             positions_rad: q_path[k],

@@ -97,8 +97,12 @@ pub struct OptimalParams {
     /// rest is headroom for the bridge's cubic through the samples, whose accelerations
     /// overshoot where the profile switches from speeding up to slowing down. Too much
     /// share, and the sampled check lowers the speed caps around every switch; too little,
-    /// and the moves are slow throughout. 0.4 on the windshield: links in 99.9 s of job
-    /// (1.0: 116 s, 0.6: 126 s, 0.3: 106 s, every swath at 200 mm/s at 0.4 and 0.5).
+    /// and the moves are slow throughout. Session 11 chose 0.4 on the windshield alone
+    /// (parabola tangents, the start of each segment checked). Since the bridge follows the
+    /// plan's velocities and the profile checks both ends of each segment (issue 19), 0.7,
+    /// chosen on the corpus's default placements (geomean of job time / TOPP-RA's time:
+    /// 0.4 → 1.56, 0.7 → 1.43, 0.85 → 1.44, 1.0 → over 2, where the sampled check slows
+    /// whole swaths); the other placements, held out of the choice, gave 1.48 at 0.7.
     pub tangential_acceleration_share: f64,
 }
 
@@ -117,7 +121,7 @@ impl Default for OptimalParams {
             orientation_tolerance_deg: 0.05,
             uniform_print_speed: false,
             link_orientation_smoothing_mm: 0.0,
-            tangential_acceleration_share: 0.4,
+            tangential_acceleration_share: 0.7,
         }
     }
 }
@@ -551,9 +555,17 @@ fn time_path(
         &mut x_scale,
         &profile,
     );
-    let (velocities, over) =
-        enforce_discrete_limits_detailed(q_path, &mut timing.t_s, &print, &limits, &tparams, 400);
-    timing.velocities_rad_s = velocities;
+    // the profile's own velocities (q′·ṡ) are the tangents the bridge interpolates with
+    // (`uv_rsi::interp`), so the cubic it streams has the profile's accelerations
+    let over = enforce_discrete_limits_detailed(
+        q_path,
+        &mut timing.t_s,
+        &mut timing.velocities_rad_s,
+        &print,
+        &limits,
+        &tparams,
+        400,
+    );
     let notes = speed_notes(
         &timing,
         &print,
@@ -610,7 +622,13 @@ fn reprofile_to_samples(
     // per swath: the worst segment over a limit as sampled, in the last round that had one
     let mut sampled_binding: Vec<Option<OverLimit>> = vec![None; n_swaths];
     for _ in 0..SAMPLED_ROUNDS {
-        let all = sampled_over_limits(q_path, &timing.t_s, limits, tparams);
+        let all = sampled_over_limits(
+            q_path,
+            &timing.t_s,
+            Some(&timing.velocities_rad_s),
+            limits,
+            tparams,
+        );
         if all.is_empty() {
             break;
         }

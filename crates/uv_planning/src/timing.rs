@@ -318,6 +318,12 @@ fn clamp_at_zero(x: &[f64]) -> Vec<f64> {
 
 /// First and second derivatives of the joint path along s (per mm), by central
 /// differences (one-sided at the ends; q″ = 0 at the ends and across zero-length steps).
+///
+/// Tried in session 13 and dropped: the natural cubic spline's derivatives in s (what
+/// TOPP-RA's `SplineInterpolator` uses). Its tangents fit the bridge's cubic better at sharp
+/// bends (flat plate 1.15× TOPP-RA's time instead of 1.39×, saddle 1.19× instead of 1.46×),
+/// but its curvature at the many small kinks of the windshield's links is ~1.7× the
+/// differences', and the windshield took 1.41× instead of 1.29×.
 fn path_derivatives(q: &[Joints], s_mm: &[f64]) -> (Vec<Joints>, Vec<Joints>) {
     let n = q.len();
     let mut d1 = vec![[0.0; N_JOINTS]; n];
@@ -419,20 +425,26 @@ impl<'a> Profile<'a> {
         cap
     }
 
-    /// Range of admissible u at point k given x: |q′ u + q″ x| ≤ amax, and the tangential
-    /// term alone within its share (|q′ u| ≤ share · amax).
-    fn u_range(&self, k: usize, x: f64) -> (f64, f64) {
-        let mut lo = f64::NEG_INFINITY;
-        let mut hi = f64::INFINITY;
+    /// Narrow `(lo, hi)` to the u with |(a_u)·u + a_0| ≤ amax_j for every joint j, with
+    /// a_u, a_0 from `coef(j)`, and the tangential term within its share
+    /// (|q′_j u| ≤ share · amax_j, q′_j = `tangential(j)`).
+    fn narrow_u(
+        &self,
+        (mut lo, mut hi): (f64, f64),
+        coef: impl Fn(usize) -> (f64, f64),
+        tangential: impl Fn(usize) -> f64,
+    ) -> (f64, f64) {
         for j in 0..N_JOINTS {
-            let a = self.d1[k][j];
-            let c = self.d2[k][j] * x;
+            let (a, c) = coef(j);
             if a.abs() > 1e-12 {
                 let u1 = (-self.amax[j] - c) / a;
                 let u2 = (self.amax[j] - c) / a;
                 lo = lo.max(u1.min(u2));
                 hi = hi.min(u1.max(u2));
-                let ut = self.amax[j] * self.p.tangential_acceleration_share / a.abs();
+            }
+            let t = tangential(j).abs();
+            if t > 1e-12 {
+                let ut = self.amax[j] * self.p.tangential_acceleration_share / t;
                 lo = lo.max(-ut);
                 hi = hi.min(ut);
             }
@@ -440,10 +452,30 @@ impl<'a> Profile<'a> {
         (lo, hi)
     }
 
+    /// Range of admissible u on the segment from point `k` to its neighbour `m` (k ± 1),
+    /// with x at k given: the joint accelerations q′u + q″x within the limits at both ends
+    /// of the segment, x at m being x + 2u·(s_m − s_k) (the "interpolation" discretization
+    /// of TOPP-RA: the segment's one u must fit where it arrives too). Checking the start
+    /// alone (before) let the bridge's cubic exceed the limit where q′ turns between two
+    /// samples.
+    fn u_range(&self, k: usize, m: usize, x: f64) -> (f64, f64) {
+        let ds = self.s_mm[m] - self.s_mm[k];
+        let start = self.narrow_u(
+            (f64::NEG_INFINITY, f64::INFINITY),
+            |j| (self.d1[k][j], self.d2[k][j] * x),
+            |j| self.d1[k][j],
+        );
+        self.narrow_u(
+            start,
+            |j| (self.d1[m][j] + 2.0 * ds * self.d2[m][j], self.d2[m][j] * x),
+            |j| self.d1[m][j],
+        )
+    }
+
     /// One step of the forward pass (accelerate as hard as allowed) into k + 1.
     fn forward(&self, k: usize, xk: f64, next_init: f64) -> f64 {
         let ds = (self.s_mm[k + 1] - self.s_mm[k]).max(0.0);
-        let (_, hi) = self.u_range(k, xk);
+        let (_, hi) = self.u_range(k, k + 1, xk);
         let next = if hi.is_finite() {
             xk + 2.0 * hi.max(0.0) * ds
         } else {
@@ -455,7 +487,8 @@ impl<'a> Profile<'a> {
     /// One step of the backward pass (decelerate as hard as allowed) into k − 1.
     fn backward(&self, k: usize, xk: f64, prev_forward: f64) -> f64 {
         let ds = (self.s_mm[k] - self.s_mm[k - 1]).max(0.0);
-        let (lo, _) = self.u_range(k, xk);
+        // u of the segment k − 1 → k, seen from k: x_{k−1} = x_k − 2u·ds
+        let (lo, _) = self.u_range(k, k - 1, xk);
         let prev = if lo.is_finite() {
             xk - 2.0 * lo.min(0.0) * ds
         } else {
@@ -606,55 +639,71 @@ fn amax_speed(amax: &Joints, d1: &Joints) -> f64 {
 
 pub use uv_core::central_velocities;
 
-/// Largest acceleration per joint on segment k → k+1 of the cubic that the RSI bridge
-/// interpolates through the samples (`uv_rsi::interp`, the same functions its session
-/// resamples with). A cubic's acceleration is linear on the segment, so its largest magnitude
-/// is at one of the two ends.
-fn segment_accel(q: &[Joints], t_s: &[f64], k: usize) -> Joints {
-    let s = uv_rsi::interp::Split { q_rad: q, t_s };
-    match uv_rsi::interp::segment_end_accels(&s, k) {
-        Some((a0, a1)) => std::array::from_fn(|j| a0[j].abs().max(a1[j].abs())),
-        None => [0.0; N_JOINTS],
+/// Largest acceleration and speed per joint on segment k → k+1 of the cubic that the RSI
+/// bridge interpolates through the samples (`uv_rsi::interp`, the same functions its
+/// session resamples with), with the velocities `v` as tangents where given (else parabola
+/// tangents). A cubic's acceleration is linear on the segment, so its largest magnitude is
+/// at one of the two ends; its speed is a parabola (`segment_max_speed`).
+fn segment_accel_speed(
+    q: &[Joints],
+    t_s: &[f64],
+    v: Option<&[Joints]>,
+    k: usize,
+) -> (Joints, Joints) {
+    let s = uv_rsi::interp::Split {
+        q_rad: q,
+        t_s,
+        v_rad_s: v,
+    };
+    match (
+        uv_rsi::interp::segment_end_accels(&s, k),
+        uv_rsi::interp::segment_max_speed(&s, k),
+    ) {
+        (Some((a0, a1)), Some(speed)) => {
+            (std::array::from_fn(|j| a0[j].abs().max(a1[j].abs())), speed)
+        }
+        _ => ([0.0; N_JOINTS], [0.0; N_JOINTS]),
     }
 }
 
-/// Make the discrete trajectory (samples at `t_s`, velocities by central differences)
-/// respect the joint speed and acceleration limits by stretching every segment that is not a
-/// print segment (one arriving at a print point, [`print_runs`]) where they are exceeded (print segments keep their timing: the swath speed was already chosen for
-/// them). Accelerations are those of the cubic a bridge interpolates through the samples
-/// ([`segment_accel`]), which on a joint path from IK is stricter than differences of
-/// central-difference velocities. Returns the velocities, the number of segments still
-/// over a limit (on print segments) after `max_iter` passes, and the largest ratio of
-/// speed or acceleration to its limit among those (1 when there are none).
+/// Make the discrete trajectory (samples at `t_s` with velocities `v`, the tangents the
+/// bridge interpolates with) respect the joint speed and acceleration limits by stretching
+/// every segment that is not a print segment (one arriving at a print point,
+/// [`print_runs`]) where they are exceeded (print segments keep their timing: the swath
+/// speed was already chosen for them). Returns the number of segments still over a limit
+/// (on print segments) after `max_iter` passes, and the largest ratio of speed or
+/// acceleration to its limit among those (1 when there are none).
 pub fn enforce_discrete_limits(
     q: &[Joints],
     t_s: &mut [f64],
+    v: &mut [Joints],
     print: &[bool],
     lim: &TimingLimits,
     p: &TimingParams,
     max_iter: usize,
-) -> (Vec<Joints>, usize, f64) {
-    let (v, over) = enforce_discrete_limits_detailed(q, t_s, print, lim, p, max_iter);
+) -> (usize, f64) {
+    let over = enforce_discrete_limits_detailed(q, t_s, v, print, lim, p, max_iter);
     let worst = over.iter().map(|o| o.ratio).fold(1.0, f64::max);
-    (v, over.len(), worst)
+    (over.len(), worst)
 }
 
-/// Every segment of the samples (times `t_s`) over a joint limit as a bridge interpolates
-/// them: the cubic's accelerations ([`segment_accel`]) and the central-difference velocities
-/// at the segment's end, against `velocity_factor` / `acceleration_factor` of the limits;
-/// the worst joint of each segment.
+/// Every segment of the samples (times `t_s`, velocities `v` where given) over a joint
+/// limit as a bridge interpolates them: the cubic's accelerations and speeds
+/// ([`segment_accel_speed`]) against `velocity_factor` / `acceleration_factor` of the
+/// limits; the worst joint of each segment. (Before issue 19's shared tangents the speed
+/// was the central difference at the segment's end, not the cubic's largest.)
 pub fn sampled_over_limits(
     q: &[Joints],
     t_s: &[f64],
+    v: Option<&[Joints]>,
     lim: &TimingLimits,
     p: &TimingParams,
 ) -> Vec<OverLimit> {
     let n = q.len().min(t_s.len());
     let (vmax, amax) = lim.scaled(p);
-    let v = central_velocities(&q[..n], &t_s[..n]);
     let mut over = Vec::new();
     for k in 1..n {
-        let acc = segment_accel(q, t_s, k - 1);
+        let (acc, speed) = segment_accel_speed(&q[..n], &t_s[..n], v, k - 1);
         let mut worst = OverLimit {
             segment: k - 1,
             joint: 0,
@@ -662,9 +711,7 @@ pub fn sampled_over_limits(
             acceleration: true,
         };
         for j in 0..N_JOINTS {
-            for (ratio, acceleration) in
-                [(acc[j] / amax[j], true), (v[k][j].abs() / vmax[j], false)]
-            {
+            for (ratio, acceleration) in [(acc[j] / amax[j], true), (speed[j] / vmax[j], false)] {
                 if ratio > worst.ratio {
                     worst = OverLimit {
                         segment: k - 1,
@@ -696,15 +743,21 @@ pub struct OverLimit {
 }
 
 /// [`enforce_discrete_limits`], returning each print segment still over a limit.
+///
+/// A stretched segment's end velocities are divided by its stretch (the larger of its two
+/// neighbours' at a shared point), so that the cubic through it is the same motion slowed
+/// down rather than one bent by tangents that no longer fit its duration; a point of a
+/// print run keeps its velocity with its timing.
 pub fn enforce_discrete_limits_detailed(
     q: &[Joints],
     t_s: &mut [f64],
+    v: &mut [Joints],
     print: &[bool],
     lim: &TimingLimits,
     p: &TimingParams,
     max_iter: usize,
-) -> (Vec<Joints>, Vec<OverLimit>) {
-    let n = q.len();
+) -> Vec<OverLimit> {
+    let n = q.len().min(t_s.len()).min(v.len());
     let mut dt: Vec<f64> = (1..n).map(|k| t_s[k] - t_s[k - 1]).collect();
     let rebuild = |dt: &[f64], t_s: &mut [f64]| {
         for k in 1..n {
@@ -717,12 +770,14 @@ pub fn enforce_discrete_limits_detailed(
     // each swath's first drop was stretched to ~0.5 s: the windshield's 6.3 % speed CV)
     let segments = n.saturating_sub(1);
     let stretchable = |m: usize| m < segments && !print[m + 1];
+    // a point's velocity may change when no print segment touches it
+    let free_point = |k: usize| (k == 0 || stretchable(k - 1)) && (k + 1 >= n || stretchable(k));
     let mut remaining: Vec<OverLimit> = Vec::new();
     for _ in 0..max_iter {
         let mut stretch = vec![1.0f64; dt.len()];
         let mut any = false;
         remaining.clear();
-        for o in sampled_over_limits(q, t_s, lim, p) {
+        for o in sampled_over_limits(&q[..n], &t_s[..n], Some(&v[..n]), lim, p) {
             let k = o.segment + 1;
             if !stretchable(o.segment) {
                 remaining.push(o);
@@ -731,7 +786,7 @@ pub fn enforce_discrete_limits_detailed(
             any = true;
             let f = o.ratio.sqrt().clamp(1.01, 1.5);
             stretch[o.segment] = stretch[o.segment].max(f);
-            // v_k and v_{k-1} also depend on the neighbouring segments
+            // the tangents at k − 1 and k also shape the neighbouring segments
             for m in [k.wrapping_sub(2), k] {
                 if stretchable(m) {
                     stretch[m] = stretch[m].max(f.sqrt());
@@ -741,12 +796,23 @@ pub fn enforce_discrete_limits_detailed(
         if !any {
             break;
         }
+        for k in 0..n {
+            if !free_point(k) {
+                continue;
+            }
+            let before = if k > 0 { stretch[k - 1] } else { 1.0 };
+            let after = stretch.get(k).copied().unwrap_or(1.0);
+            let f = before.max(after);
+            for vj in v[k].iter_mut() {
+                *vj /= f;
+            }
+        }
         for (d, s) in dt.iter_mut().zip(&stretch) {
             *d *= s;
         }
         rebuild(&dt, t_s);
     }
-    (central_velocities(q, t_s), remaining)
+    remaining
 }
 
 #[cfg(test)]
@@ -839,7 +905,15 @@ mod tests {
         assert_eq!(print_runs(&[true, true, false]), [(0, 1)]);
         let p = params(200.0);
         let mut t = parameterize(&q, &s, &print, &lim(), &p);
-        enforce_discrete_limits(&q, &mut t.t_s, &print, &lim(), &p, 400);
+        enforce_discrete_limits(
+            &q,
+            &mut t.t_s,
+            &mut t.velocities_rad_s,
+            &print,
+            &lim(),
+            &p,
+            400,
+        );
         let speeds: Vec<f64> = (100..=200)
             .map(|k| (s[k] - s[k - 1]) / (t.t_s[k] - t.t_s[k - 1]))
             .collect();

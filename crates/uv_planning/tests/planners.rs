@@ -227,8 +227,17 @@ fn within_limits_timing_starts_and_ends_at_rest_inside_the_limits() {
     let (robot, reference, mut cfg) = setup();
     let tcp = robot.frame("tcp").unwrap();
     let nominal = plan(&robot, tcp, &reference, Method::Move, &cfg).unwrap();
-    let v0 = nominal.trajectory.points[0].velocities_rad_s.unwrap();
-    assert!(v0.iter().any(|v| v.abs() > 1e-3), "nominal starts at speed");
+    // the first move already at speed (its written velocity is 0: a trajectory is streamed
+    // from rest, see uv_rsi::interp)
+    let (p0, p1) = (&nominal.trajectory.points[0], &nominal.trajectory.points[1]);
+    assert_eq!(p0.velocities_rad_s, Some([0.0; 6]));
+    let chord: Vec<f64> = (0..6)
+        .map(|j| (p1.positions_rad[j] - p0.positions_rad[j]) / (p1.t_s - p0.t_s))
+        .collect();
+    assert!(
+        chord.iter().any(|v| v.abs() > 1e-3),
+        "nominal starts at speed"
+    );
     cfg.common.timing = uv_planning::TimingMode::WithinLimits;
     cfg.ga.generations = 3;
     for method in [Method::Move, Method::Ga] {
@@ -438,6 +447,12 @@ fn the_print_grade_timing_fits_the_samples_by_reprofiling_not_stretching() {
         .map(|pt| pt.positions_rad)
         .collect();
     let t: Vec<f64> = p.trajectory.points.iter().map(|pt| pt.t_s).collect();
+    let v: Vec<[f64; 6]> = p
+        .trajectory
+        .points
+        .iter()
+        .map(|pt| pt.velocities_rad_s.unwrap())
+        .collect();
     let lim = TimingLimits {
         max_velocity_rad_s: std::array::from_fn(|j| robot.joints()[j].max_velocity_rad_s),
         max_acceleration_rad_s2: std::array::from_fn(|j| {
@@ -452,13 +467,15 @@ fn the_print_grade_timing_fits_the_samples_by_reprofiling_not_stretching() {
         hold_tolerance: cfg.optimal.speed_hold_tolerance,
         tangential_acceleration_share: 1.0,
     };
-    let over = sampled_over_limits(&q, &t, &lim, &tp);
+    // as the bridge streams it: with the plan's velocities as the cubic's tangents
+    let over = sampled_over_limits(&q, &t, Some(&v), &lim, &tp);
     assert!(over.is_empty(), "{over:?}");
     // the same joint path, profiled with the whole acceleration and then stretched
     let s_mm: Vec<f64> = reference.points.iter().map(|r| r.s_m * 1e3).collect();
     let print: Vec<bool> = reference.points.iter().map(|r| r.print).collect();
-    let mut stretched = parameterize(&q, &s_mm, &print, &lim, &tp).t_s;
-    enforce_discrete_limits_detailed(&q, &mut stretched, &print, &lim, &tp, 400);
+    let profiled = parameterize(&q, &s_mm, &print, &lim, &tp);
+    let (mut stretched, mut sv) = (profiled.t_s, profiled.velocities_rad_s);
+    enforce_discrete_limits_detailed(&q, &mut stretched, &mut sv, &print, &lim, &tp, 400);
     let (new_s, old_s) = (t[t.len() - 1], stretched[stretched.len() - 1]);
     assert!(
         new_s <= old_s,

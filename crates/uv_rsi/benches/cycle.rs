@@ -33,6 +33,7 @@ fn session() -> Session {
             TrajectoryPoint {
                 t_s: t,
                 q_rad: std::array::from_fn(|i| (HOME_DEG[i] + 20.0 * u).to_radians()),
+                qd_rad_s: None,
             }
         })
         .collect();

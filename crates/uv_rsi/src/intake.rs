@@ -46,6 +46,14 @@ pub enum IntakeError {
     },
     #[error("points[{index}] joint {joint} is not finite")]
     NonFinite { index: usize, joint: String },
+    #[error("points[{index}] has {found} velocities; give none or one per joint ({expected})")]
+    VelocityCount {
+        index: usize,
+        found: usize,
+        expected: usize,
+    },
+    #[error("points[{index}] velocity of joint {joint} is not finite")]
+    NonFiniteVelocity { index: usize, joint: String },
     #[error("points[{index}] joint {joint} = {q_deg:.3}° is outside its limits [{min_deg:.1}°, {max_deg:.1}°]")]
     JointLimit {
         index: usize,
@@ -128,10 +136,13 @@ impl Intake {
         &self,
         traj: &uv_core::JointTrajectory,
     ) -> Result<Trajectory, IntakeError> {
-        self.check(
+        self.check_with_velocities(
             &traj.joint_names,
             traj.points.len(),
-            traj.points.iter().map(|p| (p.t_s, &p.positions_rad[..])),
+            traj.points.iter().map(|p| {
+                let v = p.velocities_rad_s.as_ref().map_or(&[][..], |v| &v[..]);
+                (p.t_s, &p.positions_rad[..], v)
+            }),
         )
     }
 
@@ -146,6 +157,25 @@ impl Intake {
     where
         I: IntoIterator<Item = (f64, &'p [f64])>,
     {
+        self.check_with_velocities(
+            joint_names,
+            n_points,
+            points.into_iter().map(|(t, q)| (t, q, &[][..])),
+        )
+    }
+
+    /// [`Intake::check`] with each point's velocities (rad/s, in the order of `joint_names`;
+    /// empty: none given there), which the bridge's interpolation follows at inner points
+    /// ([`crate::interp`]).
+    pub fn check_with_velocities<'p, I>(
+        &self,
+        joint_names: &[String],
+        n_points: usize,
+        points: I,
+    ) -> Result<Trajectory, IntakeError>
+    where
+        I: IntoIterator<Item = (f64, &'p [f64], &'p [f64])>,
+    {
         if n_points > self.max_points {
             return Err(IntakeError::TooManyPoints {
                 points: n_points,
@@ -159,7 +189,7 @@ impl Intake {
         let mut out = Vec::with_capacity(n_points);
         let mut prev_t = f64::NEG_INFINITY;
         let mut t0 = None;
-        for (index, (t_s, positions)) in points.into_iter().take(n_points).enumerate() {
+        for (index, (t_s, positions, velocities)) in points.into_iter().take(n_points).enumerate() {
             if positions.len() != 6 {
                 return Err(IntakeError::PositionCount {
                     index,
@@ -205,7 +235,34 @@ impl Intake {
                 }
                 q_rad[axis] = v;
             }
-            out.push(TrajectoryPoint { t_s, q_rad });
+            let qd_rad_s = match velocities.len() {
+                0 => None,
+                6 => {
+                    let mut qd = [0.0; 6];
+                    for axis in 0..6 {
+                        qd[axis] = velocities[order[axis]];
+                        if !qd[axis].is_finite() {
+                            return Err(IntakeError::NonFiniteVelocity {
+                                index,
+                                joint: self.joint_names[axis].clone(),
+                            });
+                        }
+                    }
+                    Some(qd)
+                }
+                found => {
+                    return Err(IntakeError::VelocityCount {
+                        index,
+                        found,
+                        expected: 6,
+                    })
+                }
+            };
+            out.push(TrajectoryPoint {
+                t_s,
+                q_rad,
+                qd_rad_s,
+            });
         }
         if out.len() < n_points {
             // the iterator was shorter than announced: what came is all there is
@@ -246,6 +303,38 @@ mod tests {
             .unwrap();
         assert_eq!(t.points[0].q_rad, [0.1, -1.5, 1.5, 0.4, 0.5, 0.6]);
         assert_eq!(t.points[1].t_s, 1.0);
+    }
+
+    #[test]
+    fn velocities_are_reordered_like_positions_and_refused_when_bad() {
+        let i = intake();
+        let n = names(&[5, 4, 3, 2, 1, 0]);
+        let p = [0.6, 0.5, 0.4, 1.5, -1.5, 0.1];
+        let v = [6.0, 5.0, 4.0, 3.0, 2.0, 1.0];
+        let t = i
+            .check_with_velocities(&n, 2, [(0.0, &p[..], &v[..]), (1.0, &p[..], &[][..])])
+            .unwrap();
+        assert_eq!(t.points[0].qd_rad_s, Some([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
+        assert_eq!(t.points[1].qd_rad_s, None);
+        let e = i
+            .check_with_velocities(&n, 1, [(0.0, &p[..], &v[..3])])
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "points[0] has 3 velocities; give none or one per joint (6)"
+        );
+        let mut nan = v;
+        nan[0] = f64::NAN; // joint_6 in this order
+        let e = i
+            .check_with_velocities(&n, 1, [(0.0, &p[..], &nan[..])])
+            .unwrap_err();
+        assert_eq!(
+            e,
+            IntakeError::NonFiniteVelocity {
+                index: 0,
+                joint: "joint_6".into()
+            }
+        );
     }
 
     #[test]

@@ -9,17 +9,20 @@ use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// One trajectory point: absolute joint positions in radians at a time in seconds.
+/// One trajectory point: absolute joint positions in radians at a time in seconds, and
+/// optionally the joint velocities there (rad/s), which the interpolation then follows.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrajectoryPoint {
     pub t_s: f64,
     pub q_rad: [f64; 6],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub qd_rad_s: Option<[f64; 6]>,
 }
 
 /// A joint trajectory with strictly increasing times. Any sampling; it is resampled at the
-/// session's cycle period by cubic Hermite interpolation (C¹, zero velocity at both ends)
-/// when loaded.
+/// session's cycle period by cubic Hermite interpolation (C¹, zero velocity at both ends;
+/// tangents: the points' velocities where given, see [`crate::interp`]) when loaded.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Trajectory {
@@ -1112,6 +1115,7 @@ mod tests {
                 TrajectoryPoint {
                     t_s: t,
                     q_rad: std::array::from_fn(|i| (from_deg[i] + delta_deg[i] * s).to_radians()),
+                    qd_rad_s: None,
                 }
             })
             .collect();

@@ -21,17 +21,22 @@ use uv_rsi::{
 };
 
 /// The message's points through the bridge's intake. Memory is bounded by `max_points`
-/// before anything is copied.
+/// before anything is copied. Velocities, where a point gives them, are the tangents the
+/// bridge's interpolation follows there (as joint_trajectory_controller does).
 pub fn trajectory_from_msg(
     intake: &Intake,
     msg: &JointTrajectoryMsg,
 ) -> Result<Trajectory, IntakeError> {
-    intake.check(
+    intake.check_with_velocities(
         &msg.joint_names,
         msg.points.len(),
-        msg.points
-            .iter()
-            .map(|p| (p.time_from_start.as_secs_f64(), p.positions.as_slice())),
+        msg.points.iter().map(|p| {
+            (
+                p.time_from_start.as_secs_f64(),
+                p.positions.as_slice(),
+                p.velocities.as_slice(),
+            )
+        }),
     )
 }
 

@@ -54,6 +54,7 @@ pub fn waves(duration_s: f64, period_s: f64, delta_deg: f64) -> Trajectory {
             TrajectoryPoint {
                 t_s: t,
                 q_rad: std::array::from_fn(|i| (HOME_DEG[i] + delta_deg * s).to_radians()),
+                qd_rad_s: None,
             }
         })
         .collect();

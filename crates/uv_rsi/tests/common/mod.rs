@@ -20,6 +20,7 @@ pub fn cosine(from_deg: [f64; 6], delta_deg: [f64; 6], duration_s: f64, dt_s: f6
             TrajectoryPoint {
                 t_s: t,
                 q_rad: std::array::from_fn(|i| (from_deg[i] + delta_deg[i] * s).to_radians()),
+                qd_rad_s: None,
             }
         })
         .collect();
