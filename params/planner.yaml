@@ -17,7 +17,7 @@ optimal:
   position_tolerance_mm: 0.02  # half a 600 dpi dot
   orientation_tolerance_deg: 0.05
   link_orientation_smoothing_mm: 0.0  # half-width (mm along the path) of a head-orientation smoothing on link moves, TCP positions exact; 0 = off (30: windshield 100.0 -> 92.8 s, links up to 0.52° from the reference, the saddle 3 % slower)
-  tangential_acceleration_share: 0.7  # share of the joint acceleration limits the speed-up / slow-down along the path may use; the rest is headroom for the bridge's cubic through the samples (chosen on the corpus's default placements: 0.4 / 0.7 / 0.85 / 1.0 gave a geomean job time of 1.56 / 1.43 / 1.44 / >2× TOPP-RA's; see issue 19's note)
+  tangential_acceleration_share: 1.0  # share of the joint acceleration limits the speed-up / slow-down along the path may use (1 = all; the profile bounds the bridge's own cubic, so no headroom is needed since session 13)
   uniform_print_speed: false   # each swath at the requested speed or the most its joints allow (the limit named); true: one speed for the whole job (a head fired at a fixed frequency)
 fitness:                       # Eq. 28 weights (see crates/uv_planning/src/metaheuristic.rs)
   w_cartesian: 1.0

@@ -17,7 +17,11 @@ out).
 The TCP speed cap is a joint velocity limit that varies along the path: on print segments
 |q̇_j| ≤ min(v_max,j, v_print·|q′_j(s)|), which bounds ṡ ≤ v_print by the joint that moves
 most per mm. Limits: the URDF's velocity limits and params/robot.yaml's accelerations, as the
-planner uses them (read from the repository files, not duplicated here).
+planner uses them (read from the repository files, not duplicated here). TOPP-RA times the
+path twice: at 100 % of the limits ("toppra s", the ratio the issue's target is stated in)
+and at the shares the planner times against (`optimal.velocity_factor` /
+`acceleration_factor` of params/planner.yaml, or of --params FILE; "at plan's" columns), the
+like-for-like comparison.
 """
 import json
 import math
@@ -123,6 +127,15 @@ def toppra_duration(s_mm, q, prt, vmax, amax, v_print_mm_s, grid):
     return traj.duration
 
 
+def planner_factors(path):
+    """(velocity_factor, acceleration_factor) of the planner parameter file's `optimal`."""
+    text = path.read_text()
+    block = re.search(r"^optimal:\s*\n((?:[ \t]+.*\n?)*)", text, re.M)
+    body = block.group(1) if block else ""
+    get = lambda key: float(re.search(rf"^\s+{key}:\s*([0-9.eE+-]+)", body, re.M).group(1))
+    return get("velocity_factor"), get("acceleration_factor")
+
+
 def main():
     args = sys.argv[1:]
     if not args:
@@ -133,13 +146,18 @@ def main():
         k = args.index("--grid"); grid = int(args[k + 1]); del args[k:k + 2]
     if "--print-speed" in args:
         k = args.index("--print-speed"); v_print = float(args[k + 1]); del args[k:k + 2]
+    params = REPO / "params/planner.yaml"
+    if "--params" in args:
+        k = args.index("--params"); params = Path(args[k + 1]); del args[k:k + 2]
+    vf, af = planner_factors(params)
     out = Path(args[0])
     vmax, amax = limits()
     rows = []
     print(f"TOPP-RA {getattr(ta, '__version__', '0.6.10')}, {grid} grid points, print speed cap {v_print} mm/s; "
-          f"vmax {np.round(vmax, 3).tolist()} rad/s, amax {np.round(amax, 3).tolist()} rad/s²")
+          f"vmax {np.round(vmax, 3).tolist()} rad/s, amax {np.round(amax, 3).tolist()} rad/s²; "
+          f"the plan's shares {vf} / {af} ({params.name})")
     print(f"{'part':<16}{'placement':<10}{'points':>8}{'plan s':>10}{'toppra s':>10}"
-          f"{'ratio':>7}{'uniform bound mm/s':>20}{'toppra time':>13}")
+          f"{'ratio':>7}{'at plan s':>11}{'ratio':>7}{'uniform bound mm/s':>20}{'toppra time':>13}")
     for part in sorted(p for p in out.iterdir() if p.is_dir()):
         for placement in ("default", "other"):
             d = part / placement
@@ -151,17 +169,22 @@ def main():
             t0 = time.time()
             try:
                 dur = toppra_duration(s2, q2, prt2, vmax, amax, v_print, grid)
+                dur_plan = toppra_duration(s2, q2, prt2, vmax * vf, amax * af, v_print, grid)
             except Exception as e:  # a failing case is reported, not fatal
-                dur = None
+                dur = dur_plan = None
                 print(f"  {part.name} {placement}: toppra failed: {e}", file=sys.stderr)
             took = time.time() - t0
             ratio = plan_s / dur if dur else float("nan")
+            ratio_plan = plan_s / dur_plan if dur_plan else float("nan")
             rows.append({"part": part.name, "placement": placement, "points": len(s),
                          "dropped_in_place": dropped, "plan_s": plan_s, "toppra_s": dur,
-                         "ratio": ratio, "uniform_bound_mm_s": min(bound, 1e9),
+                         "ratio": ratio, "toppra_at_plan_limits_s": dur_plan,
+                         "ratio_at_plan_limits": ratio_plan,
+                         "uniform_bound_mm_s": min(bound, 1e9),
                          "toppra_wall_s": took})
             print(f"{part.name:<16}{placement:<10}{len(s):>8}{plan_s:>10.1f}"
-                  f"{(dur or float('nan')):>10.1f}{ratio:>7.2f}{min(bound, 1e9):>20.1f}{took:>12.1f}s")
+                  f"{(dur or float('nan')):>10.1f}{ratio:>7.2f}{(dur_plan or float('nan')):>11.1f}"
+                  f"{ratio_plan:>7.2f}{min(bound, 1e9):>20.1f}{took:>12.1f}s")
     (out / "timing.json").write_text(json.dumps(rows, indent=2) + "\n")
     print(f"wrote {out / 'timing.json'}")
 

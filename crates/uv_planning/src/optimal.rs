@@ -98,11 +98,12 @@ pub struct OptimalParams {
     /// overshoot where the profile switches from speeding up to slowing down. Too much
     /// share, and the sampled check lowers the speed caps around every switch; too little,
     /// and the moves are slow throughout. Session 11 chose 0.4 on the windshield alone
-    /// (parabola tangents, the start of each segment checked). Since the bridge follows the
-    /// plan's velocities and the profile checks both ends of each segment (issue 19), 0.7,
-    /// chosen on the corpus's default placements (geomean of job time / TOPP-RA's time:
-    /// 0.4 → 1.56, 0.7 → 1.43, 0.85 → 1.44, 1.0 → over 2, where the sampled check slows
-    /// whole swaths); the other placements, held out of the choice, gave 1.48 at 0.7.
+    /// (parabola tangents, q′u + q″x bounded at the samples). Since session 13 the bridge
+    /// follows the plan's velocities and the profile bounds the accelerations of the very
+    /// cubic it streams (`timing::Segment`), so no headroom is needed: 1.0, chosen on four
+    /// default placements (flat plate, windshield, saddle, half pipe: 17.9 / 82.7 / 28.7 /
+    /// 53.8 s at 1.0 against 18.2 / 87.1 / 28.9 / 54.3 s at 0.7); the parameter stays for a
+    /// cell that wants a margin on the path acceleration alone.
     pub tangential_acceleration_share: f64,
 }
 
@@ -121,7 +122,7 @@ impl Default for OptimalParams {
             orientation_tolerance_deg: 0.05,
             uniform_print_speed: false,
             link_orientation_smoothing_mm: 0.0,
-            tangential_acceleration_share: 0.7,
+            tangential_acceleration_share: 1.0,
         }
     }
 }

@@ -1,14 +1,19 @@
 //! Time parameterization of a joint path sampled at reference points.
 //!
-//! The path is q(s), s the TCP arc length. With x = ṡ² and u = s̈, joint rates and
-//! accelerations are q̇ = q′ṡ and q̈ = q′u + q″x, with q′, q″ from finite differences
-//! along s. Constraints, per joint j:
+//! The path is q(s), s the TCP arc length. With x = ṡ² and u = s̈ (constant on each
+//! segment between samples), the joint rates at the samples are q̇ = q′ṡ, q′ from central
+//! differences along s; these are the velocities the trajectory carries, and the RSI bridge
+//! interpolates the samples with them (`uv_rsi::interp`). Constraints, per joint j:
 //! * |q′_j|·√x ≤ v_max,j · `velocity_factor`,
-//! * |q′_j·u + q″_j·x| ≤ a_max,j · `acceleration_factor`,
+//! * the accelerations of the bridge's cubic at both ends of every segment within
+//!   a_max,j · `acceleration_factor` ([`Segment`]: exact functions of the speeds at the
+//!   segment's two samples), and |q′_j·u| within `tangential_acceleration_share` of it,
 //! * on print segments √x ≤ the swath's print speed, elsewhere √x ≤ the link speed.
 //!
 //! The profile comes from the classic forward/backward pass over the discretised path
-//! (x_{k+1} = x_k + 2·u_k·Δs_k), starting and ending at rest. A print swath should run at
+//! (x_{k+1} = x_k + 2·u_k·Δs_k; each step the largest next speed the segment's
+//! constraints allow, found exactly from their quadratic boundaries), starting and ending
+//! at rest. A print swath should run at
 //! one constant speed — every move that prints, the one arriving at its first print point
 //! included ([`print_runs`]); when the constraints keep any of its interior points below the
 //! swath speed, the swath speed is lowered (bisection) until the whole swath can be held,
@@ -316,18 +321,18 @@ fn clamp_at_zero(x: &[f64]) -> Vec<f64> {
     x.iter().map(|v| v.max(0.0)).collect()
 }
 
-/// First and second derivatives of the joint path along s (per mm), by central
-/// differences (one-sided at the ends; q″ = 0 at the ends and across zero-length steps).
+/// The joint path's tangent q′ along s (per mm) at each sample, by central differences
+/// (one-sided at the ends). The curvature the profile bounds is the bridge's cubic's
+/// ([`Segment`]), not a second difference.
 ///
 /// Tried in session 13 and dropped: the natural cubic spline's derivatives in s (what
-/// TOPP-RA's `SplineInterpolator` uses). Its tangents fit the bridge's cubic better at sharp
-/// bends (flat plate 1.15× TOPP-RA's time instead of 1.39×, saddle 1.19× instead of 1.46×),
-/// but its curvature at the many small kinks of the windshield's links is ~1.7× the
-/// differences', and the windshield took 1.41× instead of 1.29×.
-fn path_derivatives(q: &[Joints], s_mm: &[f64]) -> (Vec<Joints>, Vec<Joints>) {
+/// TOPP-RA's `SplineInterpolator` uses) as the tangents. Against the central differences
+/// (both with the q′u + q″x model of the time) the flat plate took 1.15× TOPP-RA's time
+/// instead of 1.39×, but the windshield 1.41× instead of 1.29×: the spline's curvature at
+/// the many small kinks of its links is ~1.7× the differences'.
+fn path_tangents(q: &[Joints], s_mm: &[f64]) -> Vec<Joints> {
     let n = q.len();
     let mut d1 = vec![[0.0; N_JOINTS]; n];
-    let mut d2 = vec![[0.0; N_JOINTS]; n];
     for k in 0..n {
         let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
         let ds = s_mm[b] - s_mm[a];
@@ -336,18 +341,8 @@ fn path_derivatives(q: &[Joints], s_mm: &[f64]) -> (Vec<Joints>, Vec<Joints>) {
                 d1[k][j] = (q[b][j] - q[a][j]) / ds;
             }
         }
-        if k > 0 && k + 1 < n {
-            let h1 = s_mm[k] - s_mm[k - 1];
-            let h2 = s_mm[k + 1] - s_mm[k];
-            if h1 > 1e-9 && h2 > 1e-9 {
-                for j in 0..N_JOINTS {
-                    d2[k][j] = 2.0 * ((q[k + 1][j] - q[k][j]) / h2 - (q[k][j] - q[k - 1][j]) / h1)
-                        / (h1 + h2);
-                }
-            }
-        }
     }
-    (d1, d2)
+    d1
 }
 
 /// The joint path's geometry and limits that the profile of x = ṡ² (mm²/s²) is made of:
@@ -358,9 +353,13 @@ fn path_derivatives(q: &[Joints], s_mm: &[f64]) -> (Vec<Joints>, Vec<Joints>) {
 struct Profile<'a> {
     s_mm: &'a [f64],
     p: &'a TimingParams,
-    /// q′ and q″ along s, per point.
+    /// q′ along s per point (the tangent direction the trajectory's velocities are
+    /// written in), and per point the path curvature of the bridge's cubic at a held speed
+    /// (the larger in magnitude of the two segment ends that meet there, [`Segment`]).
     d1: Vec<Joints>,
     d2: Vec<Joints>,
+    /// Per segment k → k + 1: its cubic's end accelerations as functions of the speeds.
+    segments: Vec<Segment>,
     /// Joint limits with the parameters' factors applied.
     vmax: Joints,
     amax: Joints,
@@ -379,7 +378,11 @@ impl<'a> Profile<'a> {
         p: &'a TimingParams,
         x_scale: Option<&'a [f64]>,
     ) -> Self {
-        let (d1, d2) = path_derivatives(q, s_mm);
+        let d1 = path_tangents(q, s_mm);
+        let segments: Vec<Segment> = (1..q.len())
+            .map(|k| Segment::new(q, s_mm, &d1, k - 1))
+            .collect();
+        let d2 = held_curvature(&segments, q.len());
         let (vmax, amax) = lim.scaled(p);
         let mut swath_of = vec![None; q.len()];
         for (w, &(a, b)) in swaths.iter().enumerate() {
@@ -392,6 +395,7 @@ impl<'a> Profile<'a> {
             p,
             d1,
             d2,
+            segments,
             vmax,
             amax,
             swath_of,
@@ -425,76 +429,101 @@ impl<'a> Profile<'a> {
         cap
     }
 
-    /// Narrow `(lo, hi)` to the u with |(a_u)·u + a_0| ≤ amax_j for every joint j, with
-    /// a_u, a_0 from `coef(j)`, and the tangential term within its share
-    /// (|q′_j u| ≤ share · amax_j, q′_j = `tangential(j)`).
-    fn narrow_u(
-        &self,
-        (mut lo, mut hi): (f64, f64),
-        coef: impl Fn(usize) -> (f64, f64),
-        tangential: impl Fn(usize) -> f64,
-    ) -> (f64, f64) {
-        for j in 0..N_JOINTS {
-            let (a, c) = coef(j);
-            if a.abs() > 1e-12 {
-                let u1 = (-self.amax[j] - c) / a;
-                let u2 = (self.amax[j] - c) / a;
-                lo = lo.max(u1.min(u2));
-                hi = hi.min(u1.max(u2));
+    /// Whether the speeds `a` at point k and `b` at k + 1 (mm/s) keep segment k's cubic
+    /// within the acceleration limits at both of its ends, and its path acceleration within
+    /// the tangential share at both ends (|q′_j|·|s̈| ≤ share · amax_j).
+    fn feasible(&self, k: usize, a: f64, b: f64) -> bool {
+        let sg = &self.segments[k];
+        let u = (b * b - a * a) / (2.0 * sg.ds_mm);
+        let share = self.p.tangential_acceleration_share;
+        (0..N_JOINTS).all(|j| {
+            let lim = self.amax[j] * (1.0 + 1e-12);
+            let (start, end) = sg.accels(j, a, b);
+            start.abs() <= lim
+                && end.abs() <= lim
+                && self.d1[k][j].abs() * u.abs() <= share * lim
+                && self.d1[k + 1][j].abs() * u.abs() <= share * lim
+        })
+    }
+
+    /// The largest speed in [0, `cap`] on the free side of segment k (`b_free`: at k + 1,
+    /// else at k) that [`Profile::feasible`] allows with the other side's speed `fixed`;
+    /// `None` if none does. The candidates are `cap` and the roots of every constraint's
+    /// boundary (each is a quadratic in the free speed), so the answer is exact.
+    fn largest_feasible(&self, k: usize, fixed: f64, cap: f64, b_free: bool) -> Option<f64> {
+        let check = |free: f64| {
+            if b_free {
+                self.feasible(k, fixed, free)
+            } else {
+                self.feasible(k, free, fixed)
             }
-            let t = tangential(j).abs();
-            if t > 1e-12 {
-                let ut = self.amax[j] * self.p.tangential_acceleration_share / t;
-                lo = lo.max(-ut);
-                hi = hi.min(ut);
+        };
+        if check(cap) {
+            return Some(cap);
+        }
+        let sg = &self.segments[k];
+        let mut roots: Vec<f64> = Vec::with_capacity(8 * N_JOINTS);
+        let share = self.p.tangential_acceleration_share;
+        for j in 0..N_JOINTS {
+            let bound = 2.0 * sg.ds_mm * self.amax[j];
+            for (alpha, beta) in [sg.start[j], sg.end[j]] {
+                // (a + b)(αa + βb) = ±bound; in the free speed y with the other one f:
+                // b free: βy² + (α + β)f·y + αf² ∓ bound = 0; a free: αy² + (α + β)f·y + βf²
+                let (c2, c1, c0) = if b_free {
+                    (beta, (alpha + beta) * fixed, alpha * fixed * fixed)
+                } else {
+                    (alpha, (alpha + beta) * fixed, beta * fixed * fixed)
+                };
+                for rhs in [bound, -bound] {
+                    quadratic_roots(c2, c1, c0 - rhs, &mut roots);
+                }
+            }
+            for d in [self.d1[k][j].abs(), self.d1[k + 1][j].abs()] {
+                if d > 1e-12 {
+                    // |y² − f²| = bound · share / d
+                    let w = bound * share / d;
+                    for y2 in [fixed * fixed + w, fixed * fixed - w] {
+                        if y2 >= 0.0 {
+                            roots.push(y2.sqrt());
+                        }
+                    }
+                }
             }
         }
-        (lo, hi)
+        roots.retain(|r| r.is_finite() && *r >= 0.0 && *r < cap);
+        roots.sort_by(|x, y| y.total_cmp(x));
+        // a root sits on a constraint's boundary: step inside it by a hair
+        roots
+            .into_iter()
+            .map(|r| r * (1.0 - 1e-9))
+            .find(|&r| check(r))
     }
 
-    /// Range of admissible u on the segment from point `k` to its neighbour `m` (k ± 1),
-    /// with x at k given: the joint accelerations q′u + q″x within the limits at both ends
-    /// of the segment, x at m being x + 2u·(s_m − s_k) (the "interpolation" discretization
-    /// of TOPP-RA: the segment's one u must fit where it arrives too). Checking the start
-    /// alone (before) let the bridge's cubic exceed the limit where q′ turns between two
-    /// samples.
-    fn u_range(&self, k: usize, m: usize, x: f64) -> (f64, f64) {
-        let ds = self.s_mm[m] - self.s_mm[k];
-        let start = self.narrow_u(
-            (f64::NEG_INFINITY, f64::INFINITY),
-            |j| (self.d1[k][j], self.d2[k][j] * x),
-            |j| self.d1[k][j],
-        );
-        self.narrow_u(
-            start,
-            |j| (self.d1[m][j] + 2.0 * ds * self.d2[m][j], self.d2[m][j] * x),
-            |j| self.d1[m][j],
-        )
-    }
-
-    /// One step of the forward pass (accelerate as hard as allowed) into k + 1.
+    /// One step of the forward pass (accelerate as hard as the bridge's cubic on segment
+    /// k allows) into k + 1. Where no speed at k + 1 fits (the path must slow down before
+    /// k), the speed is held; the backward pass and the caps take it down.
     fn forward(&self, k: usize, xk: f64, next_init: f64) -> f64 {
-        let ds = (self.s_mm[k + 1] - self.s_mm[k]).max(0.0);
-        let (_, hi) = self.u_range(k, k + 1, xk);
-        let next = if hi.is_finite() {
-            xk + 2.0 * hi.max(0.0) * ds
-        } else {
-            f64::INFINITY
-        };
-        next_init.min(next)
+        if self.segments[k].ds_mm <= 1e-9 {
+            return next_init.min(xk);
+        }
+        let a = xk.max(0.0).sqrt();
+        match self.largest_feasible(k, a, next_init.max(0.0).sqrt(), true) {
+            Some(b) => next_init.min(b * b),
+            None => next_init.min(xk),
+        }
     }
 
-    /// One step of the backward pass (decelerate as hard as allowed) into k − 1.
+    /// One step of the backward pass (decelerate as hard as the cubic on segment k − 1
+    /// allows) into k − 1.
     fn backward(&self, k: usize, xk: f64, prev_forward: f64) -> f64 {
-        let ds = (self.s_mm[k] - self.s_mm[k - 1]).max(0.0);
-        // u of the segment k − 1 → k, seen from k: x_{k−1} = x_k − 2u·ds
-        let (lo, _) = self.u_range(k, k - 1, xk);
-        let prev = if lo.is_finite() {
-            xk - 2.0 * lo.min(0.0) * ds
-        } else {
-            f64::INFINITY
-        };
-        prev_forward.min(prev)
+        if self.segments[k - 1].ds_mm <= 1e-9 {
+            return prev_forward.min(xk);
+        }
+        let b = xk.max(0.0).sqrt();
+        match self.largest_feasible(k - 1, b, prev_forward.max(0.0).sqrt(), false) {
+            Some(a) => prev_forward.min(a * a),
+            None => prev_forward.min(xk),
+        }
     }
 
     /// The starting value of point k: at rest at both ends, else its cap (scaled).
@@ -619,6 +648,120 @@ impl<'a> Profile<'a> {
             t[k] = t[k - 1] + dt;
         }
         t
+    }
+}
+
+/// Segment k → k + 1 as the bridge interpolates it (`uv_rsi::interp`: a cubic in time
+/// through q_k, q_{k+1} with the tangents q′_k·ṡ_k, q′_{k+1}·ṡ_{k+1}, and Δt = 2Δs/(ṡ_k +
+/// ṡ_{k+1}), a constant path acceleration). Its accelerations at the two ends, per joint,
+/// with a = ṡ_k, b = ṡ_{k+1}, c the chord Δq/Δs:
+///   start = (a + b)(α_s a + β_s b) / (2Δs), α_s = 3c − 4q′_k, β_s = 3c − 2q′_{k+1};
+///   end   = (a + b)(α_e a + β_e b) / (2Δs), α_e = 2q′_k − 3c, β_e = 4q′_{k+1} − 3c.
+/// (From the cubic's second derivative, 6Δq/h² − (4v_k + 2v_{k+1})/h at the start, with
+/// 1/h = (a + b)/(2Δs).) The profile is made of exactly these: what it allows is what the
+/// bridge streams, at the samples; the cubic's acceleration is linear in time between them,
+/// so these two ends bound it. (Before session 13 the profile bounded q′u + q″x at the
+/// samples with central differences and kept 60 % of the acceleration as headroom for the
+/// cubic; where the joint path bends sharply the cubic still reached twice the limit, and
+/// the re-profiling that fixed that cost 20–30 % of the job time.)
+#[derive(Debug, Clone)]
+struct Segment {
+    ds_mm: f64,
+    start: [(f64, f64); N_JOINTS],
+    end: [(f64, f64); N_JOINTS],
+}
+
+impl Segment {
+    fn new(q: &[Joints], s_mm: &[f64], d1: &[Joints], k: usize) -> Segment {
+        let ds_mm = (s_mm[k + 1] - s_mm[k]).max(0.0);
+        let chord = |j: usize| {
+            if ds_mm > 1e-9 {
+                (q[k + 1][j] - q[k][j]) / ds_mm
+            } else {
+                0.0
+            }
+        };
+        Segment {
+            ds_mm,
+            start: std::array::from_fn(|j| {
+                (
+                    3.0 * chord(j) - 4.0 * d1[k][j],
+                    3.0 * chord(j) - 2.0 * d1[k + 1][j],
+                )
+            }),
+            end: std::array::from_fn(|j| {
+                (
+                    2.0 * d1[k][j] - 3.0 * chord(j),
+                    4.0 * d1[k + 1][j] - 3.0 * chord(j),
+                )
+            }),
+        }
+    }
+
+    /// The cubic's accelerations (rad/s²) at the start and the end of the segment for
+    /// joint j, at speeds `a` (start) and `b` (end), mm/s.
+    fn accels(&self, j: usize, a: f64, b: f64) -> (f64, f64) {
+        let f = (a + b) / (2.0 * self.ds_mm);
+        let (sa, sb) = self.start[j];
+        let (ea, eb) = self.end[j];
+        (f * (sa * a + sb * b), f * (ea * a + eb * b))
+    }
+
+    /// The path curvature (rad/mm²) of the cubic at a held speed, at its start and end:
+    /// the accelerations at a = b = v are these times v².
+    fn held(&self, j: usize) -> (f64, f64) {
+        if self.ds_mm <= 1e-9 {
+            return (0.0, 0.0);
+        }
+        let (sa, sb) = self.start[j];
+        let (ea, eb) = self.end[j];
+        ((sa + sb) / self.ds_mm, (ea + eb) / self.ds_mm)
+    }
+}
+
+/// Per point, the curvature at a held speed of the two segment ends that meet there, the
+/// larger in magnitude (0 at a path end without a segment).
+fn held_curvature(segments: &[Segment], n: usize) -> Vec<Joints> {
+    let mut d2: Vec<Joints> = vec![[0.0; N_JOINTS]; n];
+    for (k, sg) in segments.iter().enumerate() {
+        for j in 0..N_JOINTS {
+            let (start, end) = sg.held(j);
+            if start.abs() > d2[k][j].abs() {
+                d2[k][j] = start;
+            }
+            if end.abs() > d2[k + 1][j].abs() {
+                d2[k + 1][j] = end;
+            }
+        }
+    }
+    d2
+}
+
+/// The real roots of c2·y² + c1·y + c0 = 0, pushed onto `out` (a linear equation when c2
+/// vanishes).
+fn quadratic_roots(c2: f64, c1: f64, c0: f64, out: &mut Vec<f64>) {
+    let scale = c2.abs().max(c1.abs()).max(c0.abs());
+    if scale == 0.0 {
+        return;
+    }
+    if c2.abs() <= 1e-14 * scale {
+        if c1.abs() > 1e-14 * scale {
+            out.push(-c0 / c1);
+        }
+        return;
+    }
+    let disc = c1 * c1 - 4.0 * c2 * c0;
+    if disc < 0.0 {
+        return;
+    }
+    let sq = disc.sqrt();
+    // the numerically stable pair
+    let qv = -0.5 * (c1 + c1.signum() * sq);
+    if qv != 0.0 {
+        out.push(qv / c2);
+        out.push(c0 / qv);
+    } else {
+        out.push(0.0);
     }
 }
 
@@ -924,6 +1067,52 @@ mod tests {
                 (v - v0).abs() < 1e-6 * v0,
                 "interval into {}: {v} vs {v0}",
                 100 + i
+            );
+        }
+    }
+
+    /// Property: the profile is made of the bridge's own cubic, so its samples, streamed
+    /// with its velocities, are within the acceleration limits as sampled — on paths with
+    /// sharp corners in joint space too (a serpentine's U-turns), where the former model
+    /// (q′u + q″x at the samples) let the cubic reach twice the limit.
+    #[test]
+    fn the_profile_is_within_the_limits_as_the_bridge_interpolates_it() {
+        let mut seed = 11u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..20 {
+            let n = 150 + (rnd() * 300.0) as usize;
+            let mut s = vec![0.0];
+            for k in 1..n {
+                let last = s[k - 1];
+                s.push(last + 0.5 + 4.0 * rnd());
+            }
+            // straight runs joined by kinks: piecewise linear in each joint
+            let kinks: Vec<usize> = (0..6).map(|_| (rnd() * n as f64) as usize).collect();
+            let slopes: Vec<Joints> = (0..7)
+                .map(|_| std::array::from_fn(|_| 0.004 * (rnd() - 0.5)))
+                .collect();
+            let mut q: Vec<Joints> = vec![[0.0; N_JOINTS]];
+            for k in 1..n {
+                let piece = kinks.iter().filter(|&&c| c < k).count();
+                let prev = q[k - 1];
+                q.push(std::array::from_fn(|j| {
+                    prev[j] + slopes[piece][j] * (s[k] - s[k - 1])
+                }));
+            }
+            let print: Vec<bool> = (0..n).map(|k| (k / 40) % 2 == 1).collect();
+            let p = params([50.0, 200.0, 800.0][case % 3]);
+            let t = parameterize(&q, &s, &print, &lim(), &p);
+            let over = sampled_over_limits(&q, &t.t_s, Some(&t.velocities_rad_s), &lim(), &p);
+            let accel: Vec<&OverLimit> = over.iter().filter(|o| o.acceleration).collect();
+            assert!(
+                accel.is_empty(),
+                "case {case}: {:?}",
+                &accel[..accel.len().min(3)]
             );
         }
     }
