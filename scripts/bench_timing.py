@@ -9,10 +9,11 @@ speed on the print segments, and compare the job times (issue 19, item 4).
 PARTS_OUT is the output of `uv_print parts` (PARTS_OUT/<part>/<placement>/ref.json and
 optimal.json). For each part and placement it prints: the plan's duration, TOPP-RA's duration
 for the same joint path (cubic spline through the samples, parameterised by the TCP arc
-length s (in m for the solver), N grid points), their ratio, and the largest constant print speed the joint
+length s (in m for the solver), N grid points), their ratio, the largest constant print speed the joint
 path's geometry allows on its swaths (q̇ = q′(s)·v and q̈ ≈ q″(s)·v² within the limits at
 every interior print point; the swath ends, where the path bends into the links, are left
-out).
+out), the plan's print speed (its slowest swath) and its share of that bound capped at the
+requested speed (issue 19's target: ≥ 95 %).
 
 The TCP speed cap is a joint velocity limit that varies along the path: on print segments
 |q̇_j| ≤ min(v_max,j, v_print·|q′_j(s)|), which bounds ṡ ≤ v_print by the joint that moves
@@ -60,7 +61,30 @@ def load(dir_: Path):
     s = np.array([p["s_m"] * 1e3 for p in ref])
     q = np.array([p["positions_rad"] for p in traj])
     prt = np.array([p["print"] for p in ref])
-    return s, q, prt, traj[-1]["t_s"]
+    t = np.array([p["t_s"] for p in traj])
+    return s, q, prt, t
+
+
+def slowest_swath_mm_s(s, t, prt):
+    """The plan's print speed: the least, over its swaths, of the median TCP speed of the
+    segments inside the swath (both ends printing, the swath's first and last segment left
+    out, as the uniform bound leaves the ends out)."""
+    speeds = []
+    n = len(s)
+    k = 0
+    while k < n:
+        if not prt[k]:
+            k += 1
+            continue
+        a = k
+        while k + 1 < n and prt[k + 1]:
+            k += 1
+        seg = [(s[i + 1] - s[i]) / (t[i + 1] - t[i]) for i in range(a + 1, k - 1)
+               if t[i + 1] > t[i] and s[i + 1] > s[i]]
+        if seg:
+            speeds.append(float(np.median(seg)))
+        k += 1
+    return min(speeds) if speeds else float("nan")
 
 
 def strictly_increasing(s, q, prt):
@@ -157,13 +181,16 @@ def main():
           f"vmax {np.round(vmax, 3).tolist()} rad/s, amax {np.round(amax, 3).tolist()} rad/s²; "
           f"the plan's shares {vf} / {af} ({params.name})")
     print(f"{'part':<16}{'placement':<10}{'points':>8}{'plan s':>10}{'toppra s':>10}"
-          f"{'ratio':>7}{'at plan s':>11}{'ratio':>7}{'uniform bound mm/s':>20}{'toppra time':>13}")
+          f"{'ratio':>7}{'at plan s':>11}{'ratio':>7}{'uniform bound mm/s':>20}{'print mm/s':>12}"
+          f"{'of bound':>10}{'toppra time':>13}")
     for part in sorted(p for p in out.iterdir() if p.is_dir()):
         for placement in ("default", "other"):
             d = part / placement
             if not (d / "optimal.json").is_file():
                 continue
-            s, q, prt, plan_s = load(d)
+            s, q, prt, t_plan = load(d)
+            plan_s = t_plan[-1]
+            held = slowest_swath_mm_s(s, t_plan, prt)
             s2, q2, prt2, dropped = strictly_increasing(s, q, prt)
             bound = uniform_speed_bound(s2, q2, prt2, vmax, amax)
             t0 = time.time()
@@ -181,10 +208,12 @@ def main():
                          "ratio": ratio, "toppra_at_plan_limits_s": dur_plan,
                          "ratio_at_plan_limits": ratio_plan,
                          "uniform_bound_mm_s": min(bound, 1e9),
+                         "print_mm_s": held, "print_share_of_bound": held / min(bound, v_print),
                          "toppra_wall_s": took})
             print(f"{part.name:<16}{placement:<10}{len(s):>8}{plan_s:>10.1f}"
                   f"{(dur or float('nan')):>10.1f}{ratio:>7.2f}{(dur_plan or float('nan')):>11.1f}"
-                  f"{ratio_plan:>7.2f}{min(bound, 1e9):>20.1f}{took:>12.1f}s")
+                  f"{ratio_plan:>7.2f}{min(bound, 1e9):>20.1f}{held:>12.1f}"
+                  f"{100 * held / min(bound, v_print):>9.1f}%{took:>12.1f}s")
     (out / "timing.json").write_text(json.dumps(rows, indent=2) + "\n")
     print(f"wrote {out / 'timing.json'}")
 
