@@ -339,7 +339,7 @@ fn handed_on(stage_dir: &Path) -> PathBuf {
 
 /// A checkpoint's `state.json` (uv_rl's own type: episode, env steps, wall time, …).
 fn checkpoint_state(dir: &Path) -> anyhow::Result<TrainState> {
-    read_json(&dir.join("state.json"))
+    Ok(TrainState::read(dir)?)
 }
 
 pub struct ExperimentArgs<'a> {

@@ -152,25 +152,13 @@ pub(crate) fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
         })?;
         policy.parent().unwrap_or(Path::new(".")).join(rel)
     };
-    let state_file = dir.join("state.json");
-    let text = std::fs::read_to_string(&state_file)
-        .with_context(|| format!("--from: reading {}", state_file.display()))?;
-    let state: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("--from: {}", state_file.display()))?;
-    let field = |k: &str| {
-        state[k]
-            .as_str()
-            .map(str::to_owned)
-            .with_context(|| format!("--from: {} has no `{k}`", state_file.display()))
-    };
-    let env = EnvArg::from_str(&field("env")?, true)
+    let state_file = dir.join(uv_rl::train::TrainState::FILE);
+    let state = uv_rl::train::TrainState::read(&dir).context("--from")?;
+    let env = EnvArg::from_str(&state.env, true)
         .map_err(|e| anyhow::anyhow!("--from: {}: env: {e}", state_file.display()))?;
-    let algo = AlgoArg::from_str(&field("algo")?, true)
+    let algo = AlgoArg::from_str(state.algo.name(), true)
         .map_err(|e| anyhow::anyhow!("--from: {}: algo: {e}", state_file.display()))?;
-    let episode = state["episode"]
-        .as_u64()
-        .and_then(|e| usize::try_from(e).ok())
-        .with_context(|| format!("--from: {} has no `episode`", state_file.display()))?;
+    let episode = state.episode;
     Ok(From {
         dir,
         env,
@@ -341,5 +329,19 @@ mod tests {
                 .unwrap()
         );
         assert!(e.contains("names no checkpoint"), "{e}");
+        // a checkpoint whose state.json lacks a field: the file and the field are named
+        let dir = std::env::temp_dir().join(format!("uvp_from_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("state.json"),
+            r#"{"algo": "gail-sac", "env": "print"}"#,
+        )
+        .unwrap();
+        let e = format!("{:#}", from_checkpoint(&dir).err().unwrap());
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(
+            e.contains("state.json") && e.contains("missing field"),
+            "{e}"
+        );
     }
 }

@@ -94,6 +94,23 @@ pub struct TrainState {
     pub torch_threads: i32,
 }
 
+impl TrainState {
+    /// The file of a checkpoint directory that holds its state.
+    pub const FILE: &'static str = "state.json";
+
+    /// Read the state of the checkpoint in `dir` (`dir/state.json`): the one reader, for
+    /// resuming ([`Trainer::load_checkpoint`]), fine-tuning (`train --from`) and the
+    /// experiment's stages.
+    pub fn read(dir: &Path) -> Result<TrainState> {
+        let f = dir.join(Self::FILE);
+        let text = std::fs::read_to_string(&f).map_err(|e| io_err(&f, "read", e))?;
+        serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
+            file: f.display().to_string(),
+            reason: e.to_string(),
+        })
+    }
+}
+
 #[derive(Debug, Clone)]
 struct HerStep {
     obs: Vec<f32>,
@@ -633,12 +650,8 @@ impl Trainer {
     /// buffer and Adam moments are not saved; learning restarts once the buffer holds a
     /// batch (no random warm-up).
     pub fn load_checkpoint(&mut self, dir: &Path) -> Result<TrainState> {
-        let f = dir.join("state.json");
-        let text = std::fs::read_to_string(&f).map_err(|e| io_err(&f, "read", e))?;
-        let state: TrainState = serde_json::from_str(&text).map_err(|e| RlError::Checkpoint {
-            file: f.display().to_string(),
-            reason: e.to_string(),
-        })?;
+        let f = dir.join(TrainState::FILE);
+        let state = TrainState::read(dir)?;
         if state.algo != self.algo {
             return Err(RlError::Checkpoint {
                 file: f.display().to_string(),
