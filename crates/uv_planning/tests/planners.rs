@@ -470,6 +470,15 @@ fn the_print_grade_timing_fits_the_samples_by_reprofiling_not_stretching() {
     // as the bridge streams it: with the plan's velocities as the cubic's tangents
     let over = sampled_over_limits(&q, &t, Some(&v), &lim, &tp);
     assert!(over.is_empty(), "{over:?}");
+    // the velocities matter: the same samples through the parabola tangents the bridge
+    // used before session 13 exceed the acceleration limits
+    let parabola = sampled_over_limits(&q, &t, None, &lim, &tp);
+    assert!(
+        parabola.iter().any(|o| o.acceleration && o.ratio > 1.2),
+        "{} segments over, worst {:?}",
+        parabola.len(),
+        parabola.iter().map(|o| o.ratio).fold(0.0, f64::max)
+    );
     // the same joint path, profiled with the whole acceleration and then stretched
     let s_mm: Vec<f64> = reference.points.iter().map(|r| r.s_m * 1e3).collect();
     let print: Vec<bool> = reference.points.iter().map(|r| r.print).collect();

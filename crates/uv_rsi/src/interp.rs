@@ -254,27 +254,33 @@ mod tests {
     #[test]
     fn trajectory_points_and_split_slices_interpolate_alike() {
         let (q, t) = samples();
-        let pts: Vec<crate::TrajectoryPoint> = q
-            .iter()
-            .zip(&t)
-            .map(|(q, t)| crate::TrajectoryPoint {
-                t_s: *t,
-                q_rad: *q,
-                qd_rad_s: None,
-            })
-            .collect();
-        let s = Split {
-            q_rad: &q,
-            t_s: &t,
-            v_rad_s: None,
-        };
-        for seg in 0..4 {
-            let x = 0.5 * (t[seg] + t[seg + 1]);
-            assert_eq!(hermite(pts.as_slice(), seg, x), hermite(&s, seg, x));
-            assert_eq!(
-                segment_end_accels(pts.as_slice(), seg),
-                segment_end_accels(&s, seg)
-            );
+        let v: Vec<[f64; 6]> = (0..q.len()).map(|k| [0.3 * k as f64; 6]).collect();
+        for given in [false, true] {
+            let pts: Vec<crate::TrajectoryPoint> = q
+                .iter()
+                .zip(&t)
+                .zip(&v)
+                .map(|((q, t), v)| crate::TrajectoryPoint {
+                    t_s: *t,
+                    q_rad: *q,
+                    qd_rad_s: given.then_some(*v),
+                })
+                .collect();
+            let s = Split {
+                q_rad: &q,
+                t_s: &t,
+                v_rad_s: given.then_some(&v[..]),
+            };
+            for seg in 0..4 {
+                let x = 0.5 * (t[seg] + t[seg + 1]);
+                assert_eq!(hermite(pts.as_slice(), seg, x), hermite(&s, seg, x));
+                assert_eq!(
+                    segment_end_accels(pts.as_slice(), seg),
+                    segment_end_accels(&s, seg)
+                );
+            }
+            // the points' velocities reach the cubic
+            assert_eq!(tangent(pts.as_slice(), 2) == v[2], given);
         }
     }
 
