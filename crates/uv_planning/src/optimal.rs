@@ -318,12 +318,26 @@ fn branch_search(
                 // any candidate had a feasible edge dropped the continuous branch wherever
                 // another branch happened to be slower there, and the path flipped later.
                 let mut any_feasible = false;
+                // per layer: the live predecessors and each joint's distance allowed in dt
+                // (the same products as inline, so the same bits)
+                let mut alive: Vec<(usize, f64)> = cost[p]
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .filter(|(_, base)| base.is_finite())
+                    .collect();
+                alive.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                let reach: Joints = std::array::from_fn(|j| vmax[j] * dt * opt.velocity_factor);
                 for (k, cand) in l.iter().enumerate() {
-                    for (m, pc) in layers[p].iter().enumerate() {
-                        let base = cost[p][m];
-                        if !base.is_finite() {
-                            continue;
+                    let nc = node_cost(cand);
+                    for &(m, base) in &alive {
+                        // every term added to `base` below is ≥ 0: an edge from a node
+                        // already at or above the best total cannot win (the choice is
+                        // unchanged; only whether any edge is feasible still needs it)
+                        if base >= c[k] && any_feasible {
+                            break;
                         }
+                        let pc = &layers[p][m];
                         let mut edge = 0.0;
                         // the most any joint is over its speed at the nominal time
                         let mut excess: f64 = 0.0;
@@ -331,7 +345,7 @@ fn branch_search(
                         for j in 0..N_JOINTS {
                             let dq = (cand.q[j] - pc.q[j]).abs();
                             edge += dq / vmax[j];
-                            excess = excess.max(dq / (vmax[j] * dt * opt.velocity_factor) - 1.0);
+                            excess = excess.max(dq / reach[j] - 1.0);
                             largest = largest.max(dq);
                         }
                         let feasible = excess <= 0.0;
@@ -344,7 +358,7 @@ fn branch_search(
                         let total = base
                             + edge
                             + opt.rotation_change_weight * (cand.delta_rad - pc.delta_rad).abs()
-                            + node_cost(cand)
+                            + nc
                             // the timing slows a continuous branch down; a flip of the
                             // wrist or arm cannot be slowed into anything printable
                             + if feasible { 0.0 } else { 1e3 * (1.0 + excess.min(1e6)) }
