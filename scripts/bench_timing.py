@@ -65,25 +65,33 @@ def load(dir_: Path):
     return s, q, prt, t
 
 
-def slowest_swath_mm_s(s, t, prt):
-    """The plan's print speed: the least, over its swaths, of the median TCP speed of the
-    segments inside the swath (both ends printing, the swath's first and last segment left
-    out, as the uniform bound leaves the ends out)."""
-    speeds = []
-    n = len(s)
-    k = 0
-    while k < n:
+def print_runs(prt, first=0, stop=None):
+    """(a, b): the first and last index of each maximal run of print points, scanning from
+    `first` while the index is below `stop` (default: the end)."""
+    n = len(prt)
+    stop = n if stop is None else stop
+    k = first
+    while k < stop:
         if not prt[k]:
             k += 1
             continue
         a = k
         while k + 1 < n and prt[k + 1]:
             k += 1
-        seg = [(s[i + 1] - s[i]) / (t[i + 1] - t[i]) for i in range(a + 1, k - 1)
+        yield a, k
+        k += 1
+
+
+def slowest_swath_mm_s(s, t, prt):
+    """The plan's print speed: the least, over its swaths, of the median TCP speed of the
+    segments inside the swath (both ends printing, the swath's first and last segment left
+    out, as the uniform bound leaves the ends out)."""
+    speeds = []
+    for a, b in print_runs(prt):
+        seg = [(s[i + 1] - s[i]) / (t[i + 1] - t[i]) for i in range(a + 1, b - 1)
                if t[i + 1] > t[i] and s[i + 1] > s[i]]
         if seg:
             speeds.append(float(np.median(seg)))
-        k += 1
     return min(speeds) if speeds else float("nan")
 
 
@@ -100,16 +108,7 @@ def strictly_increasing(s, q, prt):
 def uniform_speed_bound(s, q, prt, vmax, amax):
     """Largest constant TCP speed the swaths' interiors allow, mm/s."""
     best = math.inf
-    n = len(s)
-    k = 1
-    while k < n - 1:
-        if not prt[k]:
-            k += 1
-            continue
-        a = k
-        while k + 1 < n and prt[k + 1]:
-            k += 1
-        b = k
+    for a, b in print_runs(prt, first=1, stop=len(s) - 1):
         for i in range(a + 2, b - 1):
             h1, h2 = s[i] - s[i - 1], s[i + 1] - s[i]
             if h1 <= 1e-9 or h2 <= 1e-9:
@@ -121,7 +120,6 @@ def uniform_speed_bound(s, q, prt, vmax, amax):
                     best = min(best, vmax[j] / abs(d1[j]))
                 if abs(d2[j]) > 1e-12:
                     best = min(best, math.sqrt(amax[j] / abs(d2[j])))
-        k += 1
     return best
 
 

@@ -786,7 +786,7 @@ pub use uv_core::central_velocities;
 /// bridge interpolates through the samples (`uv_rsi::interp`, the same functions its
 /// session resamples with), with the velocities `v` as tangents where given (else parabola
 /// tangents). A cubic's acceleration is linear on the segment, so its largest magnitude is
-/// at one of the two ends; its speed is a parabola (`segment_max_speed`).
+/// at one of the two ends; its speed is a parabola (`SegmentCubic::max_speed`).
 fn segment_accel_speed(
     q: &[Joints],
     t_s: &[f64],
@@ -798,14 +798,12 @@ fn segment_accel_speed(
         t_s,
         v_rad_s: v,
     };
-    match (
-        uv_rsi::interp::segment_end_accels(&s, k),
-        uv_rsi::interp::segment_max_speed(&s, k),
-    ) {
-        (Some((a0, a1)), Some(speed)) => {
-            (std::array::from_fn(|j| a0[j].abs().max(a1[j].abs())), speed)
-        }
-        _ => ([0.0; N_JOINTS], [0.0; N_JOINTS]),
+    match uv_rsi::interp::segment_cubic(&s, k) {
+        Some(c) => (
+            std::array::from_fn(|j| c.a_start[j].abs().max(c.a_end[j].abs())),
+            c.max_speed(),
+        ),
+        None => ([0.0; N_JOINTS], [0.0; N_JOINTS]),
     }
 }
 
@@ -1077,13 +1075,8 @@ mod tests {
     /// (q′u + q″x at the samples) let the cubic reach twice the limit.
     #[test]
     fn the_profile_is_within_the_limits_as_the_bridge_interpolates_it() {
-        let mut seed = 11u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = uv_core::SplitMix64::new(11);
+        let mut rnd = move || rng.uniform();
         for case in 0..20 {
             let n = 150 + (rnd() * 300.0) as usize;
             let mut s = vec![0.0];

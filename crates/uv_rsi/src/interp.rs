@@ -129,38 +129,63 @@ pub fn hermite<S: Samples + ?Sized>(s: &S, seg: usize, t_s: f64) -> Option<[f64;
     }))
 }
 
-/// The cubic's accelerations (rad/s²) at the start and the end of segment `seg`: its largest
-/// magnitudes on the segment (the second derivative of a cubic is linear). `None` past the
-/// last sample.
-pub fn segment_end_accels<S: Samples + ?Sized>(s: &S, seg: usize) -> Option<([f64; 6], [f64; 6])> {
+/// The cubic on one segment, reduced to what its limits need: its duration, its tangents
+/// at both ends and its accelerations there (the second derivative of a cubic is linear, so
+/// these are its largest magnitudes on the segment).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentCubic {
+    pub h_s: f64,
+    pub v_start: [f64; 6],
+    pub v_end: [f64; 6],
+    pub a_start: [f64; 6],
+    pub a_end: [f64; 6],
+}
+
+impl SegmentCubic {
+    /// The largest speed (rad/s, per joint) on the segment: the velocity is a parabola in
+    /// time, so its largest magnitude is at an end or where the acceleration crosses zero
+    /// inside.
+    pub fn max_speed(&self) -> [f64; 6] {
+        let (h, m0, a0, a1) = (self.h_s, self.v_start, self.a_start, self.a_end);
+        per_axis(|j| {
+            let mut v = m0[j].abs().max(self.v_end[j].abs());
+            // a(τ) = a0 + (a1 − a0)·τ/h vanishes at τ* = h·a0 / (a0 − a1)
+            if a0[j] * a1[j] < 0.0 {
+                let tau = h * a0[j] / (a0[j] - a1[j]);
+                v = v.max((m0[j] + a0[j] * tau + 0.5 * (a1[j] - a0[j]) / h * tau * tau).abs());
+            }
+            v
+        })
+    }
+}
+
+/// The cubic on segment `seg` (samples `seg`, `seg + 1`); `None` past the last sample.
+pub fn segment_cubic<S: Samples + ?Sized>(s: &S, seg: usize) -> Option<SegmentCubic> {
     if seg + 1 >= s.len() {
         return None;
     }
     let h = s.t_s(seg + 1) - s.t_s(seg);
     let (a, b) = (s.q_rad(seg), s.q_rad(seg + 1));
     let (m0, m1) = (tangent(s, seg), tangent(s, seg + 1));
-    let at_start =
-        per_axis(|j| (6.0 * (b[j] - a[j]) - 4.0 * m0[j] * h - 2.0 * m1[j] * h) / (h * h));
-    let at_end = per_axis(|j| (-6.0 * (b[j] - a[j]) + 2.0 * m0[j] * h + 4.0 * m1[j] * h) / (h * h));
-    Some((at_start, at_end))
+    Some(SegmentCubic {
+        h_s: h,
+        v_start: m0,
+        v_end: m1,
+        a_start: per_axis(|j| (6.0 * (b[j] - a[j]) - 4.0 * m0[j] * h - 2.0 * m1[j] * h) / (h * h)),
+        a_end: per_axis(|j| (-6.0 * (b[j] - a[j]) + 2.0 * m0[j] * h + 4.0 * m1[j] * h) / (h * h)),
+    })
 }
 
-/// The largest speed (rad/s, per joint) of the cubic on segment `seg`: its velocity is a
-/// parabola in time, so the largest magnitude is at an end or where its acceleration
-/// crosses zero inside. `None` past the last sample.
+/// The cubic's accelerations (rad/s²) at the start and the end of segment `seg`
+/// ([`segment_cubic`]). `None` past the last sample.
+pub fn segment_end_accels<S: Samples + ?Sized>(s: &S, seg: usize) -> Option<([f64; 6], [f64; 6])> {
+    segment_cubic(s, seg).map(|c| (c.a_start, c.a_end))
+}
+
+/// The largest speed (rad/s, per joint) of the cubic on segment `seg`
+/// ([`SegmentCubic::max_speed`]). `None` past the last sample.
 pub fn segment_max_speed<S: Samples + ?Sized>(s: &S, seg: usize) -> Option<[f64; 6]> {
-    let (a0, a1) = segment_end_accels(s, seg)?;
-    let h = s.t_s(seg + 1) - s.t_s(seg);
-    let (m0, m1) = (tangent(s, seg), tangent(s, seg + 1));
-    Some(per_axis(|j| {
-        let mut v = m0[j].abs().max(m1[j].abs());
-        // a(τ) = a0 + (a1 − a0)·τ/h vanishes at τ* = h·a0 / (a0 − a1)
-        if a0[j] * a1[j] < 0.0 {
-            let tau = h * a0[j] / (a0[j] - a1[j]);
-            v = v.max((m0[j] + a0[j] * tau + 0.5 * (a1[j] - a0[j]) / h * tau * tau).abs());
-        }
-        v
-    }))
+    segment_cubic(s, seg).map(|c| c.max_speed())
 }
 
 #[cfg(test)]
