@@ -96,7 +96,8 @@ pub struct Policy {
     actor: Actor,
     /// The same weights as plain row-major f32 matrices: batch-1 inference without
     /// libtorch's per-call overhead (≈ 4× faster for 256×256; planning rolls the policy
-    /// out once per reference point).
+    /// out once per reference point). With AVX, eight rows at a time (session 14): the
+    /// windshield's gail-sac plan went from ≈ 345 to ≈ 135 ms, the same plan bit for bit.
     dense: Vec<DenseLayer>,
 }
 
@@ -109,32 +110,109 @@ struct DenseLayer {
 }
 
 impl DenseLayer {
+    /// `y = W·x + b`, each output exactly [`row_dot`] (the order of every float operation
+    /// is fixed, so the plans a policy makes do not depend on the CPU). On a CPU with AVX,
+    /// [`matvec_avx`] does the same operations lane for lane, eight rows at a time.
     fn forward(&self, x: &[f32], y: &mut Vec<f32>) {
         y.clear();
-        y.extend(
-            self.w
-                .chunks_exact(self.inputs)
-                .zip(&self.b)
-                .map(|(row, b)| {
-                    // eight partial sums so the loop vectorises
-                    let mut acc = [0.0f32; 8];
-                    let mut rc = row.chunks_exact(8);
-                    let mut xc = x.chunks_exact(8);
-                    for (r, v) in (&mut rc).zip(&mut xc) {
-                        for l in 0..8 {
-                            acc[l] += r[l] * v[l];
-                        }
-                    }
-                    let tail: f32 = rc
-                        .remainder()
-                        .iter()
-                        .zip(xc.remainder())
-                        .map(|(a, b)| a * b)
-                        .sum();
-                    acc.iter().sum::<f32>() + tail + b
-                }),
-        );
+        y.resize(self.b.len(), 0.0);
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx") {
+            #[allow(unsafe_code)]
+            // SAFETY: the check above has confirmed that this CPU executes AVX, the one
+            // requirement of `matvec_avx`.
+            unsafe {
+                matvec_avx(&self.w, self.inputs, &self.b, x, y)
+            };
+            return;
+        }
+        matvec(&self.w, self.inputs, &self.b, x, y);
     }
+}
+
+/// Row `row` · `x` + `b`: eight partial sums over the first multiple of eight inputs
+/// (lane l takes inputs l, l + 8, …), then [`finish_dot`].
+#[inline(always)]
+fn row_dot(row: &[f32], x: &[f32], b: f32) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let mut rc = row.chunks_exact(8);
+    let mut xc = x.chunks_exact(8);
+    for (r, v) in (&mut rc).zip(&mut xc) {
+        for l in 0..8 {
+            acc[l] += r[l] * v[l];
+        }
+    }
+    finish_dot(&acc, rc.remainder(), xc.remainder(), b)
+}
+
+/// The end of [`row_dot`]: the lanes summed in order, the inputs past the last multiple
+/// of eight, the bias.
+#[inline(always)]
+fn finish_dot(acc: &[f32; 8], row_tail: &[f32], x_tail: &[f32], b: f32) -> f32 {
+    let tail: f32 = row_tail.iter().zip(x_tail).map(|(a, b)| a * b).sum();
+    acc.iter().sum::<f32>() + tail + b
+}
+
+/// `y = W·x + b` for W row-major [y.len() × inputs], one [`row_dot`] per output.
+fn matvec(w: &[f32], inputs: usize, b: &[f32], x: &[f32], y: &mut [f32]) {
+    for ((row, b), y) in w.chunks_exact(inputs).zip(b).zip(y) {
+        *y = row_dot(row, x, *b);
+    }
+}
+
+/// Rows that [`matvec_avx`] takes at once: eight independent sums in flight hide the
+/// latency of the additions.
+#[cfg(target_arch = "x86_64")]
+const AVX_ROWS: usize = 8;
+
+/// [`matvec`] with AVX: the eight partial sums of a row are one 256-bit register, updated
+/// by a separate multiply and add (the same two roundings as `acc[l] += r[l] * v[l]`; a
+/// fused multiply-add would round once and change the actions), [`AVX_ROWS`] rows at a
+/// time; the rows left over go through [`row_dot`].
+///
+/// # Safety
+/// The CPU must execute AVX.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx")]
+unsafe fn matvec_avx(w: &[f32], inputs: usize, b: &[f32], x: &[f32], y: &mut [f32]) {
+    use std::arch::x86_64::{
+        __m256, _mm256_add_ps, _mm256_loadu_ps, _mm256_mul_ps, _mm256_setzero_ps, _mm256_storeu_ps,
+    };
+    let body = inputs - inputs % 8;
+    let x_body = &x[..body];
+    let mut blocks = w.chunks_exact(AVX_ROWS * inputs);
+    let mut outs = y.chunks_exact_mut(AVX_ROWS);
+    let mut biases = b.chunks_exact(AVX_ROWS);
+    for ((block, out), bias) in (&mut blocks).zip(&mut outs).zip(&mut biases) {
+        // SAFETY: AVX is available (this function's contract); every load reads eight
+        // floats of a slice of exactly eight (`chunks_exact(8)` of `x_body`, and
+        // `row[c..c + 8]` with c + 8 ≤ body ≤ inputs = row.len()), every store writes
+        // the eight floats of `lanes`.
+        unsafe {
+            let mut acc: [__m256; AVX_ROWS] = [_mm256_setzero_ps(); AVX_ROWS];
+            for (c, v) in (0..body).step_by(8).zip(x_body.chunks_exact(8)) {
+                let v = _mm256_loadu_ps(v.as_ptr());
+                for (k, a) in acc.iter_mut().enumerate() {
+                    let r = &block[k * inputs + c..k * inputs + c + 8];
+                    *a = _mm256_add_ps(*a, _mm256_mul_ps(_mm256_loadu_ps(r.as_ptr()), v));
+                }
+            }
+            for (k, a) in acc.iter().enumerate() {
+                let mut lanes = [0.0f32; 8];
+                _mm256_storeu_ps(lanes.as_mut_ptr(), *a);
+                let row = &block[k * inputs..(k + 1) * inputs];
+                out[k] = finish_dot(&lanes, &row[body..], &x[body..], bias[k]);
+            }
+        }
+    }
+    matvec(
+        blocks.remainder(),
+        inputs,
+        biases.remainder(),
+        x,
+        outs.into_remainder(),
+    );
 }
 
 /// The actor's linear layers in order, copied out of the variable store.
@@ -230,5 +308,50 @@ impl Policy {
         let t = Tensor::from_slice(obs).view([1, self.spec.obs_dim]);
         let a = tch::no_grad(|| self.actor.act(&t));
         a.flatten(0, -1).try_into().unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every output of the blocked kernel (both builds of it) equals [`row_dot`] bit for
+    /// bit, for shapes with and without a tail of rows and inputs.
+    #[test]
+    fn matvec_is_row_dot_bit_for_bit() {
+        let mut rng = uv_core::SplitMix64::new(7);
+        let mut draw = || rng.range(-1.0, 1.0) as f32;
+        for inputs in [1, 7, 8, 9, 30, 64, 256] {
+            for outputs in [1, 3, 7, 8, 9, 12, 17, 256] {
+                let w: Vec<f32> = (0..inputs * outputs).map(|_| draw()).collect();
+                let b: Vec<f32> = (0..outputs).map(|_| draw()).collect();
+                let x: Vec<f32> = (0..inputs).map(|_| draw()).collect();
+                let want: Vec<u32> = w
+                    .chunks_exact(inputs)
+                    .zip(&b)
+                    .map(|(row, b)| row_dot(row, &x, *b).to_bits())
+                    .collect();
+                let mut y = vec![0.0; outputs];
+                matvec(&w, inputs, &b, &x, &mut y);
+                let got: Vec<u32> = y.iter().map(|v| v.to_bits()).collect();
+                assert_eq!(got, want, "{outputs}×{inputs}");
+                #[cfg(target_arch = "x86_64")]
+                if std::is_x86_feature_detected!("avx") {
+                    let mut y = vec![0.0; outputs];
+                    #[allow(unsafe_code)]
+                    // SAFETY: AVX is available (checked above).
+                    unsafe {
+                        matvec_avx(&w, inputs, &b, &x, &mut y)
+                    };
+                    let got: Vec<u32> = y.iter().map(|v| v.to_bits()).collect();
+                    assert_eq!(got, want, "{outputs}×{inputs} with AVX");
+                }
+                let layer = DenseLayer { inputs, w, b };
+                let mut y = Vec::new();
+                layer.forward(&x, &mut y);
+                let got: Vec<u32> = y.iter().map(|v| v.to_bits()).collect();
+                assert_eq!(got, want, "{outputs}×{inputs} through forward");
+            }
+        }
     }
 }
