@@ -2,7 +2,8 @@
 //!
 //! * service `plan_path` (uv_print_msgs/srv/PlanPath): `method` "" = `default_method`;
 //!   no poses in the request = the latest `reference_path` (+ `reference_path_print`);
-//! * publishes every successful plan on `planned_trajectory` (trajectory_msgs/JointTrajectory),
+//! * publishes every successful plan, once its reply is sent, on `planned_trajectory`
+//!   (trajectory_msgs/JointTrajectory),
 //!   just after its `planned_trajectory_info` (uv_print_msgs/PlanInfo: same stamp, the method
 //!   and the summary), so the evaluator's `path_metrics` name the method.
 //!
@@ -206,41 +207,54 @@ fn run(mut node: RosNode, mut planner: Planner) -> anyhow::Result<()> {
             planner.apply(&name, &value);
         }
         latest.poll(&paths, &flags);
-        server.answer_pending("plan_path", |req| {
-            let result = latest
-                .for_request(&req.reference, &req.print)
-                .map_err(|e| e.to_string())
-                .and_then(|r| planner.plan(&req.method, &r));
-            match result {
-                Ok((trajectory, message, method)) => {
-                    log::info!("plan_path: {message}");
-                    let info = PlanInfo {
-                        header: trajectory.header.clone(),
-                        method,
-                        message: message.clone(),
-                    };
+        // the reply first, then the topics (the same trajectory), so the caller does not
+        // wait for the topic's 0.9 MB to go out
+        server.answer_pending_then(
+            "plan_path",
+            |req| {
+                let result = latest
+                    .for_request(&req.reference, &req.print)
+                    .map_err(|e| e.to_string())
+                    .and_then(|r| planner.plan(&req.method, &r));
+                match result {
+                    Ok((trajectory, message, method)) => {
+                        log::info!("plan_path: {message}");
+                        let info = PlanInfo {
+                            header: trajectory.header.clone(),
+                            method,
+                            message: message.clone(),
+                        };
+                        let published = trajectory.clone();
+                        let response = PlanPathResponse {
+                            success: true,
+                            message,
+                            trajectory,
+                        };
+                        (response, Some((info, published)))
+                    }
+                    Err(message) => {
+                        log::warn!("plan_path: {message}");
+                        let response = PlanPathResponse {
+                            success: false,
+                            message,
+                            ..Default::default()
+                        };
+                        (response, None)
+                    }
+                }
+            },
+            |published| {
+                if let Some((info, trajectory)) = published {
+                    // PlanInfo just before its trajectory, as the evaluator expects
                     if let Err(e) = info_pub.publish(info) {
                         log::warn!("publish planned_trajectory_info: {e:?}");
                     }
-                    if let Err(e) = traj_pub.publish(trajectory.clone()) {
+                    if let Err(e) = traj_pub.publish(trajectory) {
                         log::warn!("publish planned_trajectory: {e:?}");
                     }
-                    PlanPathResponse {
-                        success: true,
-                        message,
-                        trajectory,
-                    }
                 }
-                Err(message) => {
-                    log::warn!("plan_path: {message}");
-                    PlanPathResponse {
-                        success: false,
-                        message,
-                        ..Default::default()
-                    }
-                }
-            }
-        });
+            },
+        );
     }
     log::info!("shutting down");
     Ok(())

@@ -528,11 +528,25 @@ where
     /// Answers every request waiting now with `handle`. A reply that cannot be sent is
     /// logged under `service` and does not stop the others.
     pub fn answer_pending(&self, service: &str, mut handle: impl FnMut(Req) -> Resp) {
+        self.answer_pending_then(service, |req| (handle(req), ()), |()| {});
+    }
+
+    /// [`ServiceServer::answer_pending`] where `handle` also returns work for after the
+    /// reply: `after` runs once the reply is sent (or has failed), so that what the
+    /// caller is waiting for leaves first (the planner publishes its trajectory topic
+    /// there: 0.9 MB that went out before the reply did).
+    pub fn answer_pending_then<T>(
+        &self,
+        service: &str,
+        mut handle: impl FnMut(Req) -> (Resp, T),
+        mut after: impl FnMut(T),
+    ) {
         while let Some((to, req)) = self.receive() {
-            let response = handle(req);
+            let (response, then) = handle(req);
             if let Err(e) = self.reply(to, response) {
                 log::warn!("{service}: reply failed: {e}");
             }
+            after(then);
         }
     }
 
