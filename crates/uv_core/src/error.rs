@@ -91,3 +91,31 @@ pub enum CoreError {
 
 /// Results of this crate.
 pub type Result<T, E = CoreError> = std::result::Result<T, E>;
+
+/// A parameter outside its range, as the parameter files' checks report it:
+/// `{field} = {value} must be {rule}`. The loader wraps it with the file's name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{field} = {value} must be {rule}")]
+pub struct OutOfRange {
+    /// Dotted field path, e.g. `sac.gamma` or `joint_weights[2]`.
+    pub field: String,
+    /// The value given, as written by `Display` (`Debug` for lists).
+    pub value: String,
+    /// The rule it breaks, e.g. "in [0, 1)".
+    pub rule: String,
+}
+
+impl OutOfRange {
+    /// `field = value must be rule`.
+    pub fn new(
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> Self {
+        OutOfRange {
+            field: field.into(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+}

@@ -213,13 +213,45 @@ impl Planner for Classical {
     }
 }
 
+/// Why a learned method has no policy (kept by [`Learned`], answered to every request).
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyUnavailable {
+    /// No file at the configured path.
+    #[error("no policy file at {file} (train one: uv_print train --env print --algo {algo} --reference ref.json --out DIR)")]
+    Missing {
+        /// The policy file.
+        file: String,
+        /// The `uv_print train --algo` that makes one.
+        algo: &'static str,
+    },
+    /// No file where a node parameter points (the planner node's wording: the other
+    /// methods and the parameter to set).
+    #[error("the {method} policy file {file} is missing; use move, ga, pso or optimal, or set {parameter}")]
+    MissingParameterFile {
+        /// The method's name.
+        method: &'static str,
+        /// The policy file.
+        file: String,
+        /// The node parameter that names it.
+        parameter: String,
+    },
+    /// The file is there but does not load.
+    #[error("loading {file}: {error}")]
+    Unreadable {
+        /// The policy file.
+        file: String,
+        /// What uv_rl found.
+        error: uv_rl::RlError,
+    },
+}
+
 /// A learned policy, loaded once from its file.
 #[derive(Debug)]
 pub struct Learned {
     pub method: MethodId,
     pub file: PathBuf,
     /// The policy, or why it could not be loaded (answered to every request for it).
-    pub policy: Result<PrintPolicy, String>,
+    pub policy: Result<PrintPolicy, PolicyUnavailable>,
     /// Also write the bounded `--refine` correction (at most this much per joint, rad).
     pub refine_max_rad: Option<f64>,
 }
@@ -231,13 +263,15 @@ impl Learned {
         let policy = if file.exists() {
             // batch-1 inference: one libtorch thread is fastest
             uv_rl::set_torch_threads(1);
-            PrintPolicy::load(file).map_err(|e| format!("loading {}: {e}", file.display()))
+            PrintPolicy::load(file).map_err(|error| PolicyUnavailable::Unreadable {
+                file: file.display().to_string(),
+                error,
+            })
         } else {
-            Err(format!(
-                "no policy file at {} (train one: uv_print train --env print --algo {} --reference ref.json --out DIR)",
-                file.display(),
-                method.train_algo()
-            ))
+            Err(PolicyUnavailable::Missing {
+                file: file.display().to_string(),
+                algo: method.train_algo(),
+            })
         };
         Learned {
             method,
@@ -261,13 +295,10 @@ impl Planner for Learned {
         cfg: &PlannerConfig,
     ) -> Result<PlannedPath, MethodError> {
         let name = self.method.name();
-        let policy = self
-            .policy
-            .as_ref()
-            .map_err(|reason| MethodError::NoPolicy {
-                method: name,
-                reason: reason.clone(),
-            })?;
+        let policy = self.policy.as_ref().map_err(|why| MethodError::NoPolicy {
+            method: name,
+            reason: why.to_string(),
+        })?;
         let p = uv_rl::plan::plan_timed(
             &Arc::new(robot.clone()),
             tcp,

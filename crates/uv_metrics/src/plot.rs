@@ -41,11 +41,28 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
+/// Why no font could be registered for the figures.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FontError {
+    /// None of the candidate files exists.
+    #[error("no font found (tried {tried}); install fonts-dejavu-core or set UV_PRINT_FONT")]
+    NotFound {
+        /// The files tried, comma-separated.
+        tried: String,
+    },
+    /// The file is not a TrueType font plotters can use.
+    #[error("{file}: not a usable TrueType font")]
+    Unusable {
+        /// The font file.
+        file: String,
+    },
+}
+
 /// Registers the TTF as "sans-serif" once per process ($UV_PRINT_FONT, else
 /// [`FONT_CANDIDATES`]; its bytes live for the process: plotters keeps a `'static`
 /// reference). Every crate that draws (uv_rl's reward curves too) calls this one.
-pub fn ensure_font() -> std::result::Result<(), String> {
-    static FONT_READY: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+pub fn ensure_font() -> std::result::Result<(), FontError> {
+    static FONT_READY: OnceLock<std::result::Result<(), FontError>> = OnceLock::new();
     FONT_READY
         .get_or_init(|| {
             let candidates: Vec<PathBuf> = match std::env::var_os("UV_PRINT_FONT") {
@@ -55,20 +72,20 @@ pub fn ensure_font() -> std::result::Result<(), String> {
             let (path, bytes) = candidates
                 .iter()
                 .find_map(|p| std::fs::read(p).ok().map(|b| (p.clone(), b)))
-                .ok_or_else(|| {
-                    format!(
-                        "no font found (tried {}); install fonts-dejavu-core or set UV_PRINT_FONT",
-                        candidates
-                            .iter()
-                            .map(|p| p.display().to_string())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
+                .ok_or_else(|| FontError::NotFound {
+                    tried: candidates
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
                 })?;
             let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
             for style in [FontStyle::Normal, FontStyle::Bold] {
-                plotters::style::register_font(FONT, style, bytes)
-                    .map_err(|_| format!("{}: not a usable TrueType font", path.display()))?;
+                plotters::style::register_font(FONT, style, bytes).map_err(|_| {
+                    FontError::Unusable {
+                        file: path.display().to_string(),
+                    }
+                })?;
             }
             Ok(())
         })
@@ -208,9 +225,9 @@ pub fn write_figures(
         action: "create the plot directory",
         os_error,
     })?;
-    ensure_font().map_err(|why| MetricsError::Plot {
+    ensure_font().map_err(|e| MetricsError::Plot {
         file: dir.display().to_string(),
-        why,
+        why: e.to_string(),
     })?;
     let names: Vec<&str> = runs.iter().map(|r| r.name).collect();
     let subtitle = names.join(" vs ");

@@ -87,24 +87,30 @@ impl PlannerParams {
             reason,
         };
         let p: PlannerParams = uv_core::yaml::read(path)?;
-        p.validate().map_err(err)?;
+        p.validate().map_err(|e| err(e.to_string()))?;
         Ok(p)
     }
 
     /// Check ranges; the message names the field and the limit.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), uv_core::OutOfRange> {
         for (name, v) in [
             ("print_speed_mm_s", self.print_speed_mm_s),
             ("link_speed_mm_s", self.link_speed_mm_s),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} = {v} must be a positive number of mm/s"));
+                return Err(uv_core::OutOfRange::new(
+                    name,
+                    v,
+                    "a positive number of mm/s",
+                ));
             }
         }
         let w = self.link_rotation_speed_deg_s;
         if !(w.is_finite() && w > 0.0) {
-            return Err(format!(
-                "link_rotation_speed_deg_s = {w} must be a positive number of °/s"
+            return Err(uv_core::OutOfRange::new(
+                "link_rotation_speed_deg_s",
+                w,
+                "a positive number of °/s",
             ));
         }
         if let Some((i, w)) = self
@@ -113,8 +119,10 @@ impl PlannerParams {
             .enumerate()
             .find(|(_, w)| !(w.is_finite() && **w >= 0.0))
         {
-            return Err(format!(
-                "joint_weights[{i}] = {w} must be a non-negative number"
+            return Err(uv_core::OutOfRange::new(
+                format!("joint_weights[{i}]"),
+                w,
+                "a non-negative number",
             ));
         }
         Ok(())

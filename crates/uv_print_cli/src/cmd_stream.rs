@@ -124,7 +124,7 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
     if placed.priority.is_some() || placed.cpu.is_some() {
         log::info!("RSI thread: {placed:?}");
     }
-    let mut bridge = Bridge::new(session, &config).map_err(anyhow::Error::msg)?;
+    let mut bridge = Bridge::new(session, &config)?;
     let sock = UdpSocket::bind(a.bind).with_context(|| format!("binding {}", a.bind))?;
     Bridge::prepare_socket(&sock)?;
     let first_wait = Duration::from_secs_f64(a.wait_s.max(0.01));

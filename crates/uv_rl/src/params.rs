@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+use uv_core::OutOfRange;
 
 use crate::error::{Result, RlError};
 
@@ -421,30 +422,37 @@ impl RlParams {
     /// where it came from.
     pub fn from_yaml_value(file: &str, value: serde_yaml::Value) -> Result<Self> {
         let p: RlParams = uv_core::yaml::from_value(file, value)?;
-        p.validate().map_err(|reason| RlError::Params {
+        p.validate().map_err(|e| RlError::Params {
             file: file.into(),
-            reason,
+            reason: e.to_string(),
         })?;
         Ok(p)
     }
 
     pub fn from_yaml_str(file: &str, text: &str) -> Result<Self> {
         let p: RlParams = uv_core::yaml::from_str(file, text)?;
-        p.validate().map_err(|reason| RlError::Params {
+        p.validate().map_err(|e| RlError::Params {
             file: file.into(),
-            reason,
+            reason: e.to_string(),
         })?;
         Ok(p)
     }
 
     /// Range checks; the message names the key and the limit.
-    pub fn validate(&self) -> std::result::Result<(), String> {
+    pub fn validate(&self) -> std::result::Result<(), OutOfRange> {
         let s = &self.sac;
         let pos = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} = {v} must be a positive number"))
+                Err(OutOfRange::new(name, v, "a positive number"))
+            }
+        };
+        let at_least_1 = |name: &str, n: usize| {
+            if n >= 1 {
+                Ok(())
+            } else {
+                Err(OutOfRange::new(name, n, "≥ 1"))
             }
         };
         pos("sac.lr_actor", s.lr_actor)?;
@@ -453,55 +461,54 @@ impl RlParams {
         pos("sac.init_alpha", s.init_alpha)?;
         pos("gail.lr_disc", self.gail.lr_disc)?;
         if !(0.0..1.0).contains(&s.gamma) {
-            return Err(format!("sac.gamma = {} must be in [0, 1)", s.gamma));
+            return Err(OutOfRange::new("sac.gamma", s.gamma, "in [0, 1)"));
         }
         if !(s.tau > 0.0 && s.tau <= 1.0) {
-            return Err(format!("sac.tau = {} must be in (0, 1]", s.tau));
+            return Err(OutOfRange::new("sac.tau", s.tau, "in (0, 1]"));
         }
         if s.batch_size == 0 || s.buffer_size < s.batch_size {
-            return Err(format!(
-                "sac.batch_size = {} must be ≥ 1 and ≤ sac.buffer_size = {}",
-                s.batch_size, s.buffer_size
+            return Err(OutOfRange::new(
+                "sac.batch_size",
+                s.batch_size,
+                format!("≥ 1 and ≤ sac.buffer_size = {}", s.buffer_size),
             ));
         }
         if !(0.0..1.0).contains(&s.actor_ema) {
-            return Err(format!("sac.actor_ema = {} must be in [0, 1)", s.actor_ema));
+            return Err(OutOfRange::new("sac.actor_ema", s.actor_ema, "in [0, 1)"));
         }
-        if s.train_every == 0 {
-            return Err("sac.train_every must be ≥ 1".into());
-        }
+        at_least_1("sac.train_every", s.train_every)?;
         if s.hidden.is_empty() || s.hidden.iter().any(|&h| h <= 0) {
-            return Err(format!(
-                "sac.hidden = {:?} must be positive layer sizes",
-                s.hidden
+            return Err(OutOfRange::new(
+                "sac.hidden",
+                format!("{:?}", s.hidden),
+                "positive layer sizes",
             ));
         }
-        if self.train.n_envs == 0 {
-            return Err("train.n_envs must be ≥ 1".into());
-        }
-        if self.reacher.episode_steps == 0 {
-            return Err("reacher.episode_steps must be ≥ 1".into());
-        }
+        at_least_1("train.n_envs", self.train.n_envs)?;
+        at_least_1("reacher.episode_steps", self.reacher.episode_steps)?;
         pos("reacher.tolerance_m", self.reacher.tolerance_m)?;
         pos("print.max_error_mm", self.print.max_error_mm)?;
         pos("print.max_error_deg", self.print.max_error_deg)?;
         pos("print.min_step_m", self.print.min_step_m)?;
         if !(0.0..=1.0).contains(&self.print.p_start_in_turns) {
-            return Err(format!(
-                "print.p_start_in_turns = {} must be in [0, 1]",
-                self.print.p_start_in_turns
+            return Err(OutOfRange::new(
+                "print.p_start_in_turns",
+                self.print.p_start_in_turns,
+                "in [0, 1]",
             ));
         }
         if !(0.0..=1.0).contains(&self.print.turn_min_correction) {
-            return Err(format!(
-                "print.turn_min_correction = {} must be in [0, 1] (a fraction of the correction range)",
-                self.print.turn_min_correction
+            return Err(OutOfRange::new(
+                "print.turn_min_correction",
+                self.print.turn_min_correction,
+                "in [0, 1] (a fraction of the correction range)",
             ));
         }
         if !(self.print.rot_length_m.is_finite() && self.print.rot_length_m >= 0.0) {
-            return Err(format!(
-                "print.rot_length_m = {} must be ≥ 0",
-                self.print.rot_length_m
+            return Err(OutOfRange::new(
+                "print.rot_length_m",
+                self.print.rot_length_m,
+                "≥ 0",
             ));
         }
         for (j, v) in self.print.corr_rad_per_m.iter().enumerate() {
@@ -509,7 +516,11 @@ impl RlParams {
         }
         if self.dagger.every_env_steps > 0 {
             if self.dagger.rollouts == 0 {
-                return Err("dagger.rollouts must be ≥ 1 when dagger.every_env_steps > 0".into());
+                return Err(OutOfRange::new(
+                    "dagger.rollouts",
+                    0,
+                    "≥ 1 when dagger.every_env_steps > 0",
+                ));
             }
             pos("dagger.stop_error_mm", self.dagger.stop_error_mm)?;
         }

@@ -44,17 +44,25 @@ impl Algo {
     }
 }
 
+/// A training algorithm name that is not one of [`Algo`]'s.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown algorithm '{given}' (sac, gail-sac, bc-sac, her-sac)")]
+pub struct UnknownAlgo {
+    /// The name given.
+    pub given: String,
+}
+
 impl std::str::FromStr for Algo {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    type Err = UnknownAlgo;
+    fn from_str(s: &str) -> std::result::Result<Self, UnknownAlgo> {
         match s {
             "sac" => Ok(Algo::Sac),
             "gail-sac" => Ok(Algo::GailSac),
             "bc-sac" | "bc" => Ok(Algo::BcSac),
             "her-sac" => Ok(Algo::HerSac),
-            _ => Err(format!(
-                "unknown algorithm '{s}' (sac, gail-sac, bc-sac, her-sac)"
-            )),
+            _ => Err(UnknownAlgo {
+                given: s.to_owned(),
+            }),
         }
     }
 }
@@ -231,9 +239,9 @@ impl Trainer {
         expert: Option<ExpertBuffer>,
         seed: u64,
     ) -> Result<Self> {
-        params.validate().map_err(|reason| RlError::Params {
+        params.validate().map_err(|e| RlError::Params {
             file: "recipe".into(),
-            reason,
+            reason: e.to_string(),
         })?;
         let first = envs.first().ok_or_else(|| RlError::Params {
             file: "recipe".into(),

@@ -25,7 +25,7 @@ use serde::Serialize;
 use crate::protocol::Reply;
 use crate::session::{CycleStatus, Session};
 use crate::sim::{enable_receive_timestamps, receive_stamped, Received};
-use crate::stream_config::{RobotAddress, StreamConfig};
+use crate::stream_config::{RobotAddress, RobotAddressError, StreamConfig};
 use crate::RsiError;
 
 /// What one link counted.
@@ -91,7 +91,7 @@ pub struct Bridge {
 
 impl Bridge {
     /// A bridge for `session` with `config`'s robot address and timeout.
-    pub fn new(session: Session, config: &StreamConfig) -> Result<Bridge, String> {
+    pub fn new(session: Session, config: &StreamConfig) -> Result<Bridge, RobotAddressError> {
         let robot_address = config.robot()?;
         let cycle = Duration::from_secs_f64(session.config().cycle_s);
         let timeout_cycles = u32::try_from(config.robot_timeout_cycles).unwrap_or(u32::MAX);

@@ -164,7 +164,9 @@ pub use session::{
     SessionCounters, SessionState, StopHandle, Trajectory, TrajectoryPoint,
 };
 pub use sim::{LoopbackConfig, LoopbackReport, LoopbackSummary, SimConfig, SimStats};
-pub use stream_config::{OnNewTrajectory, RobotAddress, StreamConfig, StreamConfigError};
+pub use stream_config::{
+    OnNewTrajectory, RobotAddress, RobotAddressError, StreamConfig, StreamConfigError,
+};
 
 /// Parse a robot packet (same as [`RobotFrame::parse`]); exposed for the fuzz target.
 pub fn parse_robot_frame(buf: &[u8]) -> Result<RobotFrame, RsiError> {

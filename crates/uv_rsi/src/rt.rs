@@ -45,9 +45,9 @@ pub fn apply_to_current_thread(config: &StreamConfig) -> Result<RtPlacement, RtE
         placed.cpu = Some(cpu);
     }
     if config.rt_priority > 0 {
-        set_fifo(config.rt_priority).map_err(|reason| RtError::Priority {
+        set_fifo(config.rt_priority).map_err(|e| RtError::Priority {
             priority: config.rt_priority,
-            reason,
+            reason: e.to_string(),
         })?;
         placed.priority = Some(config.rt_priority);
     }
@@ -56,7 +56,7 @@ pub fn apply_to_current_thread(config: &StreamConfig) -> Result<RtPlacement, RtE
 
 /// SCHED_FIFO at `priority` for the calling thread (pid 0 = the caller).
 #[allow(unsafe_code)]
-fn set_fifo(priority: u32) -> Result<(), String> {
+fn set_fifo(priority: u32) -> Result<(), std::io::Error> {
     let param = libc::sched_param {
         sched_priority: i32::try_from(priority).unwrap_or(99),
     };
@@ -66,7 +66,7 @@ fn set_fifo(priority: u32) -> Result<(), String> {
     if rc == 0 {
         Ok(())
     } else {
-        Err(std::io::Error::last_os_error().to_string())
+        Err(std::io::Error::last_os_error())
     }
 }
 

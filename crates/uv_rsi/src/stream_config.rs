@@ -49,8 +49,16 @@ pub enum RobotAddress {
     Socket(SocketAddr),
 }
 
+/// A `robot_address` that is neither empty, an IP address nor IP:PORT.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("\"{text}\" is neither an IP address nor IP:PORT")]
+pub struct RobotAddressError {
+    /// The text given (trimmed).
+    pub text: String,
+}
+
 impl FromStr for RobotAddress {
-    type Err = String;
+    type Err = RobotAddressError;
     /// `""` (first sender), `IP` or `IP:PORT`.
     fn from_str(text: &str) -> Result<Self, Self::Err> {
         let t = text.trim();
@@ -62,7 +70,7 @@ impl FromStr for RobotAddress {
         }
         SocketAddr::from_str(t)
             .map(RobotAddress::Socket)
-            .map_err(|_| format!("\"{t}\" is neither an IP address nor IP:PORT"))
+            .map_err(|_| RobotAddressError { text: t.to_owned() })
     }
 }
 
@@ -207,7 +215,7 @@ impl StreamConfig {
     }
 
     /// The robot address, parsed.
-    pub fn robot(&self) -> Result<RobotAddress, String> {
+    pub fn robot(&self) -> Result<RobotAddress, RobotAddressError> {
         RobotAddress::from_str(&self.robot_address)
     }
 
@@ -228,8 +236,8 @@ impl StreamConfig {
                 "RSI cycles are 0.004 (IPO_FAST) or 0.012 (IPO) s".into(),
             );
         }
-        if let Err(reason) = self.robot() {
-            return invalid("robot_address", self.robot_address.clone(), reason);
+        if let Err(e) = self.robot() {
+            return invalid("robot_address", self.robot_address.clone(), e.to_string());
         }
         if self.robot_timeout_cycles == 0 {
             return invalid("robot_timeout_cycles", "0".into(), "must be ≥ 1".into());

@@ -292,3 +292,78 @@ mod tests {
         assert!(!msg.contains('\n'));
     }
 }
+
+/// Why a sample program could not be posted ([`crate::windshield::sample_files`],
+/// [`crate::corpus::part_files`]): the generators' own failures, each naming the part,
+/// point or machine field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PostError {
+    /// The machine description is unusable.
+    #[error("{field}: {why}")]
+    Machine {
+        /// Dotted field path.
+        field: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// The windshield's machine has no B/C solution for a point.
+    #[error("point {point}: the machine in params is not a supported BC machine")]
+    NotBcMachine {
+        /// Index of the tool pose.
+        point: usize,
+    },
+    /// Unwinding C on a link move found no solution.
+    #[error("point {point}: unwinding failed")]
+    Unwind {
+        /// Index of the tool pose.
+        point: usize,
+    },
+    /// A posted number does not read back.
+    #[error("cannot re-read posted number {text}: {reason}")]
+    Reread {
+        /// The number as written.
+        text: String,
+        /// The parser's reason.
+        reason: String,
+    },
+    /// A corpus part's point has no axes on its machine.
+    #[error("{part}: point {point} cannot be posted for {machine}")]
+    NotPostable {
+        /// The corpus part.
+        part: String,
+        /// Index of the tool pose.
+        point: usize,
+        /// The machine's name.
+        machine: String,
+    },
+    /// A corpus part's machine has fewer than two rotary axes.
+    #[error("{part}: the machine needs two rotary axes")]
+    NeedsTwoRotary {
+        /// The corpus part.
+        part: String,
+    },
+    /// A G-code part without a machine to post it for.
+    #[error("{part}: no machine posts this part's G-code")]
+    NoMachine {
+        /// The corpus part.
+        part: String,
+    },
+    /// The part's parameter file could not be written as YAML.
+    #[error("{part}: {reason}")]
+    Yaml {
+        /// The corpus part.
+        part: String,
+        /// serde_yaml's reason.
+        reason: String,
+    },
+}
+
+impl From<crate::machine::MachineConfigProblem> for PostError {
+    fn from(p: crate::machine::MachineConfigProblem) -> Self {
+        PostError::Machine {
+            field: p.field,
+            why: p.why,
+        }
+    }
+}

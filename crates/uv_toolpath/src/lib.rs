@@ -48,7 +48,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 pub use detect::{detect_format, Format};
-pub use error::{Result, ToolpathError, Warning};
+pub use error::{PostError, Result, ToolpathError, Warning};
 pub use machine::{Machine, MachineAxes, MachineConfig};
 pub use params::ImportParams;
 pub use summary::{AxisRange, ImportSummary};

@@ -32,6 +32,7 @@ use std::fmt::Write as _;
 
 use nalgebra::Vector3;
 
+use crate::error::PostError;
 use crate::machine::{Machine, MachineAxes, TipAndAxis};
 use crate::params::{ImportParams, SwathParams};
 use crate::ToolPose;
@@ -245,14 +246,19 @@ pub(crate) fn post_number(v: f64, decimals: usize) -> String {
 }
 
 /// Parses back what was written, so the CLSF follows exactly what the G-code importer reads.
-fn reread(s: &str) -> Result<f64, String> {
-    s.parse::<f64>()
-        .map_err(|e| format!("cannot re-read posted number {s}: {e}"))
+fn reread(s: &str) -> Result<f64, PostError> {
+    s.parse::<f64>().map_err(|e| PostError::Reread {
+        text: s.to_owned(),
+        reason: e.to_string(),
+    })
 }
 
 /// Posts the sample part for `params.machine` (a BC machine) and writes the three files.
-pub fn sample_files(spec: &WindshieldSpec, params: &ImportParams) -> Result<SampleFiles, String> {
-    let machine = Machine::new(&params.machine).map_err(|p| format!("{}: {}", p.field, p.why))?;
+pub fn sample_files(
+    spec: &WindshieldSpec,
+    params: &ImportParams,
+) -> Result<SampleFiles, PostError> {
+    let machine = Machine::new(&params.machine)?;
     let path = spec.cl_path(&params.swath);
     let swaths = spec.swath_y_mm(&params.swath).len();
     let mut posted: Vec<(MachineAxes, bool)> = Vec::with_capacity(path.len());
@@ -262,15 +268,15 @@ pub fn sample_files(spec: &WindshieldSpec, params: &ImportParams) -> Result<Samp
             tip_in_workpiece_mm: p.tip_in_workpiece_mm,
             axis_in_workpiece: p.axis_in_workpiece,
         };
-        let mut axes = machine.inverse_bc(&target, previous).ok_or_else(|| {
-            format!("point {k}: the machine in params is not a supported BC machine")
-        })?;
+        let mut axes = machine
+            .inverse_bc(&target, previous)
+            .ok_or(PostError::NotBcMachine { point: k })?;
         // Unwind C on link moves so a long job never winds the table up.
         if !p.print && axes.rotary_deg[2].abs() > 360.0 {
             axes.rotary_deg[2] = crate::machine::wrap_deg(axes.rotary_deg[2]);
             axes = machine
                 .inverse_bc(&target, axes.rotary_deg)
-                .ok_or("unwinding failed")?;
+                .ok_or(PostError::Unwind { point: k })?;
         }
         previous = axes.rotary_deg;
         posted.push((axes, p.print));

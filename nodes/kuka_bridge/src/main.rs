@@ -164,7 +164,7 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
     let pc_addr = socket.local_addr()?;
     let session_config = s.stream.session_config(s.limits);
     let session = Session::new(session_config.clone()).context("RSI session")?;
-    let bridge = Bridge::new(session, &s.stream).map_err(anyhow::Error::msg)?;
+    let bridge = Bridge::new(session, &s.stream)?;
     let mut supervisor = Supervisor::new(
         Intake::new(s.joint_names.clone(), s.limits, &s.stream),
         session_config,

@@ -310,11 +310,11 @@ fn main_inner() -> anyhow::Result<()> {
             Ok(uv_rl::policy::PrintPolicy::load(&file)
                 .map_err(|e| params.invalid(param, e.to_string()))?)
         } else {
-            Err(format!(
-                "the {} policy file {} is missing; use move, ga, pso or optimal, or set {param}",
-                method.name(),
-                file.display()
-            ))
+            Err(uv_methods::PolicyUnavailable::MissingParameterFile {
+                method: method.name(),
+                file: file.display().to_string(),
+                parameter: param.to_string(),
+            })
         };
         learned.push(Learned {
             method,
