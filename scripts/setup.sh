@@ -35,7 +35,9 @@ fi
 # patches/rustdds-0.15.1-data-frag-inline-qos.patch (DATA_FRAG inline QoS written one byte
 # too long), patches/rustdds-0.15.1-user-data.patch (the USER_DATA QoS policy of local
 # endpoints in SEDP, for the REP 2011 type hashes) and patches/rustdds-0.15.1-repair-pace.patch
-# (1024-byte fragments and a 20 ms FAST heartbeat: large samples repaired faster). The pristine crate comes through
+# (1024-byte fragments and a 20 ms FAST heartbeat: large samples repaired faster) and
+# patches/rustdds-0.15.1-fragment-burst-pace.patch (a large sample's datagrams in 64 KiB bursts,
+# 100 µs apart, so they do not overflow the reader's socket buffer). The pristine crate comes through
 # cargo itself (a throwaway manifest + `cargo fetch`: cargo checks the download against the
 # registry's checksum); it is checked once more against the checksum pinned here, unpacked
 # into .deps/rustdds-0.15.1 and patched. The root Cargo.toml's [patch.crates-io] points there.
@@ -46,6 +48,7 @@ RUSTDDS_PATCHES=(
     patches/rustdds-0.15.1-data-frag-inline-qos.patch
     patches/rustdds-0.15.1-user-data.patch
     patches/rustdds-0.15.1-repair-pace.patch
+    patches/rustdds-0.15.1-fragment-burst-pace.patch
 )
 RUSTDDS_TARGET=.deps/rustdds-$RUSTDDS_VERSION
 RUSTDDS_STAMP=$RUSTDDS_TARGET/.uv_print-patched
