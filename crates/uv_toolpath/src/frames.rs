@@ -280,15 +280,16 @@ fn add_leads(poses: &[ToolPose], standoff_mm: f64, rules: &PrintParams) -> Vec<T
     out
 }
 
-/// Eq. 5–6 with the rules of the module doc: TCP frames for `poses`, the TCP
-/// `standoff_mm` off the surface.
-pub fn tcp_frames(poses: &[ToolPose], standoff_mm: f64, rules: &PrintParams) -> Vec<TcpPoint> {
-    let (poses, positions) = print_moves(poses, standoff_mm, rules);
-    let poses = poses.as_slice();
+/// Which points are keys (a point that takes X from its own travel: every point before a
+/// print move, or every point but the last when nothing prints) and their X: the feed
+/// orthogonalised against Z, a degenerate feed taking the previous key's X, else the next.
+fn key_feeds(
+    poses: &[ToolPose],
+    positions: &[Vector3<f64>],
+    zs: &[Vector3<f64>],
+    any_print_move: bool,
+) -> (Vec<bool>, Vec<Option<Vector3<f64>>>) {
     let n = poses.len();
-    // Eq. 5: the Z column of T_BC·Ry(π) is the negated tool axis.
-    let zs: Vec<Vector3<f64>> = poses.iter().map(|p| -p.axis_in_workpiece).collect();
-    let any_print_move = poses.iter().skip(1).any(|p| p.print);
     // A "key" point takes X from its own travel.
     let key: Vec<bool> = (0..n)
         .map(|i| i + 1 < n && (!any_print_move || poses[i + 1].print))
@@ -327,123 +328,136 @@ pub fn tcp_frames(poses: &[ToolPose], standoff_mm: f64, rules: &PrintParams) -> 
             next = xs[i];
         }
     }
-    // Bidirectional printing: each run of key points (one print run) keeps the sign of X
-    // that is closer to the X the previous run ended with.
-    if rules.bidirectional && any_print_move {
-        let mut previous_end: Option<Vector3<f64>> = None;
-        let mut i = 0;
-        while i < n {
-            if !key[i] {
-                i += 1;
-                continue;
-            }
-            let run_end = (i..n).find(|&k| !key[k]).unwrap_or(n);
-            let flip = match (previous_end, xs[i]) {
-                (Some(p), Some(x)) => orth(&p, &zs[i], 1e-6).is_some_and(|p| p.dot(&x) < 0.0),
-                _ => false,
-            };
-            if flip {
-                for x in xs[i..run_end].iter_mut().flatten() {
-                    *x = -*x;
-                }
-            }
-            previous_end = xs[i..run_end]
-                .iter()
-                .rev()
-                .find_map(|x| *x)
-                .or(previous_end);
-            i = run_end;
+    (key, xs)
+}
+
+/// Bidirectional printing: each run of key points (one print run) keeps the sign of X
+/// that is closer to the X the previous run ended with.
+fn align_runs(key: &[bool], xs: &mut [Option<Vector3<f64>>], zs: &[Vector3<f64>]) {
+    let n = key.len();
+    let mut previous_end: Option<Vector3<f64>> = None;
+    let mut i = 0;
+    while i < n {
+        if !key[i] {
+            i += 1;
+            continue;
         }
-    }
-    let mut arc = vec![0.0; n];
-    for i in 1..n {
-        arc[i] = arc[i - 1] + (positions[i] - positions[i - 1]).norm();
-    }
-    let axial_move: Vec<bool> = (0..n)
-        .map(|i| {
-            i > 0 && {
-                let d = positions[i] - positions[i - 1];
-                d.norm() >= MIN_MOVE_MM && is_axial(&d, &zs[i])
+        let run_end = (i..n).find(|&k| !key[k]).unwrap_or(n);
+        let flip = match (previous_end, xs[i]) {
+            (Some(p), Some(x)) => orth(&p, &zs[i], 1e-6).is_some_and(|p| p.dot(&x) < 0.0),
+            _ => false,
+        };
+        if flip {
+            for x in xs[i..run_end].iter_mut().flatten() {
+                *x = -*x;
             }
-        })
-        .collect();
-    // Fixed X: the print runs' keys, and their lead moves: link moves that continue a run
-    // along the surface (lead-in, lead-out: not along the tool axis, within `corner_deg`
-    // of the run's feed at that end) face their own travel with the run's sign, as if
-    // printing — they are there for the head to reach, and leave, the print motion
-    // steadily, and an orientation that starts turning at the last drop would kink the
-    // wrist's motion right where the print speed is held.
+        }
+        previous_end = xs[i..run_end]
+            .iter()
+            .rev()
+            .find_map(|x| *x)
+            .or(previous_end);
+        i = run_end;
+    }
+}
+
+/// Fixed X: the print runs' keys, and their lead moves: link moves that continue a run
+/// along the surface (lead-in, lead-out: not along the tool axis, within `corner_deg`
+/// of the run's feed at that end) face their own travel with the run's sign, as if
+/// printing — they are there for the head to reach, and leave, the print motion
+/// steadily, and an orientation that starts turning at the last drop would kink the
+/// wrist's motion right where the print speed is held.
+fn fixed_with_leads(
+    poses: &[ToolPose],
+    positions: &[Vector3<f64>],
+    zs: &[Vector3<f64>],
+    key: &[bool],
+    xs: &[Option<Vector3<f64>>],
+) -> Vec<Option<Vector3<f64>>> {
+    let n = poses.len();
     let mut fixed: Vec<Option<Vector3<f64>>> =
         (0..n).map(|i| if key[i] { xs[i] } else { None }).collect();
-    if any_print_move {
-        // a lead move turns by at most this per step and in all (relative to the run)
-        let (step_cos, total_cos) = (
-            LEAD_MAX_STEP_TURN_DEG.to_radians().cos(),
-            LEAD_MAX_TURN_DEG.to_radians().cos(),
-        );
-        let lead_feed =
-            |d: Vector3<f64>, z: &Vector3<f64>, run_x: &Vector3<f64>, previous_x: &Vector3<f64>| {
-                if d.norm() < MIN_MOVE_MM || is_axial(&d, z) {
-                    return None;
-                }
-                let f = orth(&d, z, MIN_MOVE_MM)?;
-                let r = orth(run_x, z, 1e-6)?;
-                let p = orth(previous_x, z, 1e-6)?;
-                let f = if f.dot(&r) < 0.0 { -f } else { f };
-                (f.dot(&r) >= total_cos && f.dot(&p) >= step_cos).then_some(f)
-            };
-        let mut i = 0;
-        while i < n {
-            if !key[i] {
-                i += 1;
-                continue;
+    // a lead move turns by at most this per step and in all (relative to the run)
+    let (step_cos, total_cos) = (
+        LEAD_MAX_STEP_TURN_DEG.to_radians().cos(),
+        LEAD_MAX_TURN_DEG.to_radians().cos(),
+    );
+    let lead_feed =
+        |d: Vector3<f64>, z: &Vector3<f64>, run_x: &Vector3<f64>, previous_x: &Vector3<f64>| {
+            if d.norm() < MIN_MOVE_MM || is_axial(&d, z) {
+                return None;
             }
-            let first = i;
-            let end = (i..n).find(|&k| !key[k]).unwrap_or(n); // the run's last print point
-            if let Some(start_x) = xs[first] {
-                let (mut k, mut previous) = (first, start_x);
-                while k > 0 && !poses[k].print && !key[k - 1] && fixed[k - 1].is_none() {
-                    let d = positions[k] - positions[k - 1];
-                    match lead_feed(d, &zs[k - 1], &start_x, &previous) {
-                        Some(f) => {
-                            fixed[k - 1] = Some(f);
-                            previous = f;
-                        }
-                        None => break,
-                    }
-                    k -= 1;
-                }
-            }
-            if let Some(end_x) = xs[first..end].iter().rev().find_map(|x| *x) {
-                // each point faces the move leaving it, as along the run (the run's
-                // last point included), the lead-out's last point its last move
-                let (mut k, mut previous) = (end + 1, end_x);
-                let mut any = false;
-                while k < n && !poses[k].print && !key[k] {
-                    let d = positions[k] - positions[k - 1];
-                    match lead_feed(d, &zs[k - 1], &end_x, &previous) {
-                        Some(f) => {
-                            fixed[k - 1] = Some(f);
-                            previous = f;
-                            any = true;
-                        }
-                        None => break,
-                    }
-                    k += 1;
-                }
-                if any {
-                    fixed[k - 1] = orth(&previous, &zs[k - 1], 1e-6);
-                }
-            }
-            i = end.max(i + 1);
+            let f = orth(&d, z, MIN_MOVE_MM)?;
+            let r = orth(run_x, z, 1e-6)?;
+            let p = orth(previous_x, z, 1e-6)?;
+            let f = if f.dot(&r) < 0.0 { -f } else { f };
+            (f.dot(&r) >= total_cos && f.dot(&p) >= step_cos).then_some(f)
+        };
+    let mut i = 0;
+    while i < n {
+        if !key[i] {
+            i += 1;
+            continue;
         }
+        let first = i;
+        let end = (i..n).find(|&k| !key[k]).unwrap_or(n); // the run's last print point
+        if let Some(start_x) = xs[first] {
+            let (mut k, mut previous) = (first, start_x);
+            while k > 0 && !poses[k].print && !key[k - 1] && fixed[k - 1].is_none() {
+                let d = positions[k] - positions[k - 1];
+                match lead_feed(d, &zs[k - 1], &start_x, &previous) {
+                    Some(f) => {
+                        fixed[k - 1] = Some(f);
+                        previous = f;
+                    }
+                    None => break,
+                }
+                k -= 1;
+            }
+        }
+        if let Some(end_x) = xs[first..end].iter().rev().find_map(|x| *x) {
+            // each point faces the move leaving it, as along the run (the run's
+            // last point included), the lead-out's last point its last move
+            let (mut k, mut previous) = (end + 1, end_x);
+            let mut any = false;
+            while k < n && !poses[k].print && !key[k] {
+                let d = positions[k] - positions[k - 1];
+                match lead_feed(d, &zs[k - 1], &end_x, &previous) {
+                    Some(f) => {
+                        fixed[k - 1] = Some(f);
+                        previous = f;
+                        any = true;
+                    }
+                    None => break,
+                }
+                k += 1;
+            }
+            if any {
+                fixed[k - 1] = orth(&previous, &zs[k - 1], 1e-6);
+            }
+        }
+        i = end.max(i + 1);
     }
-    // For the other points: the nearest fixed X before and after, with the arc length
-    // where a link's turn starts / ends. Link moves along the tool axis (retract, plunge)
-    // next to a fixed point keep its X: the turn is spread over the rest of the link.
-    let mut previous_fixed: Vec<Option<(Vector3<f64>, f64)>> = vec![None; n];
+    fixed
+}
+
+/// A fixed X and the arc length (mm) where a link's turn away from it starts or ends.
+type FixedAt = Option<(Vector3<f64>, f64)>;
+
+/// For the points without a fixed X: the nearest fixed X before and after each point, with
+/// the arc length where a link's turn starts / ends, and whether anything printed before
+/// it. Link moves along the tool axis (retract, plunge) next to a fixed point keep its X:
+/// the turn is spread over the rest of the link.
+fn neighbouring_fixed(
+    poses: &[ToolPose],
+    fixed: &[Option<Vector3<f64>>],
+    arc: &[f64],
+    axial_move: &[bool],
+) -> (Vec<FixedAt>, Vec<FixedAt>, Vec<bool>) {
+    let n = poses.len();
+    let mut previous_fixed: Vec<FixedAt> = vec![None; n];
     let mut after_print: Vec<bool> = vec![false; n];
-    let mut run: Option<(Vector3<f64>, f64)> = None;
+    let mut run: FixedAt = None;
     let mut printed = false;
     for i in 0..n {
         if let Some((x, s)) = run {
@@ -458,7 +472,7 @@ pub fn tcp_frames(poses: &[ToolPose], standoff_mm: f64, rules: &PrintParams) -> 
         }
         printed |= poses[i].print;
     }
-    let mut following_fixed: Vec<Option<(Vector3<f64>, f64)>> = vec![None; n];
+    let mut following_fixed: Vec<FixedAt> = vec![None; n];
     run = None;
     for i in (0..n).rev() {
         if let Some(x) = fixed[i] {
@@ -471,6 +485,41 @@ pub fn tcp_frames(poses: &[ToolPose], standoff_mm: f64, rules: &PrintParams) -> 
         }
         following_fixed[i] = run;
     }
+    (previous_fixed, following_fixed, after_print)
+}
+
+/// Eq. 5–6 with the rules of the module doc: TCP frames for `poses`, the TCP
+/// `standoff_mm` off the surface.
+pub fn tcp_frames(poses: &[ToolPose], standoff_mm: f64, rules: &PrintParams) -> Vec<TcpPoint> {
+    let (poses, positions) = print_moves(poses, standoff_mm, rules);
+    let poses = poses.as_slice();
+    let n = poses.len();
+    // Eq. 5: the Z column of T_BC·Ry(π) is the negated tool axis.
+    let zs: Vec<Vector3<f64>> = poses.iter().map(|p| -p.axis_in_workpiece).collect();
+    let any_print_move = poses.iter().skip(1).any(|p| p.print);
+    let (key, mut xs) = key_feeds(poses, &positions, &zs, any_print_move);
+    if rules.bidirectional && any_print_move {
+        align_runs(&key, &mut xs, &zs);
+    }
+    let mut arc = vec![0.0; n];
+    for i in 1..n {
+        arc[i] = arc[i - 1] + (positions[i] - positions[i - 1]).norm();
+    }
+    let axial_move: Vec<bool> = (0..n)
+        .map(|i| {
+            i > 0 && {
+                let d = positions[i] - positions[i - 1];
+                d.norm() >= MIN_MOVE_MM && is_axial(&d, &zs[i])
+            }
+        })
+        .collect();
+    let fixed = if any_print_move {
+        fixed_with_leads(poses, &positions, &zs, &key, &xs)
+    } else {
+        (0..n).map(|i| if key[i] { xs[i] } else { None }).collect()
+    };
+    let (previous_fixed, following_fixed, after_print) =
+        neighbouring_fixed(poses, &fixed, &arc, &axial_move);
     (0..n)
         .map(|i| {
             let x_ref = if let Some(x) = fixed[i] {
