@@ -151,6 +151,87 @@ fn log_simulator_end(sim: SimThread) {
     }
 }
 
+/// The RSI thread: placed as the stream parameters say (priority, CPU), then
+/// [`rsi_loop`]; a failure is also sent as an event, so the node reports it.
+fn spawn_rsi_thread(
+    socket: UdpSocket,
+    bridge: Bridge,
+    stream: StreamConfig,
+    commands: Receiver<RsiCommand>,
+    events: Sender<RsiEvent>,
+    shared: Arc<Mutex<Snapshot>>,
+    done: Arc<AtomicBool>,
+) -> anyhow::Result<std::thread::JoinHandle<anyhow::Result<()>>> {
+    std::thread::Builder::new()
+        .name("rsi".into())
+        .spawn(move || {
+            let result = uv_rsi::rt::apply_to_current_thread(&stream)
+                .map_err(anyhow::Error::from)
+                .and_then(|placed| {
+                    if placed.priority.is_some() || placed.cpu.is_some() {
+                        log::info!("RSI thread: {placed:?}");
+                    }
+                    rsi_loop(&socket, bridge, &commands, &events, &shared, &done)
+                });
+            if let Err(e) = &result {
+                let _ = events.send(RsiEvent::Failed(format!("{e:#}")));
+            }
+            result
+        })
+        .context("spawn the RSI thread")
+}
+
+/// A report at its level in the log.
+fn log_report(r: &Report) {
+    match r.level {
+        Level::Ok => log::info!("{}", r.message),
+        Level::Warn => log::warn!("{}", r.message),
+        Level::Error => log::error!("{}", r.message),
+    }
+}
+
+/// What the supervisor makes of an event of the RSI thread.
+fn report_of(event: RsiEvent, supervisor: &mut Supervisor) -> Option<Report> {
+    match event {
+        RsiEvent::Outcome(o) => supervisor.on_outcome(&o),
+        RsiEvent::RobotLost => Some(supervisor.on_robot_lost()),
+        RsiEvent::Failed(e) => Some(Report {
+            level: Level::Error,
+            message: format!("RSI thread failed: {e}"),
+        }),
+    }
+}
+
+/// Packets from senders that are not the robot: a log line at most every 5 s, with the
+/// count since the last one (`logged`: the count and time of that line).
+fn log_foreign_senders(snap: &Snapshot, logged: &mut (u64, Instant)) {
+    let foreign = snap.link.foreign_packets;
+    if foreign > logged.0 && logged.1.elapsed() >= Duration::from_secs(5) {
+        log::warn!(
+            "{} RSI packets from a sender that is not the robot ignored (last from {})",
+            foreign - logged.0,
+            snap.link
+                .last_foreign
+                .map_or_else(|| "?".to_owned(), |a| a.to_string())
+        );
+        *logged = (foreign, Instant::now());
+    }
+}
+
+/// /joint_states from the robot's actual axes (degrees in RSI, radians in ROS).
+fn joint_state(names: &[String], q_deg: &[f64; 6]) -> JointState {
+    JointState {
+        header: Header {
+            stamp: Time::now(),
+            frame_id: String::new(),
+        },
+        name: names.to_vec(),
+        position: q_deg.iter().map(|v| v.to_radians()).collect(),
+        velocity: Vec::new(),
+        effort: Vec::new(),
+    }
+}
+
 fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
     let mut trajs =
         node.subscription::<JointTrajectoryMsg>("planned_trajectory", &qos_default())?;
@@ -175,24 +256,15 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
     let (cmd_tx, cmd_rx) = mpsc::channel();
     let (ev_tx, ev_rx) = mpsc::channel();
     let sim = start_simulator_or_wait(&s, pc_addr, &done)?;
-    let (d, sh, stream) = (Arc::clone(&done), Arc::clone(&shared), s.stream.clone());
-    let rsi = std::thread::Builder::new()
-        .name("rsi".into())
-        .spawn(move || {
-            let result = uv_rsi::rt::apply_to_current_thread(&stream)
-                .map_err(anyhow::Error::from)
-                .and_then(|placed| {
-                    if placed.priority.is_some() || placed.cpu.is_some() {
-                        log::info!("RSI thread: {placed:?}");
-                    }
-                    rsi_loop(&socket, bridge, &cmd_rx, &ev_tx, &sh, &d)
-                });
-            if let Err(e) = &result {
-                let _ = ev_tx.send(RsiEvent::Failed(format!("{e:#}")));
-            }
-            result
-        })
-        .context("spawn the RSI thread")?;
+    let rsi = spawn_rsi_thread(
+        socket,
+        bridge,
+        s.stream.clone(),
+        cmd_rx,
+        ev_tx,
+        Arc::clone(&shared),
+        Arc::clone(&done),
+    )?;
 
     let publish = |report: Option<&Report>, supervisor: &Supervisor| {
         let snap = snapshot(&shared);
@@ -206,11 +278,6 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
         if let Err(e) = diagnostics.publish(msg) {
             log::warn!("publish /diagnostics: {e:?}");
         }
-    };
-    let log_report = |r: &Report| match r.level {
-        Level::Ok => log::info!("{}", r.message),
-        Level::Warn => log::warn!("{}", r.message),
-        Level::Error => log::error!("{}", r.message),
     };
     let send = |commands: Vec<RsiCommand>| {
         for c in commands {
@@ -239,15 +306,7 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
             publish(Some(&report), &supervisor);
         }
         while let Ok(event) = ev_rx.try_recv() {
-            let report = match event {
-                RsiEvent::Outcome(o) => supervisor.on_outcome(&o),
-                RsiEvent::RobotLost => Some(supervisor.on_robot_lost()),
-                RsiEvent::Failed(e) => Some(Report {
-                    level: Level::Error,
-                    message: format!("RSI thread failed: {e}"),
-                }),
-            };
-            if let Some(r) = report {
+            if let Some(r) = report_of(event, &mut supervisor) {
                 log_report(&r);
                 publish(Some(&r), &supervisor);
             }
@@ -259,18 +318,7 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
             log_report(r);
             publish(Some(r), &supervisor);
         }
-        // foreign senders: a log line at most every 5 s, with the count
-        let foreign = snap.link.foreign_packets;
-        if foreign > foreign_logged.0 && foreign_logged.1.elapsed() >= Duration::from_secs(5) {
-            log::warn!(
-                "{} RSI packets from a sender that is not the robot ignored (last from {})",
-                foreign - foreign_logged.0,
-                snap.link
-                    .last_foreign
-                    .map_or_else(|| "?".to_owned(), |a| a.to_string())
-            );
-            foreign_logged = (foreign, Instant::now());
-        }
+        log_foreign_senders(&snap, &mut foreign_logged);
         let now = Instant::now();
         if now >= next_diag {
             next_diag = now + Duration::from_secs(1);
@@ -279,17 +327,7 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
         if now >= next_publish {
             next_publish += s.publish_period;
             if let Some(q_deg) = snap.actual_deg {
-                let msg = JointState {
-                    header: Header {
-                        stamp: Time::now(),
-                        frame_id: String::new(),
-                    },
-                    name: s.joint_names.to_vec(),
-                    position: q_deg.iter().map(|v| v.to_radians()).collect(),
-                    velocity: Vec::new(),
-                    effort: Vec::new(),
-                };
-                if let Err(e) = states.publish(msg) {
+                if let Err(e) = states.publish(joint_state(&s.joint_names, &q_deg)) {
                     log::warn!("publish joint_states: {e:?}");
                 }
             }
