@@ -271,6 +271,49 @@ fn candidate_layers(
     (layers, diag)
 }
 
+/// The DP's total at `cand` over the edge from `pc` (whose best total is `base`; `nc` is
+/// `cand`'s node cost), and whether the edge is within the joint speeds at the nominal
+/// time: the joints' travel over their speed limits, the change of the rotation about the
+/// tool axis, and for an edge too fast a penalty in proportion to how much too fast (a
+/// flip, more than `BRANCH_JUMP_DEG` on one joint, far more).
+#[inline(always)]
+fn edge_total(
+    base: f64,
+    nc: f64,
+    pc: &Candidate,
+    cand: &Candidate,
+    vmax: &Joints,
+    reach: &Joints,
+    opt: &OptimalParams,
+) -> (f64, bool) {
+    let mut edge = 0.0;
+    // the most any joint is over its speed at the nominal time
+    let mut excess: f64 = 0.0;
+    let mut largest: f64 = 0.0;
+    for j in 0..N_JOINTS {
+        let dq = (cand.q[j] - pc.q[j]).abs();
+        edge += dq / vmax[j];
+        excess = excess.max(dq / reach[j] - 1.0);
+        largest = largest.max(dq);
+    }
+    let feasible = excess <= 0.0;
+    // a flip is worse than any number of slow continuous edges
+    let flip = if !feasible && largest > BRANCH_JUMP_DEG.to_radians() {
+        FLIP_COST
+    } else {
+        0.0
+    };
+    let total = base
+        + edge
+        + opt.rotation_change_weight * (cand.delta_rad - pc.delta_rad).abs()
+        + nc
+        // the timing slows a continuous branch down; a flip of the wrist or arm cannot be
+        // slowed into anything printable
+        + if feasible { 0.0 } else { 1e3 * (1.0 + excess.min(1e6)) }
+        + flip;
+    (total, feasible)
+}
+
 /// The dynamic programme over the layers of candidates (unreachable layers are skipped:
 /// the path bridges them): each edge costs its joint travel, the change of δ and the
 /// node's own cost, an edge too fast for the nominal segment time a penalty in proportion,
@@ -337,32 +380,8 @@ fn branch_search(
                         if base >= c[k] && any_feasible {
                             break;
                         }
-                        let pc = &layers[p][m];
-                        let mut edge = 0.0;
-                        // the most any joint is over its speed at the nominal time
-                        let mut excess: f64 = 0.0;
-                        let mut largest: f64 = 0.0;
-                        for j in 0..N_JOINTS {
-                            let dq = (cand.q[j] - pc.q[j]).abs();
-                            edge += dq / vmax[j];
-                            excess = excess.max(dq / reach[j] - 1.0);
-                            largest = largest.max(dq);
-                        }
-                        let feasible = excess <= 0.0;
-                        // a flip is worse than any number of slow continuous edges
-                        let flip = if !feasible && largest > BRANCH_JUMP_DEG.to_radians() {
-                            FLIP_COST
-                        } else {
-                            0.0
-                        };
-                        let total = base
-                            + edge
-                            + opt.rotation_change_weight * (cand.delta_rad - pc.delta_rad).abs()
-                            + nc
-                            // the timing slows a continuous branch down; a flip of the
-                            // wrist or arm cannot be slowed into anything printable
-                            + if feasible { 0.0 } else { 1e3 * (1.0 + excess.min(1e6)) }
-                            + flip;
+                        let (total, feasible) =
+                            edge_total(base, nc, &layers[p][m], cand, vmax, &reach, opt);
                         any_feasible |= feasible;
                         if total < c[k] {
                             c[k] = total;
