@@ -374,7 +374,7 @@ fn branch_search(
                 for (k, cand) in l.iter().enumerate() {
                     let nc = node_cost(cand);
                     for &(m, base) in &alive {
-                        // every term added to `base` below is ≥ 0: an edge from a node
+                        // every term edge_total adds to `base` is ≥ 0: an edge from a node
                         // already at or above the best total cannot win (the choice is
                         // unchanged; only whether any edge is feasible still needs it)
                         if base >= c[k] && any_feasible {

@@ -558,7 +558,11 @@ mod tests {
         let e =
             RlParams::from_yaml_str("x.yaml", "dagger:\n  every_env_steps: 10\n  rollouts: 0\n")
                 .unwrap_err();
-        assert!(e.to_string().contains("dagger.rollouts must be ≥ 1"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("dagger.rollouts = 0 must be ≥ 1 when dagger.every_env_steps > 0"),
+            "{e}"
+        );
         let e = RlParams::from_yaml_str("x.yaml", "sac:\n  actor_ema: 1.0\n").unwrap_err();
         assert_eq!(e.to_string(), "x.yaml: sac.actor_ema = 1 must be in [0, 1)");
         let e = RlParams::from_yaml_str("x.yaml", "sac:\n  actor_ema: -0.5\n").unwrap_err();

@@ -114,6 +114,9 @@ impl DenseLayer {
     /// is fixed, so the plans a policy makes do not depend on the CPU). On a CPU with AVX,
     /// [`matvec_avx`] does the same operations lane for lane, eight rows at a time.
     fn forward(&self, x: &[f32], y: &mut Vec<f32>) {
+        // the layers are chained by construction (dense_layers checks each shape), and
+        // both paths below take the input tail from `x[inputs - inputs % 8..]`
+        debug_assert_eq!(x.len(), self.inputs, "layer input width");
         y.clear();
         y.resize(self.b.len(), 0.0);
         #[cfg(target_arch = "x86_64")]
@@ -186,8 +189,8 @@ unsafe fn matvec_avx(w: &[f32], inputs: usize, b: &[f32], x: &[f32], y: &mut [f3
     let mut biases = b.chunks_exact(AVX_ROWS);
     for ((block, out), bias) in (&mut blocks).zip(&mut outs).zip(&mut biases) {
         // SAFETY: AVX is available (this function's contract); every load reads eight
-        // floats of a slice of exactly eight (`chunks_exact(8)` of `x_body`, and
-        // `row[c..c + 8]` with c + 8 ≤ body ≤ inputs = row.len()), every store writes
+        // floats of a slice of exactly eight (`chunks_exact(8)` of `x_body`, and the
+        // bounds-checked `block[k * inputs + c..k * inputs + c + 8]`), every store writes
         // the eight floats of `lanes`.
         unsafe {
             let mut acc: [__m256; AVX_ROWS] = [_mm256_setzero_ps(); AVX_ROWS];

@@ -362,7 +362,7 @@ fn align_runs(key: &[bool], xs: &mut [Option<Vector3<f64>>], zs: &[Vector3<f64>]
 }
 
 /// Fixed X: the print runs' keys, and their lead moves: link moves that continue a run
-/// along the surface (lead-in, lead-out: not along the tool axis, within `corner_deg`
+/// along the surface (lead-in, lead-out: not along the tool axis, within [`LEAD_MAX_TURN_DEG`]
 /// of the run's feed at that end) face their own travel with the run's sign, as if
 /// printing — they are there for the head to reach, and leave, the print motion
 /// steadily, and an orientation that starts turning at the last drop would kink the
