@@ -99,11 +99,14 @@ impl ReferencePoint {
 /// A pose from a row-major rotation and a translation (m), the rotation re-orthonormalised
 /// ([`ReferencePath::check`] has verified it is one; this takes the rounding away).
 fn isometry(r: &[[f64; 3]; 3], t: &[f64; 3]) -> nalgebra::Isometry3<f64> {
+    let m = matrix(r);
+    // the iteration starts from the matrix itself, which is a rotation to the check's
+    // tolerance, so it stops after a step or two (from the identity it took up to 50)
     let rot = nalgebra::Rotation3::from_matrix_eps(
-        &matrix(r),
+        &m,
         1e-12,
         50,
-        nalgebra::Rotation3::identity(),
+        nalgebra::Rotation3::from_matrix_unchecked(m),
     );
     nalgebra::Isometry3::from_parts(
         nalgebra::Translation3::from(Vector3::from(*t)),

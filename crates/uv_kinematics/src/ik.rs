@@ -20,13 +20,22 @@
 //! bits and with a measure of its distance to the shoulder, elbow and wrist singularities.
 //! Branches within tolerance of a singularity (where the solution stops being isolated or
 //! numerically meaningful) are dropped; when none is left the pose gets a typed error.
+//!
+//! The derivation is written twice: once for any OPW arm (vectors in the root frame,
+//! Rodrigues rotations), and once in `canonical` bases where each rotation is a plane
+//! one, for arms whose axes 1 and 2 are perpendicular and whose wrist is KUKA-like (the
+//! shipped KR210; 1.2 µs against 1.9 µs per 8-solution solve). The general one is the
+//! reference: a property test compares both, solution by solution.
 
 use nalgebra::{Isometry3, Vector3};
 
+use crate::atan2::atan2;
 use crate::error::{KinematicsError, SingularityKind};
 use crate::robot::{FrameId, Joints, Robot, N_JOINTS};
 
 use std::f64::consts::{PI, TAU};
+
+mod canonical;
 
 /// Shoulder: wrist centre in front of axis 1 or behind it (reaching over the top).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -228,6 +237,8 @@ pub struct OpwSolver {
     scale_m: f64,
     /// Constants of the solve path, as plain arrays.
     hot: HotGeometry,
+    /// Constants of the canonical solve path, where the arm has its form.
+    canonical: Option<canonical::Canonical>,
 }
 
 /// A 3-vector as plain f64s (the solve path's own representation, free of nalgebra).
@@ -338,21 +349,25 @@ fn rotate(axis: &V3, c: f64, s: f64, v: &V3) -> V3 {
 fn signed_angle(a: &V3, b: &V3, axis: &V3) -> f64 {
     let a = perp_a(a, axis);
     let b = perp_a(b, axis);
-    dot(axis, &cross(&a, &b)).atan2(dot(&a, &b))
+    atan2(dot(axis, &cross(&a, &b)), dot(&a, &b))
 }
-/// [`signed_angle`] with its cosine and sine, taken from the same two numbers that go
-/// into atan2 (no sin/cos call). When they are both zero (atan2 gives 0) or not finite,
-/// cos/sin come from the angle itself, exactly as a sin/cos of it would.
+/// [`signed_angle`] with its cosine and sine ([`angle_cs`]).
 #[inline(always)]
 fn signed_angle_cs(a: &V3, b: &V3, axis: &V3) -> (f64, f64, f64) {
     let a = perp_a(a, axis);
     let b = perp_a(b, axis);
-    let y = dot(axis, &cross(&a, &b));
-    let x = dot(&a, &b);
-    let angle = y.atan2(x);
+    angle_cs(dot(axis, &cross(&a, &b)), dot(&a, &b))
+}
+/// atan2(y, x) with its cosine and sine, taken from the same two numbers (no sin/cos
+/// call). When they are both zero (atan2 gives 0) or not finite, cos/sin come from the
+/// angle itself, exactly as a sin/cos of it would.
+#[inline(always)]
+fn angle_cs(y: f64, x: f64) -> (f64, f64, f64) {
+    let angle = atan2(y, x);
     let len = (x * x + y * y).sqrt();
     if len > 0.0 && len.is_finite() {
-        (angle, x / len, y / len)
+        let inv_len = 1.0 / len;
+        (angle, x * inv_len, y * inv_len)
     } else {
         let (s, c) = angle.sin_cos();
         (angle, c, s)
@@ -405,6 +420,175 @@ fn closest_points(
     let s = (b * e - c * d) / den;
     let t = (a * e - b * d) / den;
     Some((p + u * s, q + v * t))
+}
+
+/// Refuse a target pose with a non-finite element, naming it.
+fn check_finite_pose(base_from_link6: &Isometry3<f64>) -> Result<(), KinematicsError> {
+    let t = base_from_link6.translation.vector;
+    let q = base_from_link6.rotation;
+    for (name, v) in [
+        ("x", t.x),
+        ("y", t.y),
+        ("z", t.z),
+        ("qw", q.w),
+        ("qx", q.i),
+        ("qy", q.j),
+        ("qz", q.k),
+    ] {
+        if !v.is_finite() {
+            return Err(KinematicsError::NonFinite {
+                what: format!("target pose {name}"),
+                value: v,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The two roots of joint 1 with their cos and sin, from a·cos q1 + b·sin q1 = c
+/// (r = |(a, b)|), or why there are none: the wrist centre is on axis 1 (`shoulder_m`,
+/// its distance from it, below the tolerance) or the lateral offset exceeds r.
+#[inline(always)]
+fn q1_roots(
+    a: f64,
+    b: f64,
+    c: f64,
+    shoulder_m: f64,
+    opts: &IkOptions,
+) -> Result<[(f64, f64, f64); 2], KinematicsError> {
+    let r = a.hypot(b);
+    if shoulder_m < opts.shoulder_tolerance_m {
+        return Err(KinematicsError::Singular {
+            kind: SingularityKind::Shoulder,
+            measure: shoulder_m,
+            tolerance: opts.shoulder_tolerance_m,
+        });
+    }
+    if c.abs() > r {
+        return Err(KinematicsError::OutOfReach {
+            distance_m: shoulder_m,
+            min_m: c.abs(),
+            max_m: f64::INFINITY,
+        });
+    }
+    let alpha = atan2(b, a);
+    let cos_beta = (c / r).clamp(-1.0, 1.0);
+    let beta = cos_beta.acos();
+    // cos/sin of q1 = α ± β from the sides of the triangle (no trig calls); sin β ≥ 0
+    // because acos ∈ [0, π]. A degenerate r (only for non-finite geometry) falls back
+    // to the angles themselves.
+    Ok(if r > 0.0 && r.is_finite() {
+        let (cos_alpha, sin_alpha) = (a / r, b / r);
+        let sin_beta = (1.0 - cos_beta * cos_beta).max(0.0).sqrt();
+        [
+            (
+                alpha + beta,
+                cos_alpha * cos_beta - sin_alpha * sin_beta,
+                sin_alpha * cos_beta + cos_alpha * sin_beta,
+            ),
+            (
+                alpha - beta,
+                cos_alpha * cos_beta + sin_alpha * sin_beta,
+                sin_alpha * cos_beta - cos_alpha * sin_beta,
+            ),
+        ]
+    } else {
+        [alpha + beta, alpha - beta].map(|q1| {
+            let (s, c) = q1.sin_cos();
+            (q1, c, s)
+        })
+    })
+}
+
+/// Joints 1–3 of a branch with its labels, shared by its two wrist roots.
+struct Arm {
+    q: [f64; 3],
+    shoulder: Shoulder,
+    elbow: Elbow,
+    shoulder_m: f64,
+    elbow_measure: f64,
+}
+
+/// The solutions of one solve as they are found, and the evidence for the error when
+/// there are none (the closest singularity met, the wrist centre's distance when out of
+/// reach).
+struct Collector {
+    out: IkSolutions,
+    closest_singular: Option<(SingularityKind, f64, f64)>,
+    reach_evidence: Option<f64>,
+}
+
+impl Collector {
+    #[inline(always)]
+    fn new() -> Self {
+        Collector {
+            out: IkSolutions::new(),
+            closest_singular: None,
+            reach_evidence: None,
+        }
+    }
+
+    #[inline(always)]
+    fn note_singular(&mut self, kind: SingularityKind, measure: f64, tolerance: f64) {
+        if self.closest_singular.is_none_or(|(_, m, _)| measure < m) {
+            self.closest_singular = Some((kind, measure, tolerance));
+        }
+    }
+
+    /// Add the solution of `arm` with wrist joints `wrist` (angles wrapped here); a
+    /// non-finite one is dropped.
+    #[inline(always)]
+    fn push(&mut self, arm: &Arm, wrist: [f64; 3], wrist_m: f64) {
+        let q_rad = [
+            wrap_pi(arm.q[0]),
+            wrap_pi(arm.q[1]),
+            wrap_pi(arm.q[2]),
+            wrap_pi(wrist[0]),
+            wrap_pi(wrist[1]),
+            wrap_pi(wrist[2]),
+        ];
+        if q_rad.iter().any(|x| !x.is_finite()) {
+            return;
+        }
+        self.out.push(IkSolution {
+            q_rad,
+            config: Config {
+                shoulder: arm.shoulder,
+                elbow: arm.elbow,
+                wrist: if q_rad[4] < 0.0 {
+                    Wrist::Flip
+                } else {
+                    Wrist::NoFlip
+                },
+            },
+            singularity: SingularityMeasures {
+                shoulder_m: arm.shoulder_m,
+                elbow: arm.elbow_measure,
+                wrist: wrist_m,
+            },
+            turns: [0; N_JOINTS],
+        });
+    }
+
+    /// The solutions, or the error the evidence supports: the closest singularity met,
+    /// else out of reach (`reach`: the arm's reach from axis 2).
+    fn finish(self, reach: (f64, f64)) -> Result<IkSolutions, KinematicsError> {
+        if !self.out.is_empty() {
+            return Ok(self.out);
+        }
+        if let Some((kind, measure, tolerance)) = self.closest_singular {
+            return Err(KinematicsError::Singular {
+                kind,
+                measure,
+                tolerance,
+            });
+        }
+        Err(KinematicsError::OutOfReach {
+            distance_m: self.reach_evidence.unwrap_or(f64::NAN),
+            min_m: reach.0,
+            max_m: reach.1,
+        })
+    }
 }
 
 impl OpwSolver {
@@ -504,6 +688,22 @@ impl OpwSolver {
         let w0p3_along = o3 * o3.dot(&w0p3);
         let cr45 = omega[3].cross(&omega[4]);
         let k45 = omega[3].dot(&omega[4]);
+        let flip_is_half_turn = k45.abs() < FLIP_SHORTCUT_TOL
+            && omega[4].dot(&omega[5]).abs() < FLIP_SHORTCUT_TOL
+            && omega[3].cross(&omega[5]).norm() < FLIP_SHORTCUT_TOL;
+        let lateral_offset = (w0 - p1).dot(&o2);
+        let canonical = canonical::Canonical::new(
+            &omega,
+            &p1,
+            &p2,
+            &(p3 + w0p3_along),
+            &(w0p3 - w0p3_along),
+            &o3.cross(&w0p3),
+            &front,
+            &x6,
+            lateral_offset,
+            flip_is_half_turn,
+        );
         let hot = HotGeometry {
             omega: omega.map(|w| from_na(&w)),
             p1: from_na(&p1),
@@ -524,13 +724,11 @@ impl OpwSolver {
             m_inv_x6: from_na(&(rot_link6_zero.inverse() * x6)),
             x6: from_na(&x6),
             front: from_na(&front),
-            flip_is_half_turn: k45.abs() < FLIP_SHORTCUT_TOL
-                && omega[4].dot(&omega[5]).abs() < FLIP_SHORTCUT_TOL
-                && omega[3].cross(&omega[5]).norm() < FLIP_SHORTCUT_TOL,
+            flip_is_half_turn,
         };
         Ok(OpwSolver {
             wrist_in_link6,
-            lateral_offset: (w0 - p1).dot(&o2),
+            lateral_offset,
             u_norm,
             v_norm,
             psi,
@@ -538,6 +736,7 @@ impl OpwSolver {
             limits,
             scale_m,
             hot,
+            canonical,
         })
     }
 
@@ -566,33 +765,52 @@ impl OpwSolver {
 
     /// All solutions for a target pose of link 6 (the last joint's child link).
     ///
-    /// Long on purpose: the closed-form solution is one derivation (wrist centre, the
-    /// shoulder's two choices, the elbow's two, the wrist's two, then the labels and
-    /// singularity measures), read top to bottom beside the OPW paper's steps; split, its
-    /// intermediate terms would travel between the pieces as long argument lists.
+    /// Arms whose axes 1 and 2 are perpendicular and whose wrist axes are mutually
+    /// perpendicular (KUKA, ABB, Fanuc, … and the shipped KR210) take the canonical path
+    /// (module `canonical`): the same derivation written in a basis where axis 1 is z and axis 2
+    /// is y, so that every rotation is a plane one. Other OPW arms take the general path.
+    /// Both give the same solutions in the same order (to rounding; a test compares them).
     pub fn solve_link6(
         &self,
         base_from_link6: &Isometry3<f64>,
         opts: &IkOptions,
     ) -> Result<IkSolutions, KinematicsError> {
-        let t = base_from_link6.translation.vector;
-        let q = base_from_link6.rotation;
-        for (name, v) in [
-            ("x", t.x),
-            ("y", t.y),
-            ("z", t.z),
-            ("qw", q.w),
-            ("qx", q.i),
-            ("qy", q.j),
-            ("qz", q.k),
-        ] {
-            if !v.is_finite() {
-                return Err(KinematicsError::NonFinite {
-                    what: format!("target pose {name}"),
-                    value: v,
-                });
-            }
+        check_finite_pose(base_from_link6)?;
+        match &self.canonical {
+            Some(c) => self.solve_canonical(c, base_from_link6, opts),
+            None => self.solve_general(base_from_link6, opts),
         }
+    }
+
+    /// [`OpwSolver::solve_link6`] by the general path, whatever the arm (the reference the
+    /// canonical path is tested against).
+    #[doc(hidden)]
+    pub fn solve_link6_general(
+        &self,
+        base_from_link6: &Isometry3<f64>,
+        opts: &IkOptions,
+    ) -> Result<IkSolutions, KinematicsError> {
+        check_finite_pose(base_from_link6)?;
+        self.solve_general(base_from_link6, opts)
+    }
+
+    /// Whether [`OpwSolver::solve_link6`] takes the canonical path for this arm.
+    pub fn has_canonical_path(&self) -> bool {
+        self.canonical.is_some()
+    }
+
+    /// The general path: vectors in the root frame, rotations by Rodrigues' formula.
+    ///
+    /// Long on purpose: the closed-form solution is one derivation (wrist centre, the
+    /// shoulder's two choices, the elbow's two, the wrist's two), read top to bottom beside
+    /// the OPW paper's steps; split, its intermediate terms would travel between the pieces
+    /// as long argument lists. The steps both paths share are [`q1_roots`],
+    /// [`OpwSolver::elbow_triangle`], [`OpwSolver::q3_roots`] and [`Collector`].
+    fn solve_general(
+        &self,
+        base_from_link6: &Isometry3<f64>,
+        opts: &IkOptions,
+    ) -> Result<IkSolutions, KinematicsError> {
         // Everything below works on plain f64 arrays with the constants of `self.hot`; the
         // rotations of the chain are applied to the two vectors the wrist needs, never built
         // as matrices (see `HotGeometry`).
@@ -614,82 +832,18 @@ impl OpwSolver {
         let a = dot(&d, &om[1]) - d_om0 * h.k12;
         let b = dot(&d, &h.om0_cross_om1);
         let c = self.lateral_offset - d_om0 * h.k12;
-        let r = a.hypot(b);
         let shoulder_m = norm(&perp_a(&d, &om[0]));
-        if shoulder_m < opts.shoulder_tolerance_m {
-            return Err(KinematicsError::Singular {
-                kind: SingularityKind::Shoulder,
-                measure: shoulder_m,
-                tolerance: opts.shoulder_tolerance_m,
-            });
-        }
-        let (reach_min, reach_max) = self.reach_m();
-        if c.abs() > r {
-            return Err(KinematicsError::OutOfReach {
-                distance_m: shoulder_m,
-                min_m: c.abs(),
-                max_m: f64::INFINITY,
-            });
-        }
-        let alpha = b.atan2(a);
-        let cos_beta = (c / r).clamp(-1.0, 1.0);
-        let beta = cos_beta.acos();
-        // cos/sin of q1 = α ± β from the sides of the triangle (no trig calls); sin β ≥ 0
-        // because acos ∈ [0, π]. A degenerate r (only for non-finite geometry) falls back
-        // to the angles themselves.
-        let q1_cs: [(f64, f64, f64); 2] = if r > 0.0 && r.is_finite() {
-            let (cos_alpha, sin_alpha) = (a / r, b / r);
-            let sin_beta = (1.0 - cos_beta * cos_beta).max(0.0).sqrt();
-            [
-                (
-                    alpha + beta,
-                    cos_alpha * cos_beta - sin_alpha * sin_beta,
-                    sin_alpha * cos_beta + cos_alpha * sin_beta,
-                ),
-                (
-                    alpha - beta,
-                    cos_alpha * cos_beta + sin_alpha * sin_beta,
-                    sin_alpha * cos_beta - cos_alpha * sin_beta,
-                ),
-            ]
-        } else {
-            [alpha + beta, alpha - beta].map(|q1| {
-                let (s, c) = q1.sin_cos();
-                (q1, c, s)
-            })
-        };
+        let q1_cs = q1_roots(a, b, c, shoulder_m, opts)?;
 
-        let mut out = IkSolutions::new();
-        let mut closest_singular: Option<(SingularityKind, f64, f64)> = None;
-        let mut note_singular = |kind, measure: f64, tol: f64| {
-            if closest_singular.is_none_or(|(_, m, _)| measure < m) {
-                closest_singular = Some((kind, measure, tol));
-            }
-        };
-        let mut reach_evidence: Option<f64> = None;
-        let two_uv = 2.0 * self.u_norm * self.v_norm;
-        let uu_vv = self.u_norm * self.u_norm + self.v_norm * self.v_norm;
-
+        let mut col = Collector::new();
         for (q1, cos_q1, sin_q1) in q1_cs {
             // wrist centre with joint 1 undone
             let w1 = add(&rotate(&om[0], cos_q1, -sin_q1, &d), &h.p1);
             // --- joint 3 from the elbow triangle
             let w1_from_p2 = sub(&w1, &h.p2);
-            let delta2 = dot(&w1_from_p2, &w1_from_p2);
-            let kappa = (uu_vv - delta2) / two_uv;
-            if kappa.abs() > 1.0 + 1e-12 {
-                reach_evidence = Some(delta2.sqrt());
+            let Some((kappa, elbow)) = self.elbow_triangle(&w1_from_p2, opts, &mut col) else {
                 continue;
-            }
-            let kappa = kappa.clamp(-1.0, 1.0);
-            let gamma = kappa.acos();
-            // = sin γ (γ ∈ [0, π])
-            let elbow = (1.0 - kappa * kappa).max(0.0).sqrt();
-            if elbow < opts.elbow_tolerance {
-                note_singular(SingularityKind::Elbow, elbow, opts.elbow_tolerance);
-                // both elbow roots coincide here; still skip the degenerate branch
-                continue;
-            }
+            };
             let shoulder = if dot(&sub(&w1, &h.p1), &h.front) >= 0.0 {
                 Shoulder::Front
             } else {
@@ -698,19 +852,7 @@ impl OpwSolver {
             // R1^T applied to the wrist's right-hand side vectors
             let g1_omega6 = rotate(&om[0], cos_q1, -sin_q1, &target_omega6);
             let g1_x6 = rotate(&om[0], cos_q1, -sin_q1, &target_x6);
-            let (cos_psi, sin_psi) = (h.cos_psi, h.sin_psi);
-            for (q3, cos_q3, sin_q3) in [
-                (
-                    self.psi + gamma,
-                    cos_psi * kappa - sin_psi * elbow,
-                    sin_psi * kappa + cos_psi * elbow,
-                ),
-                (
-                    self.psi - gamma,
-                    cos_psi * kappa + sin_psi * elbow,
-                    sin_psi * kappa - cos_psi * elbow,
-                ),
-            ] {
+            for (q3, cos_q3, sin_q3) in self.q3_roots(kappa, elbow) {
                 // wrist centre after joint 3 alone: p3 + R3 (w0 − p3), Rodrigues on the
                 // precomputed split of w0 − p3 along/across/around ω3
                 let x = [0, 1, 2].map(|k| {
@@ -739,10 +881,12 @@ impl OpwSolver {
                 let be = (h.om4_dot_om5 - h.k45 * om3_u) / h.den45;
                 let g2 = (1.0 - al * al - be * be - 2.0 * al * be * h.k45) / h.cr45_norm2;
                 let ga = g2.max(0.0).sqrt();
-                let elbow_cfg = if wrap_pi(q3 - self.stretched_q3) >= 0.0 {
-                    Elbow::Up
-                } else {
-                    Elbow::Down
+                let arm = Arm {
+                    q: [q1, q2, q3],
+                    shoulder,
+                    elbow: self.elbow_config(q3),
+                    shoulder_m,
+                    elbow_measure: elbow,
                 };
                 // (q4, q5, q6) of the first (no-flip) root, for the flip shortcut
                 let mut first_root: Option<(f64, f64, f64)> = None;
@@ -751,7 +895,7 @@ impl OpwSolver {
                     let cvec = [0, 1, 2].map(|k| om[3][k] * al + om[4][k] * be + h.cr45[k] * gs);
                     let wrist_m = norm(&perp_a(&cvec, &om[3]));
                     if wrist_m < opts.wrist_tolerance {
-                        note_singular(SingularityKind::Wrist, wrist_m, opts.wrist_tolerance);
+                        col.note_singular(SingularityKind::Wrist, wrist_m, opts.wrist_tolerance);
                         continue;
                     }
                     let (q4, q5, q6) = match first_root {
@@ -772,53 +916,70 @@ impl OpwSolver {
                         }
                     };
                     first_root.get_or_insert((q4, q5, q6));
-                    let q_rad = [
-                        wrap_pi(q1),
-                        wrap_pi(q2),
-                        wrap_pi(q3),
-                        wrap_pi(q4),
-                        wrap_pi(q5),
-                        wrap_pi(q6),
-                    ];
-                    if q_rad.iter().any(|x| !x.is_finite()) {
-                        continue;
-                    }
-                    out.push(IkSolution {
-                        q_rad,
-                        config: Config {
-                            shoulder,
-                            elbow: elbow_cfg,
-                            wrist: if q_rad[4] < 0.0 {
-                                Wrist::Flip
-                            } else {
-                                Wrist::NoFlip
-                            },
-                        },
-                        singularity: SingularityMeasures {
-                            shoulder_m,
-                            elbow,
-                            wrist: wrist_m,
-                        },
-                        turns: [0; N_JOINTS],
-                    });
+                    col.push(&arm, [q4, q5, q6], wrist_m);
                 }
             }
         }
-        if out.is_empty() {
-            if let Some((kind, measure, tolerance)) = closest_singular {
-                return Err(KinematicsError::Singular {
-                    kind,
-                    measure,
-                    tolerance,
-                });
-            }
-            return Err(KinematicsError::OutOfReach {
-                distance_m: reach_evidence.unwrap_or(f64::NAN),
-                min_m: reach_min,
-                max_m: reach_max,
-            });
+        col.finish(self.reach_m())
+    }
+
+    /// The elbow triangle for the wrist centre at `w1_from_p2` from axis 2 (joint 1
+    /// undone): cos and sin of the angle at the elbow (κ, sin γ), or None when the centre
+    /// is out of the arm's reach or the elbow is singular (the reason goes to `col`).
+    #[inline(always)]
+    fn elbow_triangle(
+        &self,
+        w1_from_p2: &V3,
+        opts: &IkOptions,
+        col: &mut Collector,
+    ) -> Option<(f64, f64)> {
+        let delta2 = dot(w1_from_p2, w1_from_p2);
+        let two_uv = 2.0 * self.u_norm * self.v_norm;
+        let uu_vv = self.u_norm * self.u_norm + self.v_norm * self.v_norm;
+        let kappa = (uu_vv - delta2) / two_uv;
+        if kappa.abs() > 1.0 + 1e-12 {
+            col.reach_evidence = Some(delta2.sqrt());
+            return None;
         }
-        Ok(out)
+        let kappa = kappa.clamp(-1.0, 1.0);
+        // = sin γ (γ ∈ [0, π])
+        let elbow = (1.0 - kappa * kappa).max(0.0).sqrt();
+        if elbow < opts.elbow_tolerance {
+            col.note_singular(SingularityKind::Elbow, elbow, opts.elbow_tolerance);
+            // both elbow roots coincide here; still skip the degenerate branch
+            return None;
+        }
+        Some((kappa, elbow))
+    }
+
+    /// The two roots of joint 3, q3 = ψ ± γ, with their cos and sin from κ = cos γ and
+    /// sin γ (no trig calls).
+    #[inline(always)]
+    fn q3_roots(&self, kappa: f64, elbow: f64) -> [(f64, f64, f64); 2] {
+        let gamma = kappa.acos();
+        let (cos_psi, sin_psi) = (self.hot.cos_psi, self.hot.sin_psi);
+        [
+            (
+                self.psi + gamma,
+                cos_psi * kappa - sin_psi * elbow,
+                sin_psi * kappa + cos_psi * elbow,
+            ),
+            (
+                self.psi - gamma,
+                cos_psi * kappa + sin_psi * elbow,
+                sin_psi * kappa - cos_psi * elbow,
+            ),
+        ]
+    }
+
+    /// Elbow label of joint 3's value (KUKA's "A3 ≥ φ").
+    #[inline(always)]
+    fn elbow_config(&self, q3: f64) -> Elbow {
+        if wrap_pi(q3 - self.stretched_q3) >= 0.0 {
+            Elbow::Up
+        } else {
+            Elbow::Down
+        }
     }
 
     /// Solutions inside the joint limits, including the whole-turn variants of joints
@@ -831,13 +992,15 @@ impl OpwSolver {
         opts: &IkOptions,
     ) -> Result<Vec<IkSolution>, KinematicsError> {
         let sols = self.solve(robot, frame, target, opts)?;
-        let mut out = Vec::new();
-        let mut closest: Option<(f64, String)> = None;
-        for s in sols.iter() {
+        // each of the (up to 8) solutions has at most 2 × 2 × 2 turn variants on a KUKA
+        let mut out = Vec::with_capacity(4 * sols.len());
+        // the least limit violation of a solution without variants: (excess, solution,
+        // joint); formatted only if no solution is left (a solve that succeeds formats none)
+        let mut closest: Option<(f64, usize, usize)> = None;
+        for (k, s) in sols.iter().enumerate() {
             let before = out.len();
             self.turn_variants(s, &mut out);
             if out.len() == before {
-                // remember the least violation for the error message
                 for (i, (&q, &(lo, hi))) in s.q_rad.iter().zip(&self.limits).enumerate() {
                     let excess = if q < lo {
                         lo - q
@@ -846,27 +1009,29 @@ impl OpwSolver {
                     } else {
                         0.0
                     };
-                    if excess > 0.0 && closest.as_ref().is_none_or(|(e, _)| excess < *e) {
-                        let name = robot.joints()[i].name.clone();
-                        closest = Some((
-                            excess,
-                            format!(
-                                "{} {}: joint {name} = {:.3}° outside [{:.3}°, {:.3}°]",
-                                s.config,
-                                s.config.kuka_status(),
-                                q.to_degrees(),
-                                lo.to_degrees(),
-                                hi.to_degrees()
-                            ),
-                        ));
+                    if excess > 0.0 && closest.is_none_or(|(e, _, _)| excess < e) {
+                        closest = Some((excess, k, i));
                     }
                 }
             }
         }
         if out.is_empty() {
+            let closest = closest.and_then(|(_, k, i)| {
+                let s = sols.iter().nth(k)?;
+                let (q, (lo, hi)) = (s.q_rad[i], self.limits[i]);
+                Some(format!(
+                    "{} {}: joint {} = {:.3}° outside [{:.3}°, {:.3}°]",
+                    s.config,
+                    s.config.kuka_status(),
+                    robot.joints()[i].name,
+                    q.to_degrees(),
+                    lo.to_degrees(),
+                    hi.to_degrees()
+                ))
+            });
             return Err(KinematicsError::NoSolutionWithinLimits {
                 candidates: sols.len(),
-                closest: closest.map(|c| c.1).unwrap_or_default(),
+                closest: closest.unwrap_or_default(),
             });
         }
         Ok(out)

@@ -22,6 +22,7 @@
 //! assert!(sols.len() >= 1);
 //! ```
 
+mod atan2;
 pub mod dh;
 pub mod error;
 pub mod ik;

@@ -271,47 +271,143 @@ fn candidate_layers(
     (layers, diag)
 }
 
-/// The DP's total at `cand` over the edge from `pc` (whose best total is `base`; `nc` is
-/// `cand`'s node cost), and whether the edge is within the joint speeds at the nominal
-/// time: the joints' travel over their speed limits, the change of the rotation about the
-/// tool axis, and for an edge too fast a penalty in proportion to how much too fast (a
-/// flip, more than `BRANCH_JUMP_DEG` on one joint, far more).
-#[inline(always)]
-fn edge_total(
-    base: f64,
+/// The DP's totals at `cand` over the edges from every live node of the previous layer
+/// (`pred`; `nc` is `cand`'s node cost) into `totals`, and whether any edge is within the
+/// joint speeds at the nominal time. An edge costs its joints' travel over their speed
+/// limits, the change of the rotation about the tool axis, and, when too fast, a penalty in
+/// proportion to how much too fast (a flip, more than `BRANCH_JUMP_DEG` on one joint, far
+/// more).
+///
+/// One pass over the predecessors without a branch (selects only), so that it runs as
+/// vector code: the DP weighs ~10⁷ edges per windshield. Where the CPU has AVX2 the same
+/// code is compiled for it (four lanes instead of SSE2's two); the operations, and so the
+/// totals, are the same bit for bit (Rust fuses no multiply-add on its own).
+fn edge_totals(
+    pred: &Predecessors,
     nc: f64,
-    pc: &Candidate,
     cand: &Candidate,
-    vmax: &Joints,
-    reach: &Joints,
+    inv_vmax: &Joints,
+    inv_reach: &Joints,
     opt: &OptimalParams,
-) -> (f64, bool) {
-    let mut edge = 0.0;
-    // the most any joint is over its speed at the nominal time
-    let mut excess: f64 = 0.0;
-    let mut largest: f64 = 0.0;
-    for j in 0..N_JOINTS {
-        let dq = (cand.q[j] - pc.q[j]).abs();
-        edge += dq / vmax[j];
-        excess = excess.max(dq / reach[j] - 1.0);
-        largest = largest.max(dq);
+    totals: &mut Vec<f64>,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        #[allow(unsafe_code)]
+        // SAFETY: the check above has confirmed that this CPU executes AVX2, the one
+        // requirement of `edge_totals_avx2`.
+        return unsafe { edge_totals_avx2(pred, nc, cand, inv_vmax, inv_reach, opt, totals) };
     }
-    let feasible = excess <= 0.0;
-    // a flip is worse than any number of slow continuous edges
-    let flip = if !feasible && largest > BRANCH_JUMP_DEG.to_radians() {
-        FLIP_COST
-    } else {
-        0.0
-    };
-    let total = base
-        + edge
-        + opt.rotation_change_weight * (cand.delta_rad - pc.delta_rad).abs()
-        + nc
-        // the timing slows a continuous branch down; a flip of the wrist or arm cannot be
-        // slowed into anything printable
-        + if feasible { 0.0 } else { 1e3 * (1.0 + excess.min(1e6)) }
-        + flip;
-    (total, feasible)
+    edge_totals_body(pred, nc, cand, inv_vmax, inv_reach, opt, totals)
+}
+
+/// [`edge_totals_body`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must execute AVX2.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx2")]
+unsafe fn edge_totals_avx2(
+    pred: &Predecessors,
+    nc: f64,
+    cand: &Candidate,
+    inv_vmax: &Joints,
+    inv_reach: &Joints,
+    opt: &OptimalParams,
+    totals: &mut Vec<f64>,
+) -> bool {
+    edge_totals_body(pred, nc, cand, inv_vmax, inv_reach, opt, totals)
+}
+
+/// The body of [`edge_totals`].
+#[inline(always)]
+fn edge_totals_body(
+    pred: &Predecessors,
+    nc: f64,
+    cand: &Candidate,
+    inv_vmax: &Joints,
+    inv_reach: &Joints,
+    opt: &OptimalParams,
+    totals: &mut Vec<f64>,
+) -> bool {
+    let n = pred.base.len();
+    totals.clear();
+    totals.resize(n, 0.0);
+    let jump_rad = BRANCH_JUMP_DEG.to_radians();
+    let mut any_feasible = false;
+    for (m, total) in totals.iter_mut().enumerate() {
+        let mut edge = 0.0;
+        // the most any joint is over its speed at the nominal time (plain comparisons:
+        // the values are finite, and f64::max's NaN handling keeps it from vector code)
+        let mut excess: f64 = 0.0;
+        let mut largest: f64 = 0.0;
+        for j in 0..N_JOINTS {
+            let dq = (cand.q[j] - pred.q[j][m]).abs();
+            edge += dq * inv_vmax[j];
+            let over = dq * inv_reach[j] - 1.0;
+            excess = if over > excess { over } else { excess };
+            largest = if dq > largest { dq } else { largest };
+        }
+        let feasible = excess <= 0.0;
+        // a flip is worse than any number of slow continuous edges
+        let flip = if !feasible && largest > jump_rad {
+            FLIP_COST
+        } else {
+            0.0
+        };
+        let capped = if excess < 1e6 { excess } else { 1e6 };
+        *total = pred.base[m]
+            + edge
+            + opt.rotation_change_weight * (cand.delta_rad - pred.delta_rad[m]).abs()
+            + nc
+            // the timing slows a continuous branch down; a flip of the wrist or arm cannot
+            // be slowed into anything printable
+            + if feasible { 0.0 } else { 1e3 * (1.0 + capped) }
+            + flip;
+        any_feasible |= feasible;
+    }
+    any_feasible
+}
+
+/// The live nodes of the previous layer as [`edge_totals`] reads them, one array per
+/// field (joint by joint), in the order of their best totals.
+#[derive(Default)]
+struct Predecessors {
+    q: [Vec<f64>; N_JOINTS],
+    delta_rad: Vec<f64>,
+    base: Vec<f64>,
+    /// Index in its layer.
+    index: Vec<usize>,
+}
+
+impl Predecessors {
+    /// The finite-cost nodes of `layer` (with their DP totals `cost`), least total first
+    /// (ties by index).
+    fn refill(&mut self, layer: &[Candidate], cost: &[f64]) {
+        let mut order: Vec<(usize, f64)> = cost
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|(_, base)| base.is_finite())
+            .collect();
+        order.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        for q in self.q.iter_mut() {
+            q.clear();
+        }
+        self.delta_rad.clear();
+        self.base.clear();
+        self.index.clear();
+        for (m, base) in order {
+            let pc = &layer[m];
+            for (q, &qj) in self.q.iter_mut().zip(&pc.q) {
+                q.push(qj);
+            }
+            self.delta_rad.push(pc.delta_rad);
+            self.base.push(base);
+            self.index.push(m);
+        }
+    }
 }
 
 /// The dynamic programme over the layers of candidates (unreachable layers are skipped:
@@ -340,6 +436,10 @@ fn branch_search(
     let mut back: Vec<Vec<(usize, usize)>> = Vec::with_capacity(n); // (layer, index)
     let mut prev_layer: Option<usize> = None;
     let mut speed_issue = vec![false; n];
+    // reciprocals: twelve divisions per edge were once the DP's largest cost
+    let inv_vmax: Joints = std::array::from_fn(|j| 1.0 / vmax[j]);
+    let mut alive = Predecessors::default();
+    let mut totals: Vec<f64> = Vec::new();
     for i in 0..n {
         let l = &layers[i];
         let mut c = vec![f64::INFINITY; l.len()];
@@ -361,28 +461,17 @@ fn branch_search(
                 // any candidate had a feasible edge dropped the continuous branch wherever
                 // another branch happened to be slower there, and the path flipped later.
                 let mut any_feasible = false;
-                // per layer: the live predecessors and each joint's distance allowed in dt
-                // (the same products as inline, so the same bits)
-                let mut alive: Vec<(usize, f64)> = cost[p]
-                    .iter()
-                    .copied()
-                    .enumerate()
-                    .filter(|(_, base)| base.is_finite())
-                    .collect();
-                alive.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-                let reach: Joints = std::array::from_fn(|j| vmax[j] * dt * opt.velocity_factor);
+                // per layer: the live predecessors and the reciprocal of each joint's
+                // distance allowed in dt
+                alive.refill(&layers[p], &cost[p]);
+                let inv_reach: Joints =
+                    std::array::from_fn(|j| 1.0 / (vmax[j] * dt * opt.velocity_factor));
                 for (k, cand) in l.iter().enumerate() {
                     let nc = node_cost(cand);
-                    for &(m, base) in &alive {
-                        // every term edge_total adds to `base` is ≥ 0: an edge from a node
-                        // already at or above the best total cannot win (the choice is
-                        // unchanged; only whether any edge is feasible still needs it)
-                        if base >= c[k] && any_feasible {
-                            break;
-                        }
-                        let (total, feasible) =
-                            edge_total(base, nc, &layers[p][m], cand, vmax, &reach, opt);
-                        any_feasible |= feasible;
+                    any_feasible |=
+                        edge_totals(&alive, nc, cand, &inv_vmax, &inv_reach, opt, &mut totals);
+                    // the first least total, in the order of the predecessors' own totals
+                    for (&total, &m) in totals.iter().zip(&alive.index) {
                         if total < c[k] {
                             c[k] = total;
                             b[k] = (p, m);
@@ -1101,6 +1190,74 @@ mod tests {
     use nalgebra::Matrix3;
     use uv_core::reference::{rows, FrameId as RefFrame, Placement, ReferencePoint};
     use uv_kinematics::{default_robot_params_path, load_robot};
+
+    /// The DP's edge totals (vector code, AVX2 where the CPU has it) are the plain
+    /// one-edge-at-a-time sum, bit for bit, on feasible, too fast and flipping edges.
+    #[test]
+    fn edge_totals_are_the_one_edge_at_a_time_sum() {
+        let robot = load_robot(default_robot_params_path()).unwrap();
+        let kin = Kinematics::new(&robot).unwrap();
+        let tcp = robot.frame("tcp").unwrap();
+        let q0 = [0.1, -1.2, 1.4, 0.3, 0.8, -0.2];
+        let sol = kin
+            .solve_within_limits(tcp, &robot.fk(&q0, tcp), &IkOptions::default())
+            .unwrap()[0];
+        let mut rng = uv_core::SplitMix64::new(3);
+        let opt = OptimalParams::default();
+        let inv_vmax: Joints = std::array::from_fn(|j| 1.0 / (1.0 + 0.3 * j as f64));
+        let inv_reach: Joints = std::array::from_fn(|j| 1.0 / (0.02 + 0.01 * j as f64));
+        let candidate = |rng: &mut uv_core::SplitMix64, spread: f64| Candidate {
+            q: std::array::from_fn(|j| q0[j] + spread * rng.range(-1.0, 1.0)),
+            delta_rad: rng.range(-0.03, 0.03),
+            sol,
+        };
+        let mut totals = Vec::new();
+        for round in 0..200 {
+            // 0–40 predecessors (vector tails included), near and far from the candidate
+            let layer: Vec<Candidate> = (0..round % 41)
+                .map(|m| candidate(&mut rng, [0.01, 0.1, 3.0][m % 3]))
+                .collect();
+            let cost: Vec<f64> = layer.iter().map(|_| rng.range(0.0, 50.0)).collect();
+            let mut pred = Predecessors::default();
+            pred.refill(&layer, &cost);
+            let cand = candidate(&mut rng, 0.01);
+            let nc = rng.range(0.0, 2.0);
+            let any = edge_totals(&pred, nc, &cand, &inv_vmax, &inv_reach, &opt, &mut totals);
+            let mut any_want = false;
+            for (m, &got) in totals.iter().enumerate() {
+                let pc = &layer[pred.index[m]];
+                let (mut edge, mut excess, mut largest) = (0.0, 0.0f64, 0.0f64);
+                for j in 0..N_JOINTS {
+                    let dq = (cand.q[j] - pc.q[j]).abs();
+                    edge += dq * inv_vmax[j];
+                    excess = excess.max(dq * inv_reach[j] - 1.0);
+                    largest = largest.max(dq);
+                }
+                let feasible = excess <= 0.0;
+                let flip = if !feasible && largest > BRANCH_JUMP_DEG.to_radians() {
+                    FLIP_COST
+                } else {
+                    0.0
+                };
+                let want = pred.base[m]
+                    + edge
+                    + opt.rotation_change_weight * (cand.delta_rad - pc.delta_rad).abs()
+                    + nc
+                    + if feasible {
+                        0.0
+                    } else {
+                        1e3 * (1.0 + excess.min(1e6))
+                    }
+                    + flip;
+                assert_eq!(got.to_bits(), want.to_bits(), "round {round}, edge {m}");
+                any_want |= feasible;
+            }
+            assert_eq!(totals.len(), layer.len());
+            assert_eq!(any, any_want, "round {round}");
+            // least total first
+            assert!(pred.base.windows(2).all(|w| w[0] <= w[1]));
+        }
+    }
 
     /// Two swaths joined by a link (retract, return, approach) whose head tilt is slerped
     /// per block of 4 points at alternating rates, as the importer does: the rate of turn
