@@ -992,12 +992,32 @@ impl OpwSolver {
         opts: &IkOptions,
     ) -> Result<Vec<IkSolution>, KinematicsError> {
         let sols = self.solve(robot, frame, target, opts)?;
+        self.within_limits_turned(robot, &sols, 0.0)
+    }
+
+    /// The solutions `sols` (of [`OpwSolver::solve`]) with joint 6 turned by
+    /// `q6_turn_rad` (wrapped to (−π, π] again), those inside the joint limits with their
+    /// whole-turn variants, as [`OpwSolver::solve_within_limits`] gives them. With
+    /// [`Robot::z_turn_is_last_joint`] this solves a frame turned about its own z axis
+    /// without solving again: the print-grade planner's free head rotation. A turn of 0
+    /// leaves the solutions as they are.
+    pub fn within_limits_turned(
+        &self,
+        robot: &Robot,
+        sols: &IkSolutions,
+        q6_turn_rad: f64,
+    ) -> Result<Vec<IkSolution>, KinematicsError> {
         // each of the (up to 8) solutions has at most 2 × 2 × 2 turn variants on a KUKA
         let mut out = Vec::with_capacity(4 * sols.len());
         // the least limit violation of a solution without variants: (excess, solution,
         // joint); formatted only if no solution is left (a solve that succeeds formats none)
         let mut closest: Option<(f64, usize, usize)> = None;
         for (k, s) in sols.iter().enumerate() {
+            let mut s = *s;
+            if q6_turn_rad != 0.0 {
+                s.q_rad[N_JOINTS - 1] = wrap_pi(s.q_rad[N_JOINTS - 1] + q6_turn_rad);
+            }
+            let s = &s;
             let before = out.len();
             self.turn_variants(s, &mut out);
             if out.len() == before {
@@ -1018,7 +1038,11 @@ impl OpwSolver {
         if out.is_empty() {
             let closest = closest.and_then(|(_, k, i)| {
                 let s = sols.iter().nth(k)?;
-                let (q, (lo, hi)) = (s.q_rad[i], self.limits[i]);
+                let mut q = s.q_rad[i];
+                if i == N_JOINTS - 1 && q6_turn_rad != 0.0 {
+                    q = wrap_pi(q + q6_turn_rad);
+                }
+                let (lo, hi) = self.limits[i];
                 Some(format!(
                     "{} {}: joint {} = {:.3}° outside [{:.3}°, {:.3}°]",
                     s.config,

@@ -59,4 +59,20 @@ impl<'r> Kinematics<'r> {
     ) -> Result<Vec<IkSolution>, KinematicsError> {
         self.ik.solve_within_limits(self.robot, frame, target, opts)
     }
+
+    /// `sols` with joint 6 turned by `q6_turn_rad`, within the limits
+    /// ([`OpwSolver::within_limits_turned`]).
+    pub fn within_limits_turned(
+        &self,
+        sols: &IkSolutions,
+        q6_turn_rad: f64,
+    ) -> Result<Vec<IkSolution>, KinematicsError> {
+        self.ik.within_limits_turned(self.robot, sols, q6_turn_rad)
+    }
+
+    /// Whether turning `frame` about its own z axis is turning joint 6
+    /// ([`Robot::z_turn_is_last_joint`]).
+    pub fn z_turn_is_last_joint(&self, frame: FrameId) -> Option<f64> {
+        self.robot.z_turn_is_last_joint(frame)
+    }
 }

@@ -420,6 +420,23 @@ impl Robot {
         Ok(f.link_from_frame)
     }
 
+    /// Whether turning `frame` about its own z axis by δ is turning the last joint by
+    /// `sign`·δ: the frame's z axis is the last joint's axis itself (the same line, to
+    /// 1e-12), as for a print head whose TCP lies along tool0's z. Then the frame's pose
+    /// turned by δ has the IK solutions of the pose with joint 6 turned by `sign`·δ.
+    pub fn z_turn_is_last_joint(&self, frame: FrameId) -> Option<f64> {
+        let f = &self.frames[frame.0];
+        if f.after_joints != N_JOINTS {
+            return None;
+        }
+        let axis = self.axis_in_joint[N_JOINTS - 1].into_inner();
+        let z = f.link_from_frame.rotation * Vector3::z();
+        let p = f.link_from_frame.translation.vector;
+        let sign = z.dot(&axis);
+        let on_axis = (p - axis * axis.dot(&p)).norm() < 1e-12;
+        (on_axis && z.cross(&axis).norm() < 1e-12).then_some(sign.signum())
+    }
+
     /// Set (or add) frame `name` as `parent_from_frame` relative to frame `parent`.
     /// Used for the print-head TCP, whose calibration lives in params/.
     pub fn set_frame(

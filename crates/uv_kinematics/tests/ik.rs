@@ -201,3 +201,68 @@ fn within_limits_adds_turns_of_a4_and_a6() {
         Err(e) => panic!("unexpected {e}"),
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
+    /// The print head's TCP lies along tool0's z, so turning it about its own axis is
+    /// turning joint 6: the solutions of the turned pose are those of the pose with q6
+    /// turned (same order, labels and whole turns).
+    #[test]
+    fn a_tcp_turned_about_its_axis_is_joint_6_turned(
+        u in prop::array::uniform6(0.0f64..1.0),
+        delta_rad in -0.1f64..0.1,
+    ) {
+        let r = robot();
+        let tcp = r.frame("tcp").unwrap();
+        let kin = Kinematics::new(&r).unwrap();
+        let sign = kin.z_turn_is_last_joint(tcp).expect("the shipped TCP is on axis 6");
+        let target = r.fk(&in_limits(u), tcp);
+        let turned = target
+            * Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_euler_angles(0.0, 0.0, delta_rad));
+        let opts = IkOptions::default();
+        let (Ok(sols), Ok(want)) = (kin.solve(tcp, &target, &opts), kin.solve_within_limits(tcp, &turned, &opts)) else {
+            return Ok(());
+        };
+        let got = match kin.within_limits_turned(&sols, sign * delta_rad) {
+            Ok(g) => g,
+            Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
+        };
+        prop_assert_eq!(got.len(), want.len());
+        for (g, w) in got.iter().zip(&want) {
+            prop_assert_eq!(g.config, w.config);
+            prop_assert_eq!(g.turns, w.turns);
+            for k in 0..N_JOINTS {
+                prop_assert!((g.q_rad[k] - w.q_rad[k]).abs() < 1e-9, "{:?} vs {:?}", g.q_rad, w.q_rad);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_frame_off_axis_6_is_not_a_joint_6_turn() {
+    let mut r = robot();
+    let off = r
+        .set_frame(
+            "off_axis",
+            "tool0",
+            Isometry3::from_parts(
+                Translation3::new(0.01, 0.0, 0.1),
+                UnitQuaternion::identity(),
+            ),
+        )
+        .unwrap();
+    assert!(r.z_turn_is_last_joint(off).is_none());
+    let tilted = r
+        .set_frame(
+            "tilted",
+            "tool0",
+            Isometry3::from_parts(
+                Translation3::new(0.0, 0.0, 0.1),
+                UnitQuaternion::from_euler_angles(0.2, 0.0, 0.0),
+            ),
+        )
+        .unwrap();
+    assert!(r.z_turn_is_last_joint(tilted).is_none());
+    let tcp = r.frame("tcp").unwrap();
+    assert!(r.z_turn_is_last_joint(tcp).is_some());
+}

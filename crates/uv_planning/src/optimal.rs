@@ -245,17 +245,37 @@ fn candidate_layers(
         .collect();
     let mut layers: Vec<Vec<Candidate>> = Vec::with_capacity(n);
     let mut diag: Vec<Vec<PointIssue>> = vec![Vec::new(); n];
+    // where the head's axis is joint 6's (the TCP along tool0's z), a head turned by δ is
+    // joint 6 turned by ±δ: one solve per point serves every δ
+    let turn_is_joint6 = kin.z_turn_is_last_joint(tcp);
     for (i, target) in targets.iter().enumerate() {
         let mut cands = Vec::new();
         let mut last_err: Option<KinematicsError> = None;
-        for &d in &deltas {
-            match kin.solve_within_limits(tcp, &(target * head_rotation(d)), ik_opts) {
-                Ok(sols) => cands.extend(sols.into_iter().map(|s| Candidate {
-                    q: s.q_rad,
-                    delta_rad: d,
-                    sol: s,
-                })),
-                Err(e) => last_err = Some(e),
+        let mut take = |d: f64, sols: Result<Vec<IkSolution>, KinematicsError>| match sols {
+            Ok(sols) => cands.extend(sols.into_iter().map(|s| Candidate {
+                q: s.q_rad,
+                delta_rad: d,
+                sol: s,
+            })),
+            Err(e) => last_err = Some(e),
+        };
+        match turn_is_joint6 {
+            Some(sign) => match kin.solve(tcp, target, ik_opts) {
+                Ok(sols) => {
+                    for &d in &deltas {
+                        take(d, kin.within_limits_turned(&sols, sign * d));
+                    }
+                }
+                // the wrist centre, and so reach and singularity, are the same for every δ
+                Err(e) => take(0.0, Err(e)),
+            },
+            None => {
+                for &d in &deltas {
+                    take(
+                        d,
+                        kin.solve_within_limits(tcp, &(target * head_rotation(d)), ik_opts),
+                    );
+                }
             }
         }
         if cands.is_empty() {
