@@ -260,19 +260,50 @@ impl Learned {
     /// Load the policy of `method` from `file`; a missing or unreadable file is kept as
     /// the reason, so that the other methods still work.
     pub fn load(method: MethodId, file: &Path) -> Self {
-        let policy = if file.exists() {
-            // batch-1 inference: one libtorch thread is fastest
-            uv_rl::set_torch_threads(1);
-            PrintPolicy::load(file).map_err(|error| PolicyUnavailable::Unreadable {
-                file: file.display().to_string(),
-                error,
-            })
-        } else {
+        let policy = Self::read(file).unwrap_or_else(|| {
             Err(PolicyUnavailable::Missing {
                 file: file.display().to_string(),
                 algo: method.train_algo(),
             })
+        });
+        Self::with(method, file, policy)
+    }
+
+    /// Load the policy of `method` as a node's parameter `parameter` names it: a file
+    /// that exists but does not load is an error (a bad parameter); a missing one is kept
+    /// as the reason, with the parameter that names it.
+    pub fn load_parameter(
+        method: MethodId,
+        file: &Path,
+        parameter: &str,
+    ) -> Result<Self, PolicyUnavailable> {
+        let policy = match Self::read(file) {
+            Some(loaded) => Ok(loaded?),
+            None => Err(PolicyUnavailable::MissingParameterFile {
+                method: method.name(),
+                file: file.display().to_string(),
+                parameter: parameter.to_string(),
+            }),
         };
+        Ok(Self::with(method, file, policy))
+    }
+
+    /// The policy in `file`, or why it does not load; None when there is no file.
+    fn read(file: &Path) -> Option<Result<PrintPolicy, PolicyUnavailable>> {
+        if !file.exists() {
+            return None;
+        }
+        // batch-1 inference: one libtorch thread is fastest
+        uv_rl::set_torch_threads(1);
+        Some(
+            PrintPolicy::load(file).map_err(|error| PolicyUnavailable::Unreadable {
+                file: file.display().to_string(),
+                error,
+            }),
+        )
+    }
+
+    fn with(method: MethodId, file: &Path, policy: Result<PrintPolicy, PolicyUnavailable>) -> Self {
         Learned {
             method,
             file: file.to_path_buf(),
@@ -433,6 +464,32 @@ mod tests {
         for m in MethodId::ALL {
             assert_eq!(m.is_learned(), m.default_policy().is_some(), "{m:?}");
         }
+    }
+
+    /// As the planner node loads its policy parameters: a file that does not load is an
+    /// error naming it, a missing one a reason naming the parameter.
+    #[test]
+    fn a_policy_parameter_that_does_not_load_is_refused_a_missing_one_kept() {
+        let dir = std::env::temp_dir().join(format!("uv_methods_policy_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let garbage = dir.join("garbage.safetensors");
+        std::fs::write(&garbage, b"not a policy").unwrap();
+        match Learned::load_parameter(MethodId::Sac, &garbage, "sac_policy_file") {
+            Err(e @ PolicyUnavailable::Unreadable { .. }) => {
+                assert!(e.to_string().contains("garbage.safetensors"), "{e}")
+            }
+            other => panic!("{:?}", other.map(|l| l.file)),
+        }
+        let missing = dir.join("missing.safetensors");
+        let l = Learned::load_parameter(MethodId::Sac, &missing, "sac_policy_file").unwrap();
+        let reason = l.policy.err().unwrap().to_string();
+        assert!(
+            reason.contains("sac_policy_file") && reason.contains("missing.safetensors"),
+            "{reason}"
+        );
+        // the CLI's loader keeps either as the reason
+        assert!(Learned::load(MethodId::Sac, &garbage).policy.is_err());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

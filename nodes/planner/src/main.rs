@@ -306,22 +306,10 @@ fn main_inner() -> anyhow::Result<()> {
     // a policy file that exists but does not load is a bad parameter: refuse to start
     let mut learned = Vec::new();
     for (method, param, file) in policy_files {
-        let policy = if file.is_file() {
-            Ok(uv_rl::policy::PrintPolicy::load(&file)
-                .map_err(|e| params.invalid(param, e.to_string()))?)
-        } else {
-            Err(uv_methods::PolicyUnavailable::MissingParameterFile {
-                method: method.name(),
-                file: file.display().to_string(),
-                parameter: param.to_string(),
-            })
-        };
-        learned.push(Learned {
-            method,
-            file,
-            policy,
-            refine_max_rad: None,
-        });
+        learned.push(
+            Learned::load_parameter(method, &file, param)
+                .map_err(|e| params.invalid(param, e.to_string()))?,
+        );
     }
     // what a run-time `ros2 param set` may change: the next plan's default method and timing
     let declared = params
