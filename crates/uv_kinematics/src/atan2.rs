@@ -6,7 +6,8 @@
 //! over 2 million arguments, by far the IK's tolerance).
 //!
 //! Method: |y|/|x| or its inverse, whichever is ≤ 1, is t ∈ [0, 1]; above tan(π/12),
-//! atan t = π/6 + atan((√3 t − 1)/(t + √3)), which brings it into |t| ≤ tan(π/12). There
+//! atan t = π/6 + atan((√3 t − 1)/(t + √3)), which brings it into |t| ≤ tan(π/12) (the
+//! choice is made before the one division, on num > tan(π/12)·den). There
 //! atan t = t + t·z·P(z), z = t², with P the degree-8 Chebyshev fit of
 //! (atan √z / √z − 1)/z on [0, tan²(π/12)] (`scripts/fit_atan.py`; relative error of the
 //! fit 1e-18, below f64's rounding), evaluated by Estrin's scheme. The quadrant is
@@ -40,10 +41,14 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     if !(den > 0.0 && den <= f64::MAX) {
         return y.atan2(x);
     }
-    let t1 = num / den;
-    let reduce = t1 > TAN_PI_12;
-    let t_reduced = (t1 * SQRT_3 - 1.0) / (t1 + SQRT_3);
-    let t = if reduce { t_reduced } else { t1 };
+    // the reduction is chosen before the one division: t1 > tan(π/12) ⇔ num > tan(π/12)·den
+    let reduce = num > TAN_PI_12 * den;
+    let (n, d) = if reduce {
+        (num * SQRT_3 - den, num + den * SQRT_3)
+    } else {
+        (num, den)
+    };
+    let t = n / d;
     let base = if reduce { FRAC_PI_6 } else { 0.0 };
     let z = t * t;
     let z2 = z * z;

@@ -456,7 +456,8 @@ fn q1_roots(
     shoulder_m: f64,
     opts: &IkOptions,
 ) -> Result<[(f64, f64, f64); 2], KinematicsError> {
-    let r = a.hypot(b);
+    // metre-scale lengths of a finite pose: no overflow for hypot to guard against
+    let r = (a * a + b * b).sqrt();
     if shoulder_m < opts.shoulder_tolerance_m {
         return Err(KinematicsError::Singular {
             kind: SingularityKind::Shoulder,
@@ -956,6 +957,7 @@ impl OpwSolver {
     /// sin γ (no trig calls).
     #[inline(always)]
     fn q3_roots(&self, kappa: f64, elbow: f64) -> [(f64, f64, f64); 2] {
+        // libm's acos: as atan2(sin γ, κ) inlined, the solve took 6 % longer
         let gamma = kappa.acos();
         let (cos_psi, sin_psi) = (self.hot.cos_psi, self.hot.sin_psi);
         [

@@ -140,7 +140,7 @@ impl OpwSolver {
         let target_x6 = from_na(&(arm_from_link6 * Vector3::from(h.m_inv_x6)));
 
         // --- joint 1: ω1 = z and ω2 = y, so a = w·y, b = w·(z × y) = −w·x
-        let shoulder_m = wrist[0].hypot(wrist[1]);
+        let shoulder_m = (wrist[1] * wrist[1] + wrist[0] * wrist[0]).sqrt();
         let q1_cs = q1_roots(wrist[1], -wrist[0], c.lateral_m, shoulder_m, opts)?;
 
         let mut col = Collector::new();
@@ -156,6 +156,10 @@ impl OpwSolver {
             } else {
                 Shoulder::Back
             };
+            // joint 2's angle comes from x − p2 and w1 − p2 (below), whose lengths are equal
+            // where q3 solves the triangle: the product that normalises its cos and sin is
+            // |w1 − p2|² in the arm plane, one division per shoulder root
+            let inv_len2_q2 = 1.0 / (w1_from_p2[0] * w1_from_p2[0] + w1_from_p2[2] * w1_from_p2[2]);
             let g1_omega6 = rot_z(cos_q1, -sin_q1, &target_omega6);
             let g1_x6 = rot_z(cos_q1, -sin_q1, &target_x6);
             for (q3, cos_q3, sin_q3) in self.q3_roots(kappa, elbow) {
@@ -167,7 +171,9 @@ impl OpwSolver {
                 // joint 2: the signed angle about y from x − p2 to w1 − p2 (a plane one)
                 let (ax, az) = (x[0] - c.p2[0], x[2] - c.p2[2]);
                 let (bx, bz) = (w1_from_p2[0], w1_from_p2[2]);
-                let (q2, cos_q2, sin_q2) = angle_cs(az * bx - ax * bz, ax * bx + az * bz);
+                let (y_q2, x_q2) = (az * bx - ax * bz, ax * bx + az * bz);
+                let q2 = atan2(y_q2, x_q2);
+                let (cos_q2, sin_q2) = (x_q2 * inv_len2_q2, y_q2 * inv_len2_q2);
                 // joints 2 and 3 turn about the same axis y: undo both by −(q2 + q3)
                 let cos_q23 = cos_q2 * cos_q3 - sin_q2 * sin_q3;
                 let sin_q23 = sin_q2 * cos_q3 + cos_q2 * sin_q3;
@@ -197,7 +203,9 @@ impl OpwSolver {
                         Some((q4, q5, q6)) => (q4 + PI, -q5, q6 + PI),
                         None => {
                             // q5: ω6 → cvec about y; q4: cvec → u about x
-                            let (q5, cos_q5, sin_q5) = angle_cs(-c.sigma * cz, c.sigma * al);
+                            // (α, γ) is a unit vector (γ = √(1 − α²)): it is q5's cos/sin
+                            let (cos_q5, sin_q5) = (c.sigma * al, -c.sigma * cz);
+                            let q5 = atan2(sin_q5, cos_q5);
                             let (q4, cos_q4, sin_q4) = angle_cs(-cz * u[1], cz * u[2]);
                             // y = (R4 R5)^T g x6, then q6: x6 → y about σx
                             let y = rot_y(cos_q5, -sin_q5, &rot_x(cos_q4, -sin_q4, &g_x6));
