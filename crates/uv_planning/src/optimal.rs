@@ -31,7 +31,8 @@ use serde::{Deserialize, Serialize};
 use uv_core::reference::ReferencePath;
 use uv_core::trajectory::{JointTrajectory, TrajectoryPoint};
 use uv_kinematics::{
-    FrameId, IkOptions, IkSolution, Joints, Kinematics, KinematicsError, Robot, N_JOINTS,
+    Config, FrameId, IkOptions, IkSolution, Joints, Kinematics, KinematicsError, Robot,
+    SingularityMeasures, N_JOINTS,
 };
 
 use crate::timing::{
@@ -127,11 +128,26 @@ impl Default for OptimalParams {
     }
 }
 
+/// One IK solution of a point at one head rotation δ: what the DP and the smoothing
+/// read of it (88 bytes; the whole `IkSolution` repeated the joints, and at 400k points
+/// the layers are most of the planner's memory).
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
     q: Joints,
     delta_rad: f64,
-    sol: IkSolution,
+    singularity: SingularityMeasures,
+    config: Config,
+}
+
+impl Candidate {
+    fn new(s: &IkSolution, delta_rad: f64) -> Self {
+        Candidate {
+            q: s.q_rad,
+            delta_rad,
+            singularity: s.singularity,
+            config: s.config,
+        }
+    }
 }
 
 fn head_rotation(delta_rad: f64) -> Isometry3<f64> {
@@ -252,11 +268,7 @@ fn candidate_layers(
         let mut cands = Vec::new();
         let mut last_err: Option<KinematicsError> = None;
         let mut take = |d: f64, sols: Result<Vec<IkSolution>, KinematicsError>| match sols {
-            Ok(sols) => cands.extend(sols.into_iter().map(|s| Candidate {
-                q: s.q_rad,
-                delta_rad: d,
-                sol: s,
-            })),
+            Ok(sols) => cands.extend(sols.iter().map(|s| Candidate::new(s, d))),
             Err(e) => last_err = Some(e),
         };
         match turn_is_joint6 {
@@ -448,7 +460,7 @@ fn branch_search(
     let seg_time = |i: usize| -> f64 { crate::step_time_s(reference, i, params) };
     let node_cost = |c: &Candidate| -> f64 {
         opt.rotation_weight * c.delta_rad.abs()
-            + opt.singularity_weight * (0.1 - c.sol.singularity.wrist).max(0.0)
+            + opt.singularity_weight * (0.1 - c.singularity.wrist).max(0.0)
     };
 
     // --- DP over layers (unreachable layers are skipped: the path bridges them)
@@ -554,7 +566,7 @@ fn hold_unreachable(
     for (i, c) in chosen.iter().enumerate() {
         if let Some(c) = c {
             hold = c.q;
-            let (kind, measure) = c.sol.singularity.closest(1.0);
+            let (kind, measure) = c.singularity.closest(1.0);
             if measure < NEAR_SINGULAR_WARNING {
                 diag[i].push(PointIssue::NearSingular {
                     kind: kind.to_string(),
@@ -1020,11 +1032,7 @@ fn smooth_rotation(
         }
         let pose = targets[k] * head_rotation(delta[k]);
         if let Some(s) = resolve_on_branch(kin, tcp, &pose, ik_opts, &c) {
-            chosen[k] = Some(Candidate {
-                q: s.q_rad,
-                delta_rad: delta[k],
-                sol: s,
-            });
+            chosen[k] = Some(Candidate::new(&s, delta[k]));
         }
     }
 }
@@ -1041,7 +1049,7 @@ fn resolve_on_branch(
 ) -> Option<IkSolution> {
     let sols = kin.solve_within_limits(tcp, pose, ik_opts).ok()?;
     sols.iter()
-        .filter(|s| s.config == c.sol.config)
+        .filter(|s| s.config == c.config)
         .min_by(|a, b| l1(&a.q_rad, &c.q).total_cmp(&l1(&b.q_rad, &c.q)))
         .filter(|s| l1(&s.q_rad, &c.q) < 0.2)
         .copied()
@@ -1183,11 +1191,7 @@ fn smooth_link_orientation(
         let pose = Isometry3::from_parts(targets[k].translation, head);
         match resolve_on_branch(kin, tcp, &pose, ik_opts, &c) {
             Some(s) => {
-                chosen[k] = Some(Candidate {
-                    q: s.q_rad,
-                    delta_rad: c.delta_rad,
-                    sol: s,
-                });
+                chosen[k] = Some(Candidate::new(&s, c.delta_rad));
                 out.smoothed += 1;
                 out.max_deviation_deg = out
                     .max_deviation_deg
@@ -1229,7 +1233,8 @@ mod tests {
         let candidate = |rng: &mut uv_core::SplitMix64, spread: f64| Candidate {
             q: std::array::from_fn(|j| q0[j] + spread * rng.range(-1.0, 1.0)),
             delta_rad: rng.range(-0.03, 0.03),
-            sol,
+            singularity: sol.singularity,
+            config: sol.config,
         };
         let mut totals = Vec::new();
         for round in 0..200 {
