@@ -188,6 +188,24 @@ def scenario(args, res):
     res["plan_service_found"] = plan.wait_for_service(timeout_sec=20)
     res["plan_service_found_s"] = time.monotonic() - t0
 
+    # `ros2 node info`'s view: the services each node lists as its own (from
+    # ros_discovery_info), waited for up to 10 s after the service was found
+    def node_services():
+        out = {}
+        for n in ("planner", "evaluator", "cnc_importer"):
+            try:
+                out[n] = sorted(name for name, _ in node.get_service_names_and_types_by_node(n, "/"))
+            except Exception as e:  # node not (yet) in the graph
+                out[n] = [f"error: {e}"]
+        return out
+    deadline = time.monotonic() + 10
+    while True:
+        services = node_services()
+        if "/plan_path" in services["planner"] or time.monotonic() > deadline:
+            break
+        rclpy.spin_once(node, timeout_sec=0.2)
+    res["node_services"] = services
+
     calls = {}
     # the first call may race the reply reader's matching on the server's side: one retry,
     # counted

@@ -19,7 +19,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
-use ros2_client::dds::rustdds::{DomainParticipantBuilder, QosPolicies};
+use ros2_client::dds::rustdds::{DomainParticipantBuilder, QosPolicies, GUID};
+use ros2_client::gid::Gid;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{
     Client, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
@@ -580,11 +581,13 @@ impl RosNode {
             Mapping::Auto => {
                 let s =
                     crate::service::auto_server(&participant, &full, S::PACKAGE, S::NAME, &qos)?;
+                self.list_as_own(s.endpoints())?;
                 return Ok(ServiceServer::Auto(s));
             }
             Mapping::Cyclone => {
                 let s =
                     crate::service::cyclone_server(&participant, &full, S::PACKAGE, S::NAME, &qos)?;
+                self.list_as_own(s.endpoints())?;
                 return Ok(ServiceServer::Cyclone(s));
             }
             Mapping::Enhanced => ros2_client::ServiceMapping::Enhanced,
@@ -600,6 +603,16 @@ impl RosNode {
             )
             .map(ServiceServer::Ros2)
             .map_err(|e| RosError::dds(format!("service {full}"), e))
+    }
+
+    /// List a service's request reader and reply writer, created on the participant
+    /// directly, among this node's endpoints in ros_discovery_info (`ros2 node info`
+    /// then shows the service; patches/ros2-client-0.12.1-node-endpoints.patch).
+    fn list_as_own(&mut self, (reader, writer): (GUID, GUID)) -> Result<(), RosError> {
+        let node = self.ros_node()?;
+        node.add_reader(Gid::from(reader));
+        node.add_writer(Gid::from(writer));
+        Ok(())
     }
 
     /// Service client for `S` on `name` (resolved).

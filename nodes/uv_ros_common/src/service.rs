@@ -30,8 +30,8 @@ use ros2_client::dds::rustdds::no_key::{
 };
 use ros2_client::dds::rustdds::rpc::SampleIdentity;
 use ros2_client::dds::rustdds::{
-    CDRDeserializerAdapter, CDRSerializerAdapter, DomainParticipant, QosPolicies,
-    RepresentationIdentifier, SequenceNumber, Timestamp, TopicKind, WriteOptionsBuilder,
+    CDRDeserializerAdapter, CDRSerializerAdapter, DomainParticipant, QosPolicies, RTPSEntity as _,
+    RepresentationIdentifier, SequenceNumber, Timestamp, TopicKind, WriteOptionsBuilder, GUID,
 };
 use ros2_client::{Server, ServiceMapping};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
@@ -192,11 +192,25 @@ pub struct AutoServer {
     name: String,
 }
 
+impl AutoServer {
+    /// The request reader and the reply writer (to list them as the node's).
+    pub(crate) fn endpoints(&self) -> (GUID, GUID) {
+        (self.reader.guid(), self.writer.guid())
+    }
+}
+
 /// Cyclone-mapped server on plain topics.
 #[allow(missing_debug_implementations)]
 pub struct CycloneServer<Req: 'static, Resp: Serialize> {
     reader: SimpleDataReader<Framed<Req>, CDRDeserializerAdapter<Framed<Req>>>,
     writer: DataWriter<Framed<Resp>, CDRSerializerAdapter<Framed<Resp>>>,
+}
+
+impl<Req: 'static, Resp: Serialize> CycloneServer<Req, Resp> {
+    /// The request reader and the reply writer (to list them as the node's).
+    pub(crate) fn endpoints(&self) -> (GUID, GUID) {
+        (self.reader.guid(), self.writer.guid())
+    }
 }
 
 /// A service server in the configured mapping.

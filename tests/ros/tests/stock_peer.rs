@@ -196,8 +196,8 @@ fn nodes_against_rclpy_over_fastdds() {
             .map(|e| e["hash"].as_str().unwrap().to_owned())
             .collect()
     };
-    // the services' DDS endpoints are not in the nodes' graph info (`ros2 node info` does not
-    // list them; README): every endpoint that is not the rclpy peer's is ours
+    // the services' DDS endpoints are in their nodes' graph info (`ros2 node info`;
+    // patches/ros2-client-0.12.1-node-endpoints.patch)
     let peer = "uv_print_stock_peer";
     for (key, node, ty) in [
         (
@@ -209,26 +209,40 @@ fn nodes_against_rclpy_over_fastdds() {
         ("path_metrics", "evaluator", "uv_print_msgs/msg/PathMetrics"),
         (
             "plan_request_readers",
-            "",
+            "planner",
             "uv_print_msgs/srv/PlanPath_Request",
         ),
         (
             "plan_reply_writers",
-            "",
+            "planner",
             "uv_print_msgs/srv/PlanPath_Response",
         ),
     ] {
-        let got = endpoints(key, &|n| {
-            if node.is_empty() {
-                n != peer
-            } else {
-                n == node
-            }
-        });
+        let got = endpoints(key, &|n| n == node);
         assert!(!got.is_empty(), "{key}: no endpoint of ours: {hashes}");
         for h in got {
             assert_eq!(h, recorded[ty].as_str().unwrap(), "{key}: {ty}");
         }
+    }
+    // `ros2 node info`: each node lists its own services (with ros2-client's parameter
+    // services)
+    let services = &res["node_services"];
+    for (node, service) in [
+        ("planner", "/plan_path"),
+        ("evaluator", "/evaluate_path"),
+        ("cnc_importer", "/import_cnc"),
+    ] {
+        let listed: Vec<&str> = services[node]
+            .as_array()
+            .unwrap_or_else(|| panic!("{node}: {services}"))
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        assert!(listed.contains(&service), "{node} lists {listed:?}");
+        assert!(
+            listed.contains(&format!("/{node}/list_parameters").as_str()),
+            "{node} lists {listed:?}"
+        );
     }
     // ros2-client's own endpoints: the hashes of uv_ros_common::node::ROS2_CLIENT_TYPE_HASHES
     for (key, dds_type) in [
