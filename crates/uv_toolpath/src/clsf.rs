@@ -219,9 +219,6 @@ fn is_blank(b: u8) -> bool {
 }
 
 /// Reads one record starting at `i`; returns the index of the `\n` that ends it.
-///
-/// Long on purpose: one arm per CLSF/APT record kind (GOTO, TLAXIS, MSYS, UNITS, RAPID,
-/// …), each with its own checks and message.
 fn record(st: &mut State<'_>, mut i: usize) -> Result<usize> {
     let bytes = st.bytes;
     st.rec_line = st.line;
@@ -248,8 +245,19 @@ fn record(st: &mut State<'_>, mut i: usize) -> Result<usize> {
         }
     }
     st.last_record_line = st.line;
-    // Record name: up to '/', '$$', or the end of the line; may contain spaces ("TOOL PATH").
-    let mut j = i;
+    let (name, args_start) = record_name(st, start)?;
+    if let Some(end) = motion_record(st, name, start, args_start)? {
+        return Ok(end);
+    }
+    other_record(st, name, start, args_start)
+}
+
+/// The name of the record starting at `start` (up to `/`, `$$` or the end of the line,
+/// trailing blanks dropped; it may contain spaces, as in `TOOL PATH`) and where its
+/// arguments start (past the `/`).
+fn record_name<'a>(st: &State<'a>, start: usize) -> Result<(&'a [u8], usize)> {
+    let bytes = st.bytes;
+    let mut j = start;
     while let Some(&b) = bytes.get(j) {
         if b == b'/' || b == b'\n' || (b == b'$' && bytes.get(j + 1) == Some(&b'$')) {
             break;
@@ -271,27 +279,37 @@ fn record(st: &mut State<'_>, mut i: usize) -> Result<usize> {
     {
         return Err(st.err_syntax(start, "a record name made of letters, digits, `-` and `_`"));
     }
-    let args_start = if has_slash { j + 1 } else { j };
+    Ok((name, if has_slash { j + 1 } else { j }))
+}
+
+/// `GOTO/`, `GODLTA/` and `FROM/`, whose arguments are all numbers: the move is read and
+/// the end of the record returned. `None` for any other record.
+fn motion_record(
+    st: &mut State<'_>,
+    name: &[u8],
+    start: usize,
+    args_start: usize,
+) -> Result<Option<usize>> {
     let upper = |s: &[u8], want: &[u8]| s.eq_ignore_ascii_case(want);
-    match name.len() {
-        4 if upper(name, b"GOTO") => {
-            let (args, end) = numbers(st, args_start, start)?;
-            motion(st, start, &args, false)?;
-            return Ok(end);
-        }
-        6 if upper(name, b"GODLTA") => {
-            let (args, end) = numbers(st, args_start, start)?;
-            motion(st, start, &args, true)?;
-            return Ok(end);
-        }
-        4 if upper(name, b"FROM") => {
-            let (args, end) = numbers(st, args_start, start)?;
-            st.rapid_next = true;
-            motion(st, start, &args, false)?;
-            return Ok(end);
-        }
-        _ => {}
+    let (relative, from) = match name.len() {
+        4 if upper(name, b"GOTO") => (false, false),
+        6 if upper(name, b"GODLTA") => (true, false),
+        4 if upper(name, b"FROM") => (false, true),
+        _ => return Ok(None),
+    };
+    let (args, end) = numbers(st, args_start, start)?;
+    if from {
+        st.rapid_next = true;
     }
+    motion(st, start, &args, relative)?;
+    Ok(Some(end))
+}
+
+/// Every record other than a motion: modal settings (`RAPID`, `FEDRAT/`, `UNITS/`,
+/// `MSYS/`), the operation brackets, the records accepted and ignored, and those refused;
+/// returns the end of the record.
+fn other_record(st: &mut State<'_>, name: &[u8], start: usize, args_start: usize) -> Result<usize> {
+    let bytes = st.bytes;
     let (args, end) = mixed_args(st, args_start)?;
     let keyword = args.first_keyword.map(|(a, b)| &bytes[a..b]);
     let keyword_is = |want: &[u8]| keyword.is_some_and(|k| k.eq_ignore_ascii_case(want));

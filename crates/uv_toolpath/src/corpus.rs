@@ -183,7 +183,8 @@ fn placement(position_m: [f64; 3], rpy_deg: [f64; 3]) -> PlacementParams {
 
 /// The corpus (the windshield, shipped separately, is not in this list).
 ///
-/// Long on purpose: a table, one entry per part.
+/// Long on purpose: a data table, one struct literal per part over a shared base; cut
+/// into pieces, the parts could no longer be read and compared side by side.
 pub fn corpus() -> Vec<CorpusPart> {
     let base = CorpusPart {
         name: "",
@@ -491,153 +492,187 @@ impl CorpusPart {
     /// The CL path: tool tips on the surface and tool axes along the normal, with print
     /// flags (source lines 0).
     pub fn cl_path(&self, spacing_mm: f64, print_width_mm: f64) -> Vec<ToolPose> {
-        let z0 = self.bottom_mm();
-        let z_clear = self.top_mm() - z0 + CLEARANCE_MM;
-        let surf = |u: f64, v: f64| {
-            let p = self.shape.point(u, v);
-            (Vector3::new(p.x, p.y, p.z - z0), self.shape.normal(u, v))
-        };
-        let mut out: Vec<ToolPose> = Vec::new();
-        let push = |out: &mut Vec<ToolPose>, (p, n): (Vector3<f64>, Vector3<f64>), print: bool| {
-            out.push(ToolPose {
-                tip_in_workpiece_mm: p,
-                axis_in_workpiece: n,
-                print,
-                source_line: 0,
-            });
-        };
-        // straight move from the last point to `b`, cut every LINK_STEP_MM
-        let line = |out: &mut Vec<ToolPose>, b: Vector3<f64>, n: Vector3<f64>, print: bool| {
-            let a = out.last().map_or(b, |p: &ToolPose| p.tip_in_workpiece_mm);
-            // Cannot truncate: a small positive count.
-            let k = ((b - a).norm() / LINK_STEP_MM).ceil().max(1.0) as usize;
-            let na = out.last().map_or(n, |p| p.axis_in_workpiece);
-            for i in 1..=k {
-                let t = i as f64 / k as f64;
-                let axis = (na * (1.0 - t) + n * t).try_normalize(1e-12).unwrap_or(n);
-                out.push(ToolPose {
-                    tip_in_workpiece_mm: a + (b - a) * t,
-                    axis_in_workpiece: axis,
-                    print,
-                    source_line: 0,
-                });
-            }
-        };
-        // from above `start` (p, n): descend at the clearance, then approach along n
-        let approach = |out: &mut Vec<ToolPose>, (p, n): (Vector3<f64>, Vector3<f64>)| {
-            let above = p + n * RETRACT_MM;
-            let clear = Vector3::new(above.x, above.y, z_clear);
-            if out.is_empty() {
-                push(out, (clear, n), false);
-            } else {
-                line(out, clear, n, false);
-            }
-            line(out, above, n, false);
-            line(out, p, n, self.feed_approach);
-        };
-        let retract = |out: &mut Vec<ToolPose>| {
-            if let Some(last) = out.last().copied() {
-                let (p, n) = (last.tip_in_workpiece_mm, last.axis_in_workpiece);
-                let up = p + n * RETRACT_MM;
-                line(out, up, n, false);
-                line(out, Vector3::new(up.x, up.y, z_clear), n, false);
-            }
+        let z0_mm = self.bottom_mm();
+        let mut path = PathBuilder {
+            part: self,
+            z0_mm,
+            z_clear_mm: self.top_mm() - z0_mm + CLEARANCE_MM,
+            out: Vec::new(),
         };
         if self.pattern == Pattern::Spiral {
-            self.spiral(&mut out, spacing_mm, &surf, approach);
-            retract(&mut out);
-            return out;
+            path.spiral(spacing_mm);
+            path.retract();
+            return path.out;
         }
         let vs = self.swath_v_mm(spacing_mm, print_width_mm);
         for (k, &v) in vs.iter().enumerate() {
-            let reverse = self.pattern == Pattern::Serpentine && k % 2 == 1;
-            let (u0, u1) = self.u_range(v);
-            let (ua, ub, dir) = if reverse {
-                (u1, u0, -1.0)
-            } else {
-                (u0, u1, 1.0)
-            };
-            let lead_in = ua - dir * self.lead_mm;
-            let first_link = k == 0 || self.pattern == Pattern::OneWay;
-            if first_link {
-                approach(&mut out, surf(lead_in, v));
-            }
-            // lead-in on the surface, ink off
-            let lead_steps = (self.lead_mm / POINT_STEP_MM).ceil() as usize;
-            for i in 1..=lead_steps {
-                let u = lead_in + dir * self.lead_mm * i as f64 / lead_steps as f64;
-                push(&mut out, surf(u, v), false);
-            }
-            // the swath
-            // Cannot truncate: a small positive count.
-            let steps = ((ub - ua).abs() / POINT_STEP_MM).ceil().max(1.0) as usize;
-            for i in 1..=steps {
-                push(
-                    &mut out,
-                    surf(ua + (ub - ua) * i as f64 / steps as f64, v),
-                    true,
-                );
-            }
-            // lead-out
-            for i in 1..=lead_steps {
-                let u = ub + dir * self.lead_mm * i as f64 / lead_steps as f64;
-                push(&mut out, surf(u, v), false);
-            }
-            let u_end = ub + dir * self.lead_mm;
-            match (self.pattern, vs.get(k + 1)) {
-                (Pattern::Serpentine, Some(&v_next)) => {
-                    // U-turn on the surface (lifted a little at its middle), ink off, to
-                    // the next swath's lead-in start
-                    let (n0, n1) = self.u_range(v_next);
-                    let next_start = if reverse {
-                        n0 - self.lead_mm
-                    } else {
-                        n1 + self.lead_mm
-                    };
-                    let r = 0.5 * (v_next - v);
-                    let out_u = r.max(20.0);
-                    let arc_len = std::f64::consts::PI * r.abs().max(out_u);
-                    // Cannot truncate: a small positive count.
-                    let m = (arc_len / LINK_STEP_MM * 2.0).ceil().max(4.0) as usize;
-                    for i in 1..=m {
-                        let th = std::f64::consts::PI * i as f64 / m as f64;
-                        let u_line = u_end + (next_start - u_end) * i as f64 / m as f64;
-                        let u = u_line + dir * out_u * th.sin();
-                        let vv = v + r * (1.0 - th.cos());
-                        let (p, n) = surf(u, vv);
-                        push(&mut out, (p + n * U_TURN_LIFT_MM * th.sin(), n), false);
-                    }
-                }
-                _ => retract(&mut out),
-            }
+            path.swath(k, v, vs.get(k + 1).copied());
         }
-        out
+        path.out
+    }
+}
+
+/// A part's CL path being built, point by point, in the workpiece frame: the surface
+/// shifted down so that its lowest point is at z = 0.
+struct PathBuilder<'a> {
+    part: &'a CorpusPart,
+    /// Lowest surface point of the part in its shape's own coordinates, mm.
+    z0_mm: f64,
+    /// Height links travel at, workpiece frame, mm.
+    z_clear_mm: f64,
+    /// The path so far.
+    out: Vec<ToolPose>,
+}
+
+impl PathBuilder<'_> {
+    /// Surface point (workpiece frame, mm) and normal at `(u, v)`.
+    fn surf(&self, u: f64, v: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let p = self.part.shape.point(u, v);
+        (
+            Vector3::new(p.x, p.y, p.z - self.z0_mm),
+            self.part.shape.normal(u, v),
+        )
+    }
+
+    /// Appends one pose.
+    fn push(&mut self, (p, n): (Vector3<f64>, Vector3<f64>), print: bool) {
+        self.out.push(ToolPose {
+            tip_in_workpiece_mm: p,
+            axis_in_workpiece: n,
+            print,
+            source_line: 0,
+        });
+    }
+
+    /// Straight move from the last point to `b`, cut every `LINK_STEP_MM`, the tool axis
+    /// blended from the last one to `n`.
+    fn line(&mut self, b: Vector3<f64>, n: Vector3<f64>, print: bool) {
+        let a = self.out.last().map_or(b, |p| p.tip_in_workpiece_mm);
+        // Cannot truncate: a small positive count.
+        let k = ((b - a).norm() / LINK_STEP_MM).ceil().max(1.0) as usize;
+        let na = self.out.last().map_or(n, |p| p.axis_in_workpiece);
+        for i in 1..=k {
+            let t = i as f64 / k as f64;
+            let axis = (na * (1.0 - t) + n * t).try_normalize(1e-12).unwrap_or(n);
+            self.out.push(ToolPose {
+                tip_in_workpiece_mm: a + (b - a) * t,
+                axis_in_workpiece: axis,
+                print,
+                source_line: 0,
+            });
+        }
+    }
+
+    /// To the surface point `(p, n)` from above: descend at the clearance height, then
+    /// approach along `n` (at feed rate, flagged as print, where the part says so).
+    fn approach(&mut self, (p, n): (Vector3<f64>, Vector3<f64>)) {
+        let above = p + n * RETRACT_MM;
+        let clear = Vector3::new(above.x, above.y, self.z_clear_mm);
+        if self.out.is_empty() {
+            self.push((clear, n), false);
+        } else {
+            self.line(clear, n, false);
+        }
+        self.line(above, n, false);
+        self.line(p, n, self.part.feed_approach);
+    }
+
+    /// From the last point: retract along its tool axis, then up to the clearance height.
+    fn retract(&mut self) {
+        if let Some(last) = self.out.last().copied() {
+            let (p, n) = (last.tip_in_workpiece_mm, last.axis_in_workpiece);
+            let up = p + n * RETRACT_MM;
+            self.line(up, n, false);
+            self.line(Vector3::new(up.x, up.y, self.z_clear_mm), n, false);
+        }
+    }
+
+    /// Swath `k` at `v`: the approach where it needs one, lead-in, print run and
+    /// lead-out, then the link to the swath at `v_next` (a serpentine's U-turn) or a
+    /// retract.
+    fn swath(&mut self, k: usize, v: f64, v_next: Option<f64>) {
+        let part = self.part;
+        let reverse = part.pattern == Pattern::Serpentine && k % 2 == 1;
+        let (u0, u1) = part.u_range(v);
+        let (ua, ub, dir) = if reverse {
+            (u1, u0, -1.0)
+        } else {
+            (u0, u1, 1.0)
+        };
+        let lead_in = ua - dir * part.lead_mm;
+        let first_link = k == 0 || part.pattern == Pattern::OneWay;
+        if first_link {
+            self.approach(self.surf(lead_in, v));
+        }
+        // lead-in on the surface, ink off
+        let lead_steps = (part.lead_mm / POINT_STEP_MM).ceil() as usize;
+        for i in 1..=lead_steps {
+            let u = lead_in + dir * part.lead_mm * i as f64 / lead_steps as f64;
+            self.push(self.surf(u, v), false);
+        }
+        // the swath
+        // Cannot truncate: a small positive count.
+        let steps = ((ub - ua).abs() / POINT_STEP_MM).ceil().max(1.0) as usize;
+        for i in 1..=steps {
+            self.push(self.surf(ua + (ub - ua) * i as f64 / steps as f64, v), true);
+        }
+        // lead-out
+        for i in 1..=lead_steps {
+            let u = ub + dir * part.lead_mm * i as f64 / lead_steps as f64;
+            self.push(self.surf(u, v), false);
+        }
+        let u_end = ub + dir * part.lead_mm;
+        match (part.pattern, v_next) {
+            (Pattern::Serpentine, Some(v_next)) => self.u_turn(v, v_next, reverse, u_end),
+            _ => self.retract(),
+        }
+    }
+
+    /// A serpentine's U-turn on the surface (lifted a little at its middle), ink off, from
+    /// `u_end` on the swath at `v` to the lead-in start of the swath at `v_next`, which
+    /// runs back (`reverse`: the swath at `v` ran towards −u).
+    fn u_turn(&mut self, v: f64, v_next: f64, reverse: bool, u_end: f64) {
+        let part = self.part;
+        let dir = if reverse { -1.0 } else { 1.0 };
+        let (n0, n1) = part.u_range(v_next);
+        let next_start = if reverse {
+            n0 - part.lead_mm
+        } else {
+            n1 + part.lead_mm
+        };
+        let r = 0.5 * (v_next - v);
+        let out_u = r.max(20.0);
+        let arc_len = std::f64::consts::PI * r.abs().max(out_u);
+        // Cannot truncate: a small positive count.
+        let m = (arc_len / LINK_STEP_MM * 2.0).ceil().max(4.0) as usize;
+        for i in 1..=m {
+            let th = std::f64::consts::PI * i as f64 / m as f64;
+            let u_line = u_end + (next_start - u_end) * i as f64 / m as f64;
+            let u = u_line + dir * out_u * th.sin();
+            let vv = v + r * (1.0 - th.cos());
+            let (p, n) = self.surf(u, vv);
+            self.push((p + n * U_TURN_LIFT_MM * th.sin(), n), false);
+        }
     }
 
     /// A spiral print run around the part's centre (the radius grows by one spacing per
     /// turn), starting at r = `SPIRAL_START_MM`, with a lead-in and a lead-out of
     /// `SPIRAL_LEAD_MM` along the spiral itself (ink off).
-    fn spiral(
-        &self,
-        out: &mut Vec<ToolPose>,
-        spacing_mm: f64,
-        surf: &dyn Fn(f64, f64) -> (Vector3<f64>, Vector3<f64>),
-        approach: impl Fn(&mut Vec<ToolPose>, (Vector3<f64>, Vector3<f64>)),
-    ) {
+    fn spiral(&mut self, spacing_mm: f64) {
         let r0 = SPIRAL_START_MM;
-        let total = self.turns * std::f64::consts::TAU;
+        let total = self.part.turns * std::f64::consts::TAU;
         let radius = |th: f64| r0 + spacing_mm * th / std::f64::consts::TAU;
-        let at = |th: f64| {
-            let r = radius(th);
-            surf(r * th.cos(), r * th.sin())
-        };
         let lead = SPIRAL_LEAD_MM / r0;
-        approach(out, at(-lead));
+        let at = |path: &Self, th: f64| {
+            let r = radius(th);
+            path.surf(r * th.cos(), r * th.sin())
+        };
+        self.approach(at(self, -lead));
         let mut th = -lead;
         while th < total + lead {
             th = (th + POINT_STEP_MM / radius(th)).min(total + lead);
-            let (p, n) = at(th);
-            out.push(ToolPose {
+            let (p, n) = at(self, th);
+            self.out.push(ToolPose {
                 tip_in_workpiece_mm: p,
                 axis_in_workpiece: n,
                 print: th > 0.0 && th <= total + 1e-12,
@@ -692,29 +727,58 @@ fn inverse_two_rotary(
     pose: &TipAndAxis,
     previous: [f64; 3],
 ) -> Option<MachineAxes> {
-    let axis_at = |angles: [f64; 2]| {
-        let mut rotary_deg = previous;
-        rotary_deg[letters[0]] = angles[0];
-        rotary_deg[letters[1]] = angles[1];
-        machine
-            .forward(&MachineAxes {
-                linear_mm: [0.0; 3],
-                rotary_deg,
-            })
-            .axis_in_workpiece
+    let inverse = TwoRotary {
+        machine,
+        letters,
+        previous,
     };
     let n = pose.axis_in_workpiece.try_normalize(1e-12)?;
-    let solve = |start: [f64; 2]| -> Option<[f64; 2]> {
+    let angles = inverse.nearest_angles(n)?;
+    inverse.with_linear_axes(angles, pose)
+}
+
+/// The inverse kinematics of a machine with two rotary axes, around the previous axes.
+struct TwoRotary<'a> {
+    machine: &'a Machine,
+    /// Indices (0 A, 1 B, 2 C) of the two rotary axes.
+    letters: [usize; 2],
+    /// Rotary axes of the previous point, degrees.
+    previous: [f64; 3],
+}
+
+impl TwoRotary<'_> {
+    /// The previous rotary axes with the two solved for set to `angles_deg`.
+    fn rotary_deg(&self, angles_deg: [f64; 2]) -> [f64; 3] {
+        let mut rotary_deg = self.previous;
+        rotary_deg[self.letters[0]] = angles_deg[0];
+        rotary_deg[self.letters[1]] = angles_deg[1];
+        rotary_deg
+    }
+
+    /// Tool axis in the workpiece frame at the two angles, degrees.
+    fn axis_at(&self, angles_deg: [f64; 2]) -> Vector3<f64> {
+        self.machine
+            .forward(&MachineAxes {
+                linear_mm: [0.0; 3],
+                rotary_deg: self.rotary_deg(angles_deg),
+            })
+            .axis_in_workpiece
+    }
+
+    /// Damped Gauss–Newton (Levenberg–Marquardt with numeric Jacobian) from `start` for
+    /// the angles that turn the tool axis to the unit vector `n`; `None` when it does
+    /// not converge to 1e-10.
+    fn solve(&self, n: Vector3<f64>, start: [f64; 2]) -> Option<[f64; 2]> {
         let mut x = start;
         let mut lambda = 1e-3;
         for _ in 0..200 {
-            let r = axis_at(x) - n;
+            let r = self.axis_at(x) - n;
             if r.norm() < 1e-13 {
                 return Some(x);
             }
             let h = 1e-6;
-            let j0 = (axis_at([x[0] + h, x[1]]) - axis_at([x[0] - h, x[1]])) / (2.0 * h);
-            let j1 = (axis_at([x[0], x[1] + h]) - axis_at([x[0], x[1] - h])) / (2.0 * h);
+            let j0 = (self.axis_at([x[0] + h, x[1]]) - self.axis_at([x[0] - h, x[1]])) / (2.0 * h);
+            let j1 = (self.axis_at([x[0], x[1] + h]) - self.axis_at([x[0], x[1] - h])) / (2.0 * h);
             let a = [
                 [j0.dot(&j0) + lambda, j0.dot(&j1)],
                 [j0.dot(&j1), j1.dot(&j1) + lambda],
@@ -729,60 +793,73 @@ fn inverse_two_rotary(
                 (a[0][0] * g[1] - a[1][0] * g[0]) / det,
             ];
             let cand = [x[0] - step[0], x[1] - step[1]];
-            if (axis_at(cand) - n).norm() < r.norm() {
+            if (self.axis_at(cand) - n).norm() < r.norm() {
                 x = cand;
                 lambda = (lambda * 0.3).max(1e-12);
             } else {
                 lambda *= 10.0;
             }
         }
-        ((axis_at(x) - n).norm() < 1e-10).then_some(x)
-    };
-    let prev = [previous[letters[0]], previous[letters[1]]];
-    let mut best: Option<([f64; 2], f64)> = None;
-    let mut starts = vec![prev];
-    for a in [-60.0, -20.0, 20.0, 60.0] {
-        for c in [-135.0, -45.0, 45.0, 135.0] {
-            starts.push([a, prev[1] + c]);
-        }
+        ((self.axis_at(x) - n).norm() < 1e-10).then_some(x)
     }
-    for start in starts {
-        if let Some(mut x) = solve(start) {
-            // the second angle (C) unwound to the nearest turn of its previous value
-            x[1] = prev[1] + crate::machine::wrap_deg(x[1] - prev[1]);
-            let cost = (x[0] - prev[0]).abs() + (x[1] - prev[1]).abs();
-            if best.is_none_or(|(_, c)| cost < c - 1e-9) {
-                best = Some((x, cost));
-            }
-            if cost < 5.0 {
-                break;
+
+    /// The solution for tool axis `n` nearest the previous angles (sum of absolute
+    /// changes, the second angle unwound to the nearest turn): from the previous angles,
+    /// then from a grid of starts until one lands within 5°.
+    fn nearest_angles(&self, n: Vector3<f64>) -> Option<[f64; 2]> {
+        let prev = [
+            self.previous[self.letters[0]],
+            self.previous[self.letters[1]],
+        ];
+        let mut best: Option<([f64; 2], f64)> = None;
+        let mut starts = vec![prev];
+        for a in [-60.0, -20.0, 20.0, 60.0] {
+            for c in [-135.0, -45.0, 45.0, 135.0] {
+                starts.push([a, prev[1] + c]);
             }
         }
+        for start in starts {
+            if let Some(mut x) = self.solve(n, start) {
+                // the second angle (C) unwound to the nearest turn of its previous value
+                x[1] = prev[1] + crate::machine::wrap_deg(x[1] - prev[1]);
+                let cost = (x[0] - prev[0]).abs() + (x[1] - prev[1]).abs();
+                if best.is_none_or(|(_, c)| cost < c - 1e-9) {
+                    best = Some((x, cost));
+                }
+                if cost < 5.0 {
+                    break;
+                }
+            }
+        }
+        best.map(|(angles, _)| angles)
     }
-    let (angles, _) = best?;
-    let mut rotary_deg = previous;
-    rotary_deg[letters[0]] = angles[0];
-    rotary_deg[letters[1]] = angles[1];
-    let tip = |linear_mm: [f64; 3]| {
-        machine
-            .forward(&MachineAxes {
-                linear_mm,
-                rotary_deg,
-            })
-            .tip_in_workpiece_mm
-    };
-    let c = tip([0.0; 3]);
-    let m = Matrix3::from_columns(&[
-        tip([1.0, 0.0, 0.0]) - c,
-        tip([0.0, 1.0, 0.0]) - c,
-        tip([0.0, 0.0, 1.0]) - c,
-    ]);
-    let p = m.try_inverse()? * (pose.tip_in_workpiece_mm - c);
-    let axes = MachineAxes {
-        linear_mm: [p.x, p.y, p.z],
-        rotary_deg,
-    };
-    machine.reproduces(&axes, pose).then_some(axes)
+
+    /// The full axes at the rotary angles `angles_deg`: the linear axes from the affine
+    /// map tip(linear) the forward kinematics is at fixed rotary axes; `None` when that
+    /// map is singular or the result does not reproduce `pose`.
+    fn with_linear_axes(&self, angles_deg: [f64; 2], pose: &TipAndAxis) -> Option<MachineAxes> {
+        let rotary_deg = self.rotary_deg(angles_deg);
+        let tip = |linear_mm: [f64; 3]| {
+            self.machine
+                .forward(&MachineAxes {
+                    linear_mm,
+                    rotary_deg,
+                })
+                .tip_in_workpiece_mm
+        };
+        let c = tip([0.0; 3]);
+        let m = Matrix3::from_columns(&[
+            tip([1.0, 0.0, 0.0]) - c,
+            tip([0.0, 1.0, 0.0]) - c,
+            tip([0.0, 0.0, 1.0]) - c,
+        ]);
+        let p = m.try_inverse()? * (pose.tip_in_workpiece_mm - c);
+        let axes = MachineAxes {
+            linear_mm: [p.x, p.y, p.z],
+            rotary_deg,
+        };
+        self.machine.reproduces(&axes, pose).then_some(axes)
+    }
 }
 
 /// The files of one corpus part.
@@ -868,29 +945,66 @@ pub fn part_files(part: &CorpusPart, params: &ImportParams) -> Result<PartFiles,
     })
 }
 
+/// `part`'s CLSF program: in millimetres in the workpiece frame, or (`inch`) in inches in
+/// an MSYS system off the part.
 fn write_clsf(part: &CorpusPart, path: &[ToolPose], inch: bool) -> String {
     let mut s = String::with_capacity(path.len() * 64);
-    let unit = if inch { 25.4 } else { 1.0 };
-    let origin_mm = if inch {
-        Vector3::from(MSYS_ORIGIN_IN) * 25.4
-    } else {
-        Vector3::zeros()
-    };
-    // MSYS: X axis of the system = workpiece Y, Y axis = −workpiece X (90° about z)
-    let workpiece_from_msys = if inch {
-        Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
-    } else {
-        Matrix3::identity()
-    };
+    let frame = ClsfFrame::new(inch);
+    write_clsf_header(&mut s, part, &frame);
+    write_clsf_moves(&mut s, path, &frame);
+    let _ = writeln!(s, "END-OF-PATH");
+    s
+}
+
+/// Units and coordinate system a CLSF program is written in.
+struct ClsfFrame {
+    /// Inches rather than millimetres.
+    inch: bool,
+    /// Millimetres per file unit.
+    unit: f64,
+    /// MSYS origin in the workpiece frame, mm.
+    origin_mm: Vector3<f64>,
+    /// MSYS axes (columns) in the workpiece frame.
+    workpiece_from_msys: Matrix3<f64>,
+}
+
+impl ClsfFrame {
+    /// The frame of the inch programs (MSYS off the part, turned 90° about z) or of the
+    /// millimetre ones (the workpiece frame).
+    fn new(inch: bool) -> Self {
+        let unit = if inch { 25.4 } else { 1.0 };
+        let origin_mm = if inch {
+            Vector3::from(MSYS_ORIGIN_IN) * 25.4
+        } else {
+            Vector3::zeros()
+        };
+        // MSYS: X axis of the system = workpiece Y, Y axis = −workpiece X (90° about z)
+        let workpiece_from_msys = if inch {
+            Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+        } else {
+            Matrix3::identity()
+        };
+        Self {
+            inch,
+            unit,
+            origin_mm,
+            workpiece_from_msys,
+        }
+    }
+}
+
+/// The records before the first motion: `TOOL PATH/`, `TLDATA/`, `MSYS/`, comments and
+/// `LOAD/TOOL`.
+fn write_clsf_header(s: &mut String, part: &CorpusPart, frame: &ClsfFrame) {
     let _ = writeln!(s, "TOOL PATH/{},TOOL,UV_HEAD", part.name.to_uppercase());
     let _ = writeln!(
         s,
         "TLDATA/MILL,{:.4},0.0000,0.0000,0.0000,0.0000",
-        53.95 / unit
+        53.95 / frame.unit
     );
-    let x = workpiece_from_msys.column(0);
-    let y = workpiece_from_msys.column(1);
-    let o = origin_mm / unit;
+    let x = frame.workpiece_from_msys.column(0);
+    let y = frame.workpiece_from_msys.column(1);
+    let o = frame.origin_mm / frame.unit;
     let _ = writeln!(
         s,
         "MSYS/{:.4},{:.4},{:.4},{:.7},{:.7},{:.7},{:.7},{:.7},{:.7}",
@@ -903,6 +1017,13 @@ fn write_clsf(part: &CorpusPart, path: &[ToolPose], inch: bool) -> String {
     );
     let _ = writeln!(s, "$$ generated by uv_toolpath::corpus; do not edit");
     let _ = writeln!(s, "LOAD/TOOL,1");
+}
+
+/// One `GOTO/` per pose (the tool axis only where it changes), with `PAINT/COLOR` and
+/// `FEDRAT/` where printing starts and `RAPID` before every link move.
+fn write_clsf_moves(s: &mut String, path: &[ToolPose], frame: &ClsfFrame) {
+    let (inch, unit, origin_mm) = (frame.inch, frame.unit, frame.origin_mm);
+    let workpiece_from_msys = frame.workpiece_from_msys;
     let mut last_ijk = String::new();
     let mut last_print: Option<bool> = None;
     let feed = if inch {
@@ -947,8 +1068,6 @@ fn write_clsf(part: &CorpusPart, path: &[ToolPose], inch: bool) -> String {
         }
         last_print = Some(p.print);
     }
-    let _ = writeln!(s, "END-OF-PATH");
-    s
 }
 
 fn write_csv(part: &CorpusPart, path: &[ToolPose]) -> String {
@@ -976,6 +1095,8 @@ fn write_csv(part: &CorpusPart, path: &[ToolPose]) -> String {
     s
 }
 
+/// `part`'s G-code program for the machine `config`, posted by [`inverse_two_rotary`]
+/// point by point, each word written only where it changes.
 fn write_gcode(
     part: &CorpusPart,
     path: &[ToolPose],
@@ -991,23 +1112,10 @@ fn write_gcode(
     };
     let names = ["A", "B", "C"];
     let mut s = String::with_capacity(path.len() * 64);
-    let _ = writeln!(s, "%");
-    let _ = writeln!(
-        s,
-        "(uv_print corpus part {} - generated by uv_toolpath::corpus - do not edit)",
-        part.name
-    );
-    let _ = writeln!(
-        s,
-        "(MACHINE: {})",
-        config.name.to_uppercase().replace(['(', ')'], "")
-    );
-    let _ = writeln!(s, "G21 G90 G94 G17 G40 G49 G80");
-    let _ = writeln!(s, "G54");
-    let _ = writeln!(s, "T1 M6 (UV HEAD)");
+    write_gcode_header(&mut s, part, config);
     let mut previous = [0.0; 3];
-    let mut last: [Option<String>; 5] = Default::default();
-    let mut last_print: Option<bool> = None;
+    let mut blocks = GcodeBlocks::default();
+    let letters_here = ["X", "Y", "Z", names[first], names[second]];
     for (k, p) in path.iter().enumerate() {
         let target = TipAndAxis {
             tip_in_workpiece_mm: p.tip_in_workpiece_mm,
@@ -1029,19 +1137,58 @@ fn write_gcode(
             post_number(axes.rotary_deg[first], 6),
             post_number(axes.rotary_deg[second], 6),
         ];
-        let letters_here = ["X", "Y", "Z", names[first], names[second]];
+        let line = blocks.block(&letters_here, &words, p.print);
+        let _ = writeln!(s, "{line}");
+    }
+    let _ = writeln!(s, "M2");
+    let _ = writeln!(s, "%");
+    Ok(s)
+}
+
+/// The lines before the first move: tape marker, comments, modal setup, tool change.
+fn write_gcode_header(s: &mut String, part: &CorpusPart, config: &MachineConfig) {
+    let _ = writeln!(s, "%");
+    let _ = writeln!(
+        s,
+        "(uv_print corpus part {} - generated by uv_toolpath::corpus - do not edit)",
+        part.name
+    );
+    let _ = writeln!(
+        s,
+        "(MACHINE: {})",
+        config.name.to_uppercase().replace(['(', ')'], "")
+    );
+    let _ = writeln!(s, "G21 G90 G94 G17 G40 G49 G80");
+    let _ = writeln!(s, "G54");
+    let _ = writeln!(s, "T1 M6 (UV HEAD)");
+}
+
+/// The modal state of the G-code written so far: the last word of each axis and whether
+/// the last move printed.
+#[derive(Debug, Default)]
+struct GcodeBlocks {
+    /// Last value written for X, Y, Z and the two rotary axes.
+    last: [Option<String>; 5],
+    last_print: Option<bool>,
+}
+
+impl GcodeBlocks {
+    /// The block for one move: `G1`/`G0` where printing starts or stops, the axis words
+    /// (`letters`, `words`) that changed (X where none did) and the feed where printing
+    /// starts.
+    fn block(&mut self, letters: &[&str; 5], words: &[String; 5], print: bool) -> String {
         let mut line = String::new();
-        if last_print != Some(p.print) {
-            line.push_str(if p.print { "G1" } else { "G0" });
+        if self.last_print != Some(print) {
+            line.push_str(if print { "G1" } else { "G0" });
         }
-        for (j, letter) in letters_here.into_iter().enumerate() {
-            if last[j].as_deref() != Some(words[j].as_str()) {
+        for (j, letter) in letters.iter().enumerate() {
+            if self.last[j].as_deref() != Some(words[j].as_str()) {
                 if !line.is_empty() {
                     line.push(' ');
                 }
                 line.push_str(letter);
                 line.push_str(&words[j]);
-                last[j] = Some(words[j].clone());
+                self.last[j] = Some(words[j].clone());
             }
         }
         if !line.contains(['X', 'Y', 'Z', 'A', 'B', 'C']) {
@@ -1051,15 +1198,12 @@ fn write_gcode(
             line.push('X');
             line.push_str(&words[0]);
         }
-        if p.print && last_print != Some(true) {
+        if print && self.last_print != Some(true) {
             let _ = write!(line, " F{}", post_number(FEED_MM_MIN, 1));
         }
-        let _ = writeln!(s, "{line}");
-        last_print = Some(p.print);
+        self.last_print = Some(print);
+        line
     }
-    let _ = writeln!(s, "M2");
-    let _ = writeln!(s, "%");
-    Ok(s)
 }
 
 /// `parts/README.md`: one line per part.

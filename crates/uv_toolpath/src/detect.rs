@@ -111,9 +111,6 @@ fn first_non_text(bytes: &[u8]) -> Option<(usize, String)> {
 }
 
 /// [`detect_format`] with the reason, for the import summary.
-///
-/// Long on purpose: the detection rules in their order of precedence, each with the reason
-/// it gives.
 pub fn detect_format_with_reason(file: &str, bytes: &[u8]) -> Result<Detected> {
     if let Some(at) = bytes.iter().position(|&b| b == 0) {
         return Err(not_text(
@@ -123,57 +120,11 @@ pub fn detect_format_with_reason(file: &str, bytes: &[u8]) -> Result<Detected> {
             "a NUL byte; this is a binary file, not a tool path".into(),
         ));
     }
-    let mut first: Option<(u32, usize)> = None;
-    let mut decided: Option<(Format, &'static str, u32, String)> = None;
-    let (mut checked, mut agreeing) = (0u32, 0u32);
-    let mut line_no = 0u32;
-    let mut offset = 0usize;
-    for line in bytes.split(|&b| b == b'\n') {
-        line_no = line_no.saturating_add(1);
-        let line_offset = offset;
-        offset += line.len() + 1;
-        let t = line.trim_ascii();
-        if t.is_empty() {
-            continue;
-        }
-        let lead = line.len() - line.trim_ascii_start().len();
-        if first.is_none() {
-            first = Some((line_no, line_offset + lead));
-        }
-        let class = classify(t);
-        if decided.is_none() {
-            if let Some((f, rule)) = class {
-                decided = Some((f, rule, line_no, snippet(t)));
-            }
-        }
-        if let Some((f, ..)) = decided {
-            checked += 1;
-            if class.is_some_and(|(g, _)| g == f) {
-                agreeing += 1;
-            }
-            if checked >= LINES_CHECKED {
-                break;
-            }
-        } else if line_no > 200 {
-            break;
-        }
-    }
-    let refuse_if_binary = |format: Option<Format>| -> Result<()> {
-        if matches!(format, None | Some(Format::Csv)) {
-            if let Some((at, what)) = first_non_text(bytes) {
-                return Err(not_text(
-                    file,
-                    bytes,
-                    at,
-                    format!("{what}; a CSV tool path is plain ASCII text"),
-                ));
-            }
-        }
-        Ok(())
-    };
-    if let Some((format, rule, line, text)) = decided {
-        refuse_if_binary(Some(format))?;
+    let scan = scan_lines(bytes);
+    if let Some((format, rule, line, text)) = scan.decided {
+        refuse_if_binary(file, bytes, Some(format))?;
         let name = long_name(format);
+        let (agreeing, checked) = (scan.agreeing, scan.checked);
         return Ok(Detected {
             format,
             reason: format!(
@@ -185,13 +136,8 @@ pub fn detect_format_with_reason(file: &str, bytes: &[u8]) -> Result<Detected> {
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let by_ext = match ext.as_deref() {
-        Some("nc" | "ngc" | "gcode" | "tap" | "mpf" | "cnc" | "h") => Some(Format::Gcode),
-        Some("cls" | "clsf" | "apt" | "cl") => Some(Format::Clsf),
-        Some("csv") => Some(Format::Csv),
-        _ => None,
-    };
-    refuse_if_binary(by_ext)?;
+    let by_ext = format_of_extension(ext.as_deref());
+    refuse_if_binary(file, bytes, by_ext)?;
     if let (Some(format), Some(ext)) = (by_ext, ext.as_deref()) {
         return Ok(Detected {
             format,
@@ -201,8 +147,92 @@ pub fn detect_format_with_reason(file: &str, bytes: &[u8]) -> Result<Detected> {
             ),
         });
     }
+    Err(unknown_format(file, bytes, scan.first))
+}
+
+/// What the first significant lines say about the format.
+#[derive(Debug, Default)]
+struct LineScan {
+    /// Line number and byte offset of the first significant line.
+    first: Option<(u32, usize)>,
+    /// The first line that decides: its format, the rule, its line number and text.
+    decided: Option<(Format, &'static str, u32, String)>,
+    /// Significant lines checked from the deciding one on (at most [`LINES_CHECKED`]).
+    checked: u32,
+    /// Of those, the lines that read as the decided format.
+    agreeing: u32,
+}
+
+/// Classifies the significant lines of `bytes` until [`LINES_CHECKED`] have been checked
+/// from the deciding one on, or past line 200 when none decides.
+fn scan_lines(bytes: &[u8]) -> LineScan {
+    let mut scan = LineScan::default();
+    let mut line_no = 0u32;
+    let mut offset = 0usize;
+    for line in bytes.split(|&b| b == b'\n') {
+        line_no = line_no.saturating_add(1);
+        let line_offset = offset;
+        offset += line.len() + 1;
+        let t = line.trim_ascii();
+        if t.is_empty() {
+            continue;
+        }
+        let lead = line.len() - line.trim_ascii_start().len();
+        if scan.first.is_none() {
+            scan.first = Some((line_no, line_offset + lead));
+        }
+        let class = classify(t);
+        if scan.decided.is_none() {
+            if let Some((f, rule)) = class {
+                scan.decided = Some((f, rule, line_no, snippet(t)));
+            }
+        }
+        if let Some((f, ..)) = scan.decided {
+            scan.checked += 1;
+            if class.is_some_and(|(g, _)| g == f) {
+                scan.agreeing += 1;
+            }
+            if scan.checked >= LINES_CHECKED {
+                break;
+            }
+        } else if line_no > 200 {
+            break;
+        }
+    }
+    scan
+}
+
+/// Refuses bytes that are not plain text when the file would be read as CSV (`format`
+/// CSV or unknown).
+fn refuse_if_binary(file: &str, bytes: &[u8], format: Option<Format>) -> Result<()> {
+    if matches!(format, None | Some(Format::Csv)) {
+        if let Some((at, what)) = first_non_text(bytes) {
+            return Err(not_text(
+                file,
+                bytes,
+                at,
+                format!("{what}; a CSV tool path is plain ASCII text"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The format a (lower-case) file name extension stands for.
+fn format_of_extension(ext: Option<&str>) -> Option<Format> {
+    match ext {
+        Some("nc" | "ngc" | "gcode" | "tap" | "mpf" | "cnc" | "h") => Some(Format::Gcode),
+        Some("cls" | "clsf" | "apt" | "cl") => Some(Format::Clsf),
+        Some("csv") => Some(Format::Csv),
+        _ => None,
+    }
+}
+
+/// The error for content and name that tell no format, at the first significant line
+/// (`first`: its line number and byte offset; line 1 when there is none).
+fn unknown_format(file: &str, bytes: &[u8], first: Option<(u32, usize)>) -> ToolpathError {
     let (line, at) = first.unwrap_or((1, 0));
-    Err(ToolpathError::UnknownFormat {
+    ToolpathError::UnknownFormat {
         file: file.to_owned(),
         line,
         col: u32::try_from(
@@ -214,7 +244,7 @@ pub fn detect_format_with_reason(file: &str, bytes: &[u8]) -> Result<Detected> {
         )
         .unwrap_or(1),
         text: snippet(&bytes[at.min(bytes.len())..]),
-    })
+    }
 }
 
 /// The format a significant line belongs to, and the rule that says so.

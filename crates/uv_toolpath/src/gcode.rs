@@ -457,9 +457,6 @@ fn word_end(bytes: &[u8], i: usize) -> usize {
 
 /// Reads one word (letter and value, or an expression or comment) of a block starting at
 /// byte `start`; returns where the next word starts.
-///
-/// Long on purpose: a byte-level scanner whose branches are the lexical forms of the
-/// dialects read (numbers, `[…]` expressions, `#` parameters, `(…)` and `;` comments).
 fn scan_word(p: &Parser<'_>, block: &mut Block, start: usize) -> Result<usize> {
     let bytes = p.bytes;
     let letter = bytes[start].to_ascii_uppercase();
@@ -475,55 +472,11 @@ fn scan_word(p: &Parser<'_>, block: &mut Block, start: usize) -> Result<usize> {
     if letter == b'O' {
         return scan_o_word(p, block, start, i);
     }
-    let Some(value) = parse_number(bytes, &mut i, false) else {
-        let span = Span {
-            start: i,
-            end: word_end(bytes, i),
-        };
-        return Err(match bytes.get(i) {
-            Some(b'#') => p.unsupported(
-                span,
-                "`#` parameters are not evaluated; post the program without variables",
-            ),
-            Some(b'[') => p.unsupported(
-                span,
-                "`[ ]` expressions are not evaluated; post the program with plain numbers",
-            ),
-            _ => p.syntax(start, "a number after the word letter"),
-        });
-    };
-    let span = Span { start, end: i };
-    if !value.is_finite() {
-        return Err(p.invalid(span, "the number is too large".into()));
-    }
+    let (value, span) = word_value(p, start, &mut i)?;
     block.words += 1;
     match letter {
         b'G' => g_word(p, block, span, value)?,
-        b'M' => {
-            let m = value.round();
-            if (value - m).abs() > 1e-9 {
-                return Err(p.unsupported(span, "M-codes are whole numbers"));
-            }
-            match m as i64 {
-                97..=99 | 198 => {
-                    return Err(p.unsupported(
-                        span,
-                        "subprogram calls and returns are not executed; post the program flat",
-                    ))
-                }
-                128 => tcp_word(p, block, TcpWord::M128, span)?,
-                129 => tcp_word(p, block, TcpWord::M129, span)?,
-                428 => tcp_word(p, block, TcpWord::M428, span)?,
-                429 => tcp_word(p, block, TcpWord::M429, span)?,
-                430 => {
-                    return Err(p.kinematics(
-                        span,
-                        "M430 selects LinuxCNC's user-provided kinematics (switchkins type 2), which the importer cannot model".into(),
-                    ))
-                }
-                _ => {}
-            }
-        }
+        b'M' => m_word(p, block, span, value)?,
         b'N' | b'T' | b'S' | b'H' | b'D' => {}
         b'F' => {
             if block.feed.is_some() {
@@ -531,27 +484,7 @@ fn scan_word(p: &Parser<'_>, block: &mut Block, start: usize) -> Result<usize> {
             }
             block.feed = Some(value);
         }
-        b'X' | b'Y' | b'Z' | b'A' | b'B' | b'C' => {
-            let k = match letter {
-                b'X' => 0,
-                b'Y' => 1,
-                b'Z' => 2,
-                b'A' => 3,
-                b'B' => 4,
-                _ => 5,
-            };
-            if k >= 3 && !p.rotary_present[k - 3] {
-                return Err(p.unsupported(
-                    span,
-                    "this rotary axis is not in the machine configuration (params: machine.rotary_axes)",
-                ));
-            }
-            if block.values[k].is_some() {
-                return Err(p.conflict(span, block.value_spans[k]));
-            }
-            block.values[k] = Some(value);
-            block.value_spans[k] = span;
-        }
+        b'X' | b'Y' | b'Z' | b'A' | b'B' | b'C' => axis_word(p, block, letter, span, value)?,
         b'P' => block.p = Some(span),
         b'I' | b'J' | b'K' => {
             let k = usize::from(letter - b'I');
@@ -576,6 +509,89 @@ fn scan_word(p: &Parser<'_>, block: &mut Block, start: usize) -> Result<usize> {
         _ => return Err(p.unsupported(span, "this word letter is not understood by the importer")),
     }
     Ok(i)
+}
+
+/// The finite number of the word whose letter is at `start`, read from byte `*i` (`*i`
+/// moves past it), and the word's span; `#` parameters and `[ ]` expressions in its place
+/// are refused.
+fn word_value(p: &Parser<'_>, start: usize, i: &mut usize) -> Result<(f64, Span)> {
+    let bytes = p.bytes;
+    let Some(value) = parse_number(bytes, i, false) else {
+        let span = Span {
+            start: *i,
+            end: word_end(bytes, *i),
+        };
+        return Err(match bytes.get(*i) {
+            Some(b'#') => p.unsupported(
+                span,
+                "`#` parameters are not evaluated; post the program without variables",
+            ),
+            Some(b'[') => p.unsupported(
+                span,
+                "`[ ]` expressions are not evaluated; post the program with plain numbers",
+            ),
+            _ => p.syntax(start, "a number after the word letter"),
+        });
+    };
+    let span = Span { start, end: *i };
+    if !value.is_finite() {
+        return Err(p.invalid(span, "the number is too large".into()));
+    }
+    Ok((value, span))
+}
+
+/// An `M` word: the TCP switches, refused subprogram calls and `M430`; every other M-code
+/// (spindle, coolant, tool change, program end) does not move the tool and is accepted.
+fn m_word(p: &Parser<'_>, block: &mut Block, span: Span, value: f64) -> Result<()> {
+    let m = value.round();
+    if (value - m).abs() > 1e-9 {
+        return Err(p.unsupported(span, "M-codes are whole numbers"));
+    }
+    match m as i64 {
+        97..=99 | 198 => {
+            return Err(p.unsupported(
+                span,
+                "subprogram calls and returns are not executed; post the program flat",
+            ))
+        }
+        128 => tcp_word(p, block, TcpWord::M128, span)?,
+        129 => tcp_word(p, block, TcpWord::M129, span)?,
+        428 => tcp_word(p, block, TcpWord::M428, span)?,
+        429 => tcp_word(p, block, TcpWord::M429, span)?,
+        430 => {
+            return Err(p.kinematics(
+                span,
+                "M430 selects LinuxCNC's user-provided kinematics (switchkins type 2), which the importer cannot model".into(),
+            ))
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// An axis word `X Y Z A B C` (`letter` upper case): refused for a rotary axis the machine
+/// lacks and when the block already names the axis.
+fn axis_word(p: &Parser<'_>, block: &mut Block, letter: u8, span: Span, value: f64) -> Result<()> {
+    let k = match letter {
+        b'X' => 0,
+        b'Y' => 1,
+        b'Z' => 2,
+        b'A' => 3,
+        b'B' => 4,
+        _ => 5,
+    };
+    if k >= 3 && !p.rotary_present[k - 3] {
+        return Err(p.unsupported(
+            span,
+            "this rotary axis is not in the machine configuration (params: machine.rotary_axes)",
+        ));
+    }
+    if block.values[k].is_some() {
+        return Err(p.conflict(span, block.value_spans[k]));
+    }
+    block.values[k] = Some(value);
+    block.value_spans[k] = span;
+    Ok(())
 }
 
 /// `O1234` or `O<name>` alone on its line is a program number or name; any other o-word
@@ -705,23 +721,24 @@ fn set_once<T: Copy>(
     Ok(())
 }
 
+/// A `G` word: the modal groups it sets in `block` (motion, plane, units, distance and
+/// feed modes, arc centres, TCP, tool length, machine coordinates, home returns) or, via
+/// [`refused_g_code`], why the importer refuses it.
 fn g_word(p: &Parser<'_>, block: &mut Block, span: Span, value: f64) -> Result<()> {
     let tenths = (value * 10.0).round();
     if (value * 10.0 - tenths).abs() > 1e-6 || !(0.0..=10_000.0).contains(&tenths) {
         return Err(p.unsupported(span, "unknown G-code"));
     }
-    match tenths as u32 {
+    let code = tenths as u32;
+    if let Some(refusal) = refused_g_code(p, span, code) {
+        return Err(refusal);
+    }
+    match code {
         0 => set_once(p, &mut block.motion, Motion::Rapid, span)?,
         10 => set_once(p, &mut block.motion, Motion::Linear, span)?,
         20 => set_once(p, &mut block.motion, Motion::Arc { clockwise: true }, span)?,
         30 => set_once(p, &mut block.motion, Motion::Arc { clockwise: false }, span)?,
         40 => block.allows_p = true,
-        121 | 131 => {
-            return Err(p.kinematics(
-                span,
-                "G12.1/G13.1 select a LinuxCNC kinematics type by number (or Fanuc polar interpolation); which kinematics that is depends on the control's configuration, so the importer cannot model it".into(),
-            ))
-        }
         150 => {}
         170 => set_once(p, &mut block.plane, Plane::Xy, span)?,
         180 => set_once(p, &mut block.plane, Plane::Zx, span)?,
@@ -735,22 +752,10 @@ fn g_word(p: &Parser<'_>, block: &mut Block, span: Span, value: f64) -> Result<(
             }
             block.home = Some(span);
         }
-        281 | 301 => {
-            return Err(p.unsupported(
-                span,
-                "G28.1/G30.1 store or return to positions the importer does not know",
-            ))
-        }
         434 => tcp_word(p, block, TcpWord::G43_4, span)?,
         435 => tcp_word(p, block, TcpWord::G43_5, span)?,
         490 => tcp_word(p, block, TcpWord::G49, span)?,
         2340 => tcp_word(p, block, TcpWord::G234, span)?,
-        2540 | 2550 => {
-            return Err(p.kinematics(
-                span,
-                "HAAS dynamic work offset (G254/G255) moves the work coordinates with the rotary axes; the importer cannot model it, post with TCPC (G234) instead".into(),
-            ))
-        }
         430 | 440 => {
             if let Some(other) = block.tool_length_on {
                 return Err(p.conflict(span, other));
@@ -760,12 +765,6 @@ fn g_word(p: &Parser<'_>, block: &mut Block, span: Span, value: f64) -> Result<(
         901 => set_once(p, &mut block.arc_centre_absolute, true, span)?,
         911 => set_once(p, &mut block.arc_centre_absolute, false, span)?,
         400 | 431 | 432 | 500 | 690 | 800 | 960 | 970 | 980 | 990 => {}
-        410 | 411 | 420 | 421 => {
-            return Err(p.unsupported(
-                span,
-                "cutter radius compensation changes the path; post compensated output",
-            ))
-        }
         530 => block.machine_coords = Some(span),
         540 | 550 | 560 | 570 | 580 | 590 | 541 | 591 | 592 | 593 => {}
         610 | 611 => {}
@@ -775,21 +774,42 @@ fn g_word(p: &Parser<'_>, block: &mut Block, span: Span, value: f64) -> Result<(
         930 => set_once(p, &mut block.feed_mode, FeedMode::InverseTime, span)?,
         940 => set_once(p, &mut block.feed_mode, FeedMode::PerMinute, span)?,
         950 => set_once(p, &mut block.feed_mode, FeedMode::PerRevolution, span)?,
-        510 | 511 | 520 | 680 | 681 | 682 | 683 | 684 | 920 | 921 | 922 | 923 => {
-            return Err(p.unsupported(
-                span,
-                "scaling, coordinate rotation and offsets change the motion; post without them",
-            ))
-        }
-        730 | 740 | 760 | 810..=890 => {
-            return Err(p.unsupported(
-                span,
-                "canned cycles are not executed; post them as G0/G1 moves",
-            ))
-        }
         _ => return Err(p.unsupported(span, "unknown or unsupported G-code")),
     }
     Ok(())
+}
+
+/// Why the importer refuses G-code `code` (in tenths: `G12.1` is 121), or `None` when it
+/// is not one of the refused codes: kinematics it cannot model, stored positions, cutter
+/// compensation, transformations of the motion and canned cycles.
+fn refused_g_code(p: &Parser<'_>, span: Span, code: u32) -> Option<ToolpathError> {
+    Some(match code {
+        121 | 131 => p.kinematics(
+                span,
+                "G12.1/G13.1 select a LinuxCNC kinematics type by number (or Fanuc polar interpolation); which kinematics that is depends on the control's configuration, so the importer cannot model it".into(),
+            ),
+        281 | 301 => p.unsupported(
+                span,
+                "G28.1/G30.1 store or return to positions the importer does not know",
+            ),
+        2540 | 2550 => p.kinematics(
+                span,
+                "HAAS dynamic work offset (G254/G255) moves the work coordinates with the rotary axes; the importer cannot model it, post with TCPC (G234) instead".into(),
+            ),
+        410 | 411 | 420 | 421 => p.unsupported(
+                span,
+                "cutter radius compensation changes the path; post compensated output",
+            ),
+        510 | 511 | 520 | 680 | 681 | 682 | 683 | 684 | 920 | 921 | 922 | 923 => p.unsupported(
+                span,
+                "scaling, coordinate rotation and offsets change the motion; post without them",
+            ),
+        730 | 740 | 760 | 810..=890 => p.unsupported(
+                span,
+                "canned cycles are not executed; post them as G0/G1 moves",
+            ),
+        _ => return None,
+    })
 }
 
 /// The effect of one parsed block: modal state, units, TCP mode, the move it makes.

@@ -18,86 +18,122 @@ const POW10: [f64; 23] = [
 pub(crate) fn parse_number(bytes: &[u8], pos: &mut usize, allow_exponent: bool) -> Option<f64> {
     let start = *pos;
     let mut i = start;
-    let mut negative = false;
-    if let Some(&b) = bytes.get(i) {
-        if b == b'+' || b == b'-' {
-            negative = b == b'-';
-            i += 1;
-        }
-    }
-    let mut mantissa: u64 = 0;
-    let mut significant: u32 = 0;
-    let mut digits: u32 = 0;
-    let mut exp10: i32 = 0;
-    while let Some(&b) = bytes.get(i) {
-        if !b.is_ascii_digit() {
-            break;
-        }
-        digits += 1;
-        if mantissa != 0 || b != b'0' {
-            significant += 1;
-        }
-        mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(b - b'0'));
-        i += 1;
-    }
+    let negative = read_sign(bytes, &mut i);
+    let mut digits = Digits::default();
+    digits.read_run(bytes, &mut i, false);
     if bytes.get(i) == Some(&b'.') {
         i += 1;
-        while let Some(&b) = bytes.get(i) {
-            if !b.is_ascii_digit() {
-                break;
-            }
-            digits += 1;
-            if mantissa != 0 || b != b'0' {
-                significant += 1;
-            }
-            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(b - b'0'));
-            exp10 -= 1;
-            i += 1;
-        }
+        digits.read_run(bytes, &mut i, true);
     }
-    if digits == 0 {
+    if digits.digits == 0 {
         return None;
     }
     if allow_exponent {
-        if let Some(&(b'e' | b'E')) = bytes.get(i) {
-            let mut j = i + 1;
-            let mut exp_negative = false;
-            if let Some(&b) = bytes.get(j) {
-                if b == b'+' || b == b'-' {
-                    exp_negative = b == b'-';
-                    j += 1;
-                }
-            }
-            let mut e: i32 = 0;
-            let mut exp_digits = 0;
-            while let Some(&b) = bytes.get(j) {
-                if !b.is_ascii_digit() {
-                    break;
-                }
-                e = e.saturating_mul(10).saturating_add(i32::from(b - b'0'));
-                exp_digits += 1;
-                j += 1;
-            }
-            if exp_digits > 0 {
-                exp10 = exp10.saturating_add(if exp_negative { -e } else { e });
-                i = j;
-            }
+        if let Some((exponent, end)) = read_exponent(bytes, i) {
+            digits.exp10 = digits.exp10.saturating_add(exponent);
+            i = end;
         }
     }
     *pos = i;
-    if significant <= 19 && mantissa < (1u64 << 53) && (-22..=22).contains(&exp10) {
-        // Both operands are exact, so one IEEE operation rounds correctly.
-        #[allow(clippy::cast_precision_loss)]
-        let m = mantissa as f64;
-        let idx = exp10.unsigned_abs() as usize;
-        let v = if exp10 < 0 {
-            m / POW10[idx]
-        } else {
-            m * POW10[idx]
-        };
-        return Some(if negative { -v } else { v });
+    if let Some(v) = digits.exact(negative) {
+        return Some(v);
     }
     slow_parse(&bytes[start..i])
+}
+
+/// Skips an optional `+` or `-` at `bytes[*i]`; true for `-`.
+#[inline]
+fn read_sign(bytes: &[u8], i: &mut usize) -> bool {
+    match bytes.get(*i) {
+        Some(&b) if b == b'+' || b == b'-' => {
+            *i += 1;
+            b == b'-'
+        }
+        _ => false,
+    }
+}
+
+/// `[eE][+-]?digits` at `bytes[i]`: the signed exponent (saturating) and the index just
+/// past it, or `None` when there is no exponent letter or no digit after it.
+#[inline]
+fn read_exponent(bytes: &[u8], i: usize) -> Option<(i32, usize)> {
+    if !matches!(bytes.get(i), Some(&(b'e' | b'E'))) {
+        return None;
+    }
+    let mut j = i + 1;
+    let negative = read_sign(bytes, &mut j);
+    let mut e: i32 = 0;
+    let mut exp_digits = 0;
+    while let Some(&b) = bytes.get(j) {
+        if !b.is_ascii_digit() {
+            break;
+        }
+        e = e.saturating_mul(10).saturating_add(i32::from(b - b'0'));
+        exp_digits += 1;
+        j += 1;
+    }
+    (exp_digits > 0).then_some((if negative { -e } else { e }, j))
+}
+
+/// The digits of a number read so far: the decimal mantissa (wrapping once it has more
+/// than 19 digits, which [`Digits::exact`] then refuses), its digit counts and the power
+/// of ten it is scaled by.
+#[derive(Debug, Default)]
+struct Digits {
+    mantissa: u64,
+    /// Digits from the first non-zero one on.
+    significant: u32,
+    /// All digits, before and after the point.
+    digits: u32,
+    exp10: i32,
+}
+
+impl Digits {
+    /// Reads a run of decimal digits at `bytes[*i]` into the mantissa; digits after the
+    /// point (`fraction`) each lower the power of ten by one.
+    #[inline]
+    fn read_run(&mut self, bytes: &[u8], i: &mut usize, fraction: bool) {
+        while let Some(&b) = bytes.get(*i) {
+            if !b.is_ascii_digit() {
+                break;
+            }
+            self.digits += 1;
+            if self.mantissa != 0 || b != b'0' {
+                self.significant += 1;
+            }
+            self.mantissa = self
+                .mantissa
+                .wrapping_mul(10)
+                .wrapping_add(u64::from(b - b'0'));
+            if fraction {
+                self.exp10 -= 1;
+            }
+            *i += 1;
+        }
+    }
+
+    /// Clinger's exact fast path: the value when mantissa and power of ten are both exact
+    /// in an `f64` (≤ 19 significant digits, mantissa < 2^53, |exponent| ≤ 22), `None`
+    /// otherwise.
+    #[inline]
+    fn exact(&self, negative: bool) -> Option<f64> {
+        if self.significant <= 19
+            && self.mantissa < (1u64 << 53)
+            && (-22..=22).contains(&self.exp10)
+        {
+            // Both operands are exact, so one IEEE operation rounds correctly.
+            #[allow(clippy::cast_precision_loss)]
+            let m = self.mantissa as f64;
+            let idx = self.exp10.unsigned_abs() as usize;
+            let v = if self.exp10 < 0 {
+                m / POW10[idx]
+            } else {
+                m * POW10[idx]
+            };
+            return Some(if negative { -v } else { v });
+        }
+        None
+    }
 }
 
 /// The standard library's correctly rounded parser (it accepts `+5`, `5.` and `.5`), for
