@@ -107,13 +107,9 @@ impl JointTrajectory {
     /// at least one point, finite values, `t_s` strictly increasing, velocities on all
     /// points or none, `ref_index` strictly increasing.
     pub fn check(&self, file: &str) -> Result<()> {
-        let bad = |field: String, why: String| CoreError::TrajectoryValue {
-            file: file.to_owned(),
-            field,
-            why,
-        };
         if self.joint_names.len() != N_JOINTS {
-            return Err(bad(
+            return Err(value_error(
+                file,
                 "joint_names".into(),
                 format!(
                     "{} names given, the arm has {N_JOINTS}",
@@ -122,7 +118,8 @@ impl JointTrajectory {
             ));
         }
         if self.points.is_empty() {
-            return Err(bad(
+            return Err(value_error(
+                file,
                 "points".into(),
                 "is empty: at least one point is needed".into(),
             ));
@@ -131,59 +128,11 @@ impl JointTrajectory {
         let mut last_t = f64::NEG_INFINITY;
         let mut last_ref: Option<(usize, usize)> = None;
         for (k, p) in self.points.iter().enumerate() {
-            if !p.t_s.is_finite() {
-                return Err(bad(
-                    format!("points[{k}].t_s"),
-                    format!("{} is not finite", p.t_s),
-                ));
-            }
-            if p.t_s <= last_t {
-                return Err(bad(
-                    format!("points[{k}].t_s"),
-                    format!("{} s is not after the previous point's {last_t} s", p.t_s),
-                ));
-            }
+            check_point_time(file, k, p, last_t)?;
             last_t = p.t_s;
-            if let Some(j) = p.positions_rad.iter().position(|v| !v.is_finite()) {
-                return Err(bad(
-                    format!("points[{k}].positions_rad[{j}]"),
-                    format!("{} is not finite", p.positions_rad[j]),
-                ));
-            }
-            match (&p.velocities_rad_s, with_velocities) {
-                (Some(v), true) => {
-                    if let Some(j) = v.iter().position(|v| !v.is_finite()) {
-                        return Err(bad(
-                            format!("points[{k}].velocities_rad_s[{j}]"),
-                            format!("{} is not finite", v[j]),
-                        ));
-                    }
-                }
-                (None, false) => {}
-                (_, had) => {
-                    return Err(bad(
-                        format!("points[{k}].velocities_rad_s"),
-                        format!(
-                            "is {} but points[0] {} them: give velocities on every point or on none",
-                            if had { "missing" } else { "present" },
-                            if had { "has" } else { "has not" }
-                        ),
-                    ));
-                }
-            }
+            check_point_values(file, k, p, with_velocities)?;
             if let Some(r) = p.ref_index {
-                if let Some((k0, r0)) = last_ref {
-                    if r <= r0 {
-                        return Err(CoreError::RefIndex {
-                            file: file.to_owned(),
-                            point: k,
-                            ref_index: r,
-                            why: format!(
-                                "not after points[{k0}].ref_index = {r0}: ref_index must increase"
-                            ),
-                        });
-                    }
-                }
+                check_ref_index_after(file, k, r, last_ref)?;
                 last_ref = Some((k, r));
             }
         }
@@ -236,6 +185,96 @@ impl JointTrajectory {
         }
         Ok(())
     }
+}
+
+/// A [`CoreError::TrajectoryValue`] naming `file` and the offending `field`.
+fn value_error(file: &str, field: String, why: String) -> CoreError {
+    CoreError::TrajectoryValue {
+        file: file.to_owned(),
+        field,
+        why,
+    }
+}
+
+/// Point `k`'s `t_s` is finite and after `last_t` (the previous point's time, s).
+fn check_point_time(file: &str, k: usize, p: &TrajectoryPoint, last_t: f64) -> Result<()> {
+    if !p.t_s.is_finite() {
+        return Err(value_error(
+            file,
+            format!("points[{k}].t_s"),
+            format!("{} is not finite", p.t_s),
+        ));
+    }
+    if p.t_s <= last_t {
+        return Err(value_error(
+            file,
+            format!("points[{k}].t_s"),
+            format!("{} s is not after the previous point's {last_t} s", p.t_s),
+        ));
+    }
+    Ok(())
+}
+
+/// Point `k`'s positions are finite, and its velocities are finite and present exactly
+/// when point 0 has them (`with_velocities`).
+fn check_point_values(
+    file: &str,
+    k: usize,
+    p: &TrajectoryPoint,
+    with_velocities: bool,
+) -> Result<()> {
+    if let Some(j) = p.positions_rad.iter().position(|v| !v.is_finite()) {
+        return Err(value_error(
+            file,
+            format!("points[{k}].positions_rad[{j}]"),
+            format!("{} is not finite", p.positions_rad[j]),
+        ));
+    }
+    match (&p.velocities_rad_s, with_velocities) {
+        (Some(v), true) => {
+            if let Some(j) = v.iter().position(|v| !v.is_finite()) {
+                return Err(value_error(
+                    file,
+                    format!("points[{k}].velocities_rad_s[{j}]"),
+                    format!("{} is not finite", v[j]),
+                ));
+            }
+        }
+        (None, false) => {}
+        (_, had) => {
+            return Err(value_error(
+                file,
+                format!("points[{k}].velocities_rad_s"),
+                format!(
+                    "is {} but points[0] {} them: give velocities on every point or on none",
+                    if had { "missing" } else { "present" },
+                    if had { "has" } else { "has not" }
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Point `k`'s `ref_index` `r` comes after `last_ref`, the (point, ref_index) of the last
+/// earlier point that had one.
+fn check_ref_index_after(
+    file: &str,
+    k: usize,
+    r: usize,
+    last_ref: Option<(usize, usize)>,
+) -> Result<()> {
+    if let Some((k0, r0)) = last_ref {
+        if r <= r0 {
+            return Err(CoreError::RefIndex {
+                file: file.to_owned(),
+                point: k,
+                ref_index: r,
+                why: format!("not after points[{k0}].ref_index = {r0}: ref_index must increase"),
+            });
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

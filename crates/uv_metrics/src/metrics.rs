@@ -383,22 +383,30 @@ impl<'a> Evaluator<'a> {
         traj.check(file)?;
         traj.check_joint_names(file, &self.robot.joint_names())?;
         let pairs = self.correspondence(traj, file)?;
-        let m = traj.points.len();
         let mut s = Series::with_capacity(pairs.len());
         let accuracy = self.fk_and_accuracy_parallel(traj, &pairs, &mut s.tcp_in_base_mm)?;
         s.t_s = traj.points.iter().map(|p| p.t_s).collect();
         let sums = self.compared_series(&pairs, &accuracy, &mut s);
-        let n_cmp = pairs.len().max(1) as f64;
-        let max_of = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-        let mean_of = |v: &[f64]| v.iter().sum::<f64>() / n_cmp;
+        let whole = self.whole_trajectory(traj, &pairs, &mut s);
+        let metrics = self.metrics(traj, &pairs, &s, &sums, whole);
+        Ok(Evaluation { metrics, series: s })
+    }
 
-        joint_velocity_series(traj, &mut s);
+    /// The steps over every sample: the joint and TCP velocity series (into `s`) with their
+    /// spreads, the print intervals and the TCP speed on them, and the feasibility.
+    fn whole_trajectory(
+        &self,
+        traj: &JointTrajectory,
+        pairs: &[(usize, usize)],
+        s: &mut Series,
+    ) -> WholeTrajectory {
+        joint_velocity_series(traj, s);
         let jv = &s.joint_velocity_rad_s;
         let joint_velocity_std = std::array::from_fn(|j| mean_std(jv.iter().map(|v| v[j])).1);
         let joint_velocity_change_std =
             std::array::from_fn(|j| mean_std(jv.windows(2).map(|w| w[1][j] - w[0][j])).1);
-        let cartesian_velocity_variation_std = tcp_velocity_series(&mut s);
-        self.mark_print_intervals(&pairs, &mut s);
+        let cartesian_velocity_variation_std = tcp_velocity_series(s);
+        self.mark_print_intervals(pairs, s);
         let print_speeds = s
             .tcp_velocity_mm_s
             .iter()
@@ -408,9 +416,33 @@ impl<'a> Evaluator<'a> {
         let any_print = s.interval_prints.iter().any(|&p| p);
         let (speed_mean, speed_std) = mean_std(print_speeds);
         let tcp_speed_cv = (any_print && speed_mean > 0.0).then(|| speed_std / speed_mean);
-        let feasible = self.feasibility(traj, &s);
+        let feasible = self.feasibility(traj, s);
+        WholeTrajectory {
+            joint_smoothness: joint_smoothness(traj),
+            joint_velocity_std,
+            joint_velocity_change_std,
+            cartesian_velocity_variation_std,
+            tcp_speed_cv,
+            tcp_print_speed_mean_mm_s: any_print.then_some(speed_mean),
+            feasible,
+        }
+    }
 
-        let metrics = Metrics {
+    /// The summary of `traj`'s compared `pairs`: the maxima and means of the series `s`,
+    /// the per-plane errors and path lengths of `sums`, and the figures of `whole`.
+    fn metrics(
+        &self,
+        traj: &JointTrajectory,
+        pairs: &[(usize, usize)],
+        s: &Series,
+        sums: &AccuracySums,
+        whole: WholeTrajectory,
+    ) -> Metrics {
+        let n_cmp = pairs.len().max(1) as f64;
+        let max_of = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+        let mean_of = |v: &[f64]| v.iter().sum::<f64>() / n_cmp;
+        let feasible = whole.feasible;
+        Metrics {
             max_position_error_mm: max_of(&s.position_error_mm),
             max_path_deviation_mm: max_of(&s.path_deviation_mm),
             mse_mm2: PerPlane {
@@ -423,11 +455,11 @@ impl<'a> Evaluator<'a> {
             completion: s.completion.last().copied().unwrap_or(0.0),
             ac_mean: mean_of(&s.ac),
             ac_max: max_of(&s.ac),
-            joint_smoothness: joint_smoothness(traj),
-            joint_velocity_std,
-            joint_velocity_change_std,
-            cartesian_velocity_variation_std,
-            tcp_speed_cv,
+            joint_smoothness: whole.joint_smoothness,
+            joint_velocity_std: whole.joint_velocity_std,
+            joint_velocity_change_std: whole.joint_velocity_change_std,
+            cartesian_velocity_variation_std: whole.cartesian_velocity_variation_std,
+            tcp_speed_cv: whole.tcp_speed_cv,
             joint_limit_violations: feasible.joint_limit_violations,
             max_joint_speed_ratio: feasible
                 .joint_speed_ratio
@@ -445,7 +477,7 @@ impl<'a> Evaluator<'a> {
             mean_path_deviation_mm: mean_of(&s.path_deviation_mm),
             max_orientation_error_eq12_deg: max_of(&s.orientation_error_eq12_deg),
             mean_orientation_error_deg: mean_of(&s.orientation_error_deg),
-            tcp_print_speed_mean_mm_s: any_print.then_some(speed_mean),
+            tcp_print_speed_mean_mm_s: whole.tcp_print_speed_mean_mm_s,
             max_print_position_error_mm: s
                 .compared_ref
                 .iter()
@@ -459,11 +491,10 @@ impl<'a> Evaluator<'a> {
             reference_length_mm: sums.ref_len_mm,
             duration_s: s.t_s.last().copied().unwrap_or(0.0)
                 - s.t_s.first().copied().unwrap_or(0.0),
-            trajectory_samples: m,
+            trajectory_samples: traj.points.len(),
             reference_points: self.reference.points.len(),
             compared_points: pairs.len(),
-        };
-        Ok(Evaluation { metrics, series: s })
+        }
     }
 
     /// FK of every sample (into `tcp_in_base_mm`) and the accuracy of the compared ones:
@@ -622,6 +653,25 @@ struct AccuracySums {
     traversed_mm: f64,
     /// Length of the reference polyline, mm.
     ref_len_mm: f64,
+}
+
+/// What [`Evaluator::evaluate`] finds over every sample (smoothness, print speed,
+/// feasibility), before it becomes part of [`Metrics`].
+#[derive(Debug)]
+struct WholeTrajectory {
+    /// Eq. 30, rad².
+    joint_smoothness: f64,
+    /// Per-joint std of joint velocity, rad/s.
+    joint_velocity_std: [f64; N_JOINTS],
+    /// Per-joint std of the joint-velocity change between samples, rad/s.
+    joint_velocity_change_std: [f64; N_JOINTS],
+    /// Per-axis std of the TCP velocity variation rate, mm/s².
+    cartesian_velocity_variation_std: PerAxis,
+    /// Coefficient of variation of the TCP speed on print intervals.
+    tcp_speed_cv: Option<f64>,
+    /// Mean TCP speed on print intervals, mm/s.
+    tcp_print_speed_mean_mm_s: Option<f64>,
+    feasible: Feasibility,
 }
 
 /// What [`Evaluator::feasibility`] finds.

@@ -9,99 +9,134 @@ fn opt(v: Option<f64>, prec: usize) -> String {
     v.map_or_else(|| "-".into(), |v| format!("{v:.prec$}"))
 }
 
+/// One table row: label, unit, one formatted value per metrics set.
+type Row = (String, &'static str, Vec<String>);
+
+/// Collects the table's rows in order, formatting each metric for every metrics set.
+struct RowBuilder<'a> {
+    all: &'a [&'a Metrics],
+    out: Vec<Row>,
+}
+
+impl RowBuilder<'_> {
+    /// Appends the row `label` (in `unit`) with `f` of every metrics set.
+    fn row(&mut self, label: &str, unit: &'static str, f: &dyn Fn(&Metrics) -> String) {
+        self.out.push((
+            label.to_owned(),
+            unit,
+            self.all.iter().map(|m| f(m)).collect(),
+        ));
+    }
+
+    /// The accuracy rows: position, path, per-plane and orientation errors, completion, AC.
+    fn accuracy(&mut self) {
+        self.row("compared / samples", "", &|m| {
+            format!("{}/{}", m.compared_points, m.trajectory_samples)
+        });
+        self.row("max position error (Eq. 29)", "mm", &|m| {
+            format!("{:.3}", m.max_position_error_mm)
+        });
+        self.row("rms position error", "mm", &|m| {
+            format!("{:.3}", m.rms_position_error_mm)
+        });
+        self.row("max path deviation (Eq. 11)", "mm", &|m| {
+            format!("{:.3}", m.max_path_deviation_mm)
+        });
+        self.row("MSE X-Z (Table 4)", "mm²", &|m| {
+            format!("{:.3}", m.mse_mm2.xz)
+        });
+        self.row("MSE X-Y", "mm²", &|m| format!("{:.3}", m.mse_mm2.xy));
+        self.row("MSE Y-Z", "mm²", &|m| format!("{:.3}", m.mse_mm2.yz));
+        self.row("max error X-Z (Fig. 11)", "mm", &|m| {
+            format!("{:.3}", m.max_error_mm.xz)
+        });
+        self.row("max error X-Y", "mm", &|m| {
+            format!("{:.3}", m.max_error_mm.xy)
+        });
+        self.row("max error Y-Z", "mm", &|m| {
+            format!("{:.3}", m.max_error_mm.yz)
+        });
+        self.row("max orientation error (geodesic)", "deg", &|m| {
+            format!("{:.3}", m.max_orientation_error_deg)
+        });
+        self.row("max orientation error (Eq. 12)", "deg", &|m| {
+            format!("{:.3}", m.max_orientation_error_eq12_deg)
+        });
+        self.row("completion C (Eq. 13)", "", &|m| {
+            format!("{:.4}", m.completion)
+        });
+        self.row("AC mean (Eq. 16)", "", &|m| format!("{:.4}", m.ac_mean));
+        self.row("AC max (Eq. 16)", "", &|m| format!("{:.4}", m.ac_max));
+    }
+
+    /// The smoothness rows: Eq. 30, joint velocity (change) spread, TCP velocity variation.
+    fn smoothness(&mut self) {
+        self.row("joint smoothness (Eq. 30)", "rad²", &|m| {
+            format!("{:.4e}", m.joint_smoothness)
+        });
+        for j in 0..uv_kinematics::N_JOINTS {
+            self.row(
+                &format!("A{} velocity std (Fig. 12)", j + 1),
+                "rad/s",
+                &|m| format!("{:.5}", m.joint_velocity_std[j]),
+            );
+        }
+        for j in 0..uv_kinematics::N_JOINTS {
+            self.row(
+                &format!("A{} velocity change std (Fig. 13)", j + 1),
+                "rad/s",
+                &|m| format!("{:.5}", m.joint_velocity_change_std[j]),
+            );
+        }
+        self.row("TCP velocity variation std X (Fig. 17)", "mm/s²", &|m| {
+            format!("{:.3}", m.cartesian_velocity_variation_std.x)
+        });
+        self.row("TCP velocity variation std Y", "mm/s²", &|m| {
+            format!("{:.3}", m.cartesian_velocity_variation_std.y)
+        });
+        self.row("TCP velocity variation std Z", "mm/s²", &|m| {
+            format!("{:.3}", m.cartesian_velocity_variation_std.z)
+        });
+    }
+
+    /// The printing and feasibility rows, then path lengths and duration.
+    fn printing_feasibility_and_extent(&mut self) {
+        self.row("max position error, print points", "mm", &|m| {
+            opt(m.max_print_position_error_mm, 3)
+        });
+        self.row("TCP print speed mean", "mm/s", &|m| {
+            opt(m.tcp_print_speed_mean_mm_s, 2)
+        });
+        self.row("TCP print speed CV", "", &|m| opt(m.tcp_speed_cv, 4));
+        self.row("joint limit violations", "", &|m| {
+            m.joint_limit_violations.to_string()
+        });
+        self.row("max joint speed / limit", "", &|m| {
+            format!("{:.3}", m.max_joint_speed_ratio)
+        });
+        self.row("max joint accel / limit", "", &|m| {
+            opt(m.max_joint_accel_ratio, 3)
+        });
+        self.row("path length (Eq. 14)", "mm", &|m| {
+            format!("{:.1}", m.path_length_mm)
+        });
+        self.row("reference length (Eq. 15)", "mm", &|m| {
+            format!("{:.1}", m.reference_length_mm)
+        });
+        self.row("duration", "s", &|m| format!("{:.3}", m.duration_s));
+    }
+}
+
 /// Rows: label, unit, one formatted value per metrics set.
-fn rows(all: &[&Metrics]) -> Vec<(String, &'static str, Vec<String>)> {
-    let mut out: Vec<(String, &'static str, Vec<String>)> = Vec::new();
-    let mut row = |label: &str, unit: &'static str, f: &dyn Fn(&Metrics) -> String| {
-        out.push((label.to_owned(), unit, all.iter().map(|m| f(m)).collect()));
+fn rows(all: &[&Metrics]) -> Vec<Row> {
+    let mut rows = RowBuilder {
+        all,
+        out: Vec::new(),
     };
-    row("compared / samples", "", &|m| {
-        format!("{}/{}", m.compared_points, m.trajectory_samples)
-    });
-    row("max position error (Eq. 29)", "mm", &|m| {
-        format!("{:.3}", m.max_position_error_mm)
-    });
-    row("rms position error", "mm", &|m| {
-        format!("{:.3}", m.rms_position_error_mm)
-    });
-    row("max path deviation (Eq. 11)", "mm", &|m| {
-        format!("{:.3}", m.max_path_deviation_mm)
-    });
-    row("MSE X-Z (Table 4)", "mm²", &|m| {
-        format!("{:.3}", m.mse_mm2.xz)
-    });
-    row("MSE X-Y", "mm²", &|m| format!("{:.3}", m.mse_mm2.xy));
-    row("MSE Y-Z", "mm²", &|m| format!("{:.3}", m.mse_mm2.yz));
-    row("max error X-Z (Fig. 11)", "mm", &|m| {
-        format!("{:.3}", m.max_error_mm.xz)
-    });
-    row("max error X-Y", "mm", &|m| {
-        format!("{:.3}", m.max_error_mm.xy)
-    });
-    row("max error Y-Z", "mm", &|m| {
-        format!("{:.3}", m.max_error_mm.yz)
-    });
-    row("max orientation error (geodesic)", "deg", &|m| {
-        format!("{:.3}", m.max_orientation_error_deg)
-    });
-    row("max orientation error (Eq. 12)", "deg", &|m| {
-        format!("{:.3}", m.max_orientation_error_eq12_deg)
-    });
-    row("completion C (Eq. 13)", "", &|m| {
-        format!("{:.4}", m.completion)
-    });
-    row("AC mean (Eq. 16)", "", &|m| format!("{:.4}", m.ac_mean));
-    row("AC max (Eq. 16)", "", &|m| format!("{:.4}", m.ac_max));
-    row("joint smoothness (Eq. 30)", "rad²", &|m| {
-        format!("{:.4e}", m.joint_smoothness)
-    });
-    for j in 0..uv_kinematics::N_JOINTS {
-        row(
-            &format!("A{} velocity std (Fig. 12)", j + 1),
-            "rad/s",
-            &|m| format!("{:.5}", m.joint_velocity_std[j]),
-        );
-    }
-    for j in 0..uv_kinematics::N_JOINTS {
-        row(
-            &format!("A{} velocity change std (Fig. 13)", j + 1),
-            "rad/s",
-            &|m| format!("{:.5}", m.joint_velocity_change_std[j]),
-        );
-    }
-    row("TCP velocity variation std X (Fig. 17)", "mm/s²", &|m| {
-        format!("{:.3}", m.cartesian_velocity_variation_std.x)
-    });
-    row("TCP velocity variation std Y", "mm/s²", &|m| {
-        format!("{:.3}", m.cartesian_velocity_variation_std.y)
-    });
-    row("TCP velocity variation std Z", "mm/s²", &|m| {
-        format!("{:.3}", m.cartesian_velocity_variation_std.z)
-    });
-    row("max position error, print points", "mm", &|m| {
-        opt(m.max_print_position_error_mm, 3)
-    });
-    row("TCP print speed mean", "mm/s", &|m| {
-        opt(m.tcp_print_speed_mean_mm_s, 2)
-    });
-    row("TCP print speed CV", "", &|m| opt(m.tcp_speed_cv, 4));
-    row("joint limit violations", "", &|m| {
-        m.joint_limit_violations.to_string()
-    });
-    row("max joint speed / limit", "", &|m| {
-        format!("{:.3}", m.max_joint_speed_ratio)
-    });
-    row("max joint accel / limit", "", &|m| {
-        opt(m.max_joint_accel_ratio, 3)
-    });
-    row("path length (Eq. 14)", "mm", &|m| {
-        format!("{:.1}", m.path_length_mm)
-    });
-    row("reference length (Eq. 15)", "mm", &|m| {
-        format!("{:.1}", m.reference_length_mm)
-    });
-    row("duration", "s", &|m| format!("{:.3}", m.duration_s));
-    out
+    rows.accuracy();
+    rows.smoothness();
+    rows.printing_feasibility_and_extent();
+    rows.out
 }
 
 /// Side-by-side table: one column per `(name, metrics)`.

@@ -20,8 +20,9 @@
 
 mod common;
 
+use uv_rsi::rt::RtPlacement;
 use uv_rsi::sim::{latency_percentiles_us, run_loopback};
-use uv_rsi::{LoopbackConfig, Session, SessionConfig, StreamConfig};
+use uv_rsi::{LoopbackConfig, LoopbackReport, Session, SessionConfig, StreamConfig};
 
 fn main() {
     if let Err(e) = run() {
@@ -55,29 +56,88 @@ fn run() -> Result<(), String> {
     lb.sim_cpu = usize::try_from(sim_cpu).ok();
     let started = std::time::Instant::now();
     let report = run_loopback(&mut session, Some(&trajectory), &lb).map_err(|e| e.to_string())?;
-    let (p50, p99, p999, max) = latency_percentiles_us(&report.latency_ns);
-    let over_1ms = report
-        .latency_ns
-        .iter()
-        .filter(|&&ns| ns > 1_000_000)
-        .count();
-    // answers that took the PC longer than a cycle: late cycles the bridge caused; the
-    // simulator's own stalls are `sim_clock_overruns`, not late replies (uv_rsi::sim docs)
-    let cycle_ns = (cycle_s * 1e9) as u32;
-    let over_cycle = report
-        .latency_ns
-        .iter()
-        .filter(|&&ns| ns > cycle_ns)
-        .count();
-    // the same from the packet's arrival at the PC's socket (kernel timestamp): includes the
-    // time the packet waited for the bridge thread to be scheduled
-    let (a50, a99, a999, amax) = latency_percentiles_us(&report.arrival_to_send_ns);
-    let arrival_over_cycle = report
-        .arrival_to_send_ns
-        .iter()
-        .filter(|&&ns| ns > cycle_ns)
-        .count();
-    let out = serde_json::json!({
+    let latency = PcLatency::of(&report, cycle_s);
+    let out = summary_json(&report, &latency, cycle_ms, started, &placed);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
+    );
+    print_verdict(&report, &latency, cycle_ms);
+    Ok(())
+}
+
+/// The PC side's answer latencies of a run: percentiles (µs) and answers over a threshold.
+struct PcLatency {
+    /// From `recv` returning to `send` returning: p50, p99, p99.9, max, µs.
+    p50_us: f64,
+    p99_us: f64,
+    p999_us: f64,
+    max_us: f64,
+    /// Answers that took longer than 1 ms.
+    over_1ms: usize,
+    /// Answers that took the PC longer than a cycle.
+    over_cycle: usize,
+    /// From the packet's arrival at the PC's socket: p50, p99, p99.9, max, µs.
+    arrival_p50_us: f64,
+    arrival_p99_us: f64,
+    arrival_p999_us: f64,
+    arrival_max_us: f64,
+    /// Answers that left more than a cycle after their packet arrived.
+    arrival_over_cycle: usize,
+}
+
+impl PcLatency {
+    /// The figures of `report`, a run at `cycle_s` seconds per cycle.
+    fn of(report: &LoopbackReport, cycle_s: f64) -> PcLatency {
+        let (p50_us, p99_us, p999_us, max_us) = latency_percentiles_us(&report.latency_ns);
+        let over_1ms = report
+            .latency_ns
+            .iter()
+            .filter(|&&ns| ns > 1_000_000)
+            .count();
+        // answers that took the PC longer than a cycle: late cycles the bridge caused; the
+        // simulator's own stalls are `sim_clock_overruns`, not late replies (uv_rsi::sim docs)
+        let cycle_ns = (cycle_s * 1e9) as u32;
+        let over_cycle = report
+            .latency_ns
+            .iter()
+            .filter(|&&ns| ns > cycle_ns)
+            .count();
+        // the same from the packet's arrival at the PC's socket (kernel timestamp): includes
+        // the time the packet waited for the bridge thread to be scheduled
+        let (arrival_p50_us, arrival_p99_us, arrival_p999_us, arrival_max_us) =
+            latency_percentiles_us(&report.arrival_to_send_ns);
+        let arrival_over_cycle = report
+            .arrival_to_send_ns
+            .iter()
+            .filter(|&&ns| ns > cycle_ns)
+            .count();
+        PcLatency {
+            p50_us,
+            p99_us,
+            p999_us,
+            max_us,
+            over_1ms,
+            over_cycle,
+            arrival_p50_us,
+            arrival_p99_us,
+            arrival_p999_us,
+            arrival_max_us,
+            arrival_over_cycle,
+        }
+    }
+}
+
+/// The JSON object the example prints: the run's counts, the PC's latencies, the robot's
+/// round trip and the simulator's own clock, the motion's result and the thread placement.
+fn summary_json(
+    report: &LoopbackReport,
+    latency: &PcLatency,
+    cycle_ms: f64,
+    started: std::time::Instant,
+    placed: &RtPlacement,
+) -> serde_json::Value {
+    serde_json::json!({
         "cycles": report.summary.cycles,
         "cycle_ms": cycle_ms,
         "wall_s": started.elapsed().as_secs_f64(),
@@ -85,11 +145,21 @@ fn run() -> Result<(), String> {
         "stale_replies": report.sim.stale_replies,
         "malformed_frames": report.summary.malformed_frames,
         "answered": report.latency_ns.len(),
-        "latency_us": { "p50": p50, "p99": p99, "p99_9": p999, "max": max },
-        "answers_over_1ms": over_1ms,
-        "answers_over_cycle": over_cycle,
-        "from_arrival_us": { "p50": a50, "p99": a99, "p99_9": a999, "max": amax },
-        "answers_over_cycle_from_arrival": arrival_over_cycle,
+        "latency_us": {
+            "p50": latency.p50_us,
+            "p99": latency.p99_us,
+            "p99_9": latency.p999_us,
+            "max": latency.max_us,
+        },
+        "answers_over_1ms": latency.over_1ms,
+        "answers_over_cycle": latency.over_cycle,
+        "from_arrival_us": {
+            "p50": latency.arrival_p50_us,
+            "p99": latency.arrival_p99_us,
+            "p99_9": latency.arrival_p999_us,
+            "max": latency.arrival_max_us,
+        },
+        "answers_over_cycle_from_arrival": latency.arrival_over_cycle,
         "robot_round_trip_us": {
             "p50": report.sim.rtt_p50_us,
             "p99": report.sim.rtt_p99_us,
@@ -104,13 +174,19 @@ fn run() -> Result<(), String> {
         "final_error_deg": report.summary.final_error_deg,
         "final_state": report.final_state.name(),
         "rsi_thread": { "rt_priority": placed.priority, "rt_cpu": placed.cpu },
-    });
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
-    );
+    })
+}
+
+/// The acceptance test (module docs): print `PASS: …` or `FAIL: …`, and with
+/// `--acceptance` exit with status 2 on a FAIL.
+fn print_verdict(report: &LoopbackReport, latency: &PcLatency, cycle_ms: f64) {
     // acceptance: what a controller would see, and headroom on the PC
     let quarter_cycle_us = cycle_ms * 250.0;
+    let (arrival_over_cycle, a999, amax) = (
+        latency.arrival_over_cycle,
+        latency.arrival_p999_us,
+        latency.arrival_max_us,
+    );
     let mut failed = Vec::new();
     if report.summary.late_replies > 0 {
         failed.push(format!("{} late cycles", report.summary.late_replies));
@@ -136,5 +212,4 @@ fn run() -> Result<(), String> {
             std::process::exit(2);
         }
     }
-    Ok(())
 }

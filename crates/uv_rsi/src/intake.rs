@@ -187,8 +187,7 @@ impl Intake {
         }
         let order = self.axis_order(joint_names)?;
         let mut out = Vec::with_capacity(n_points);
-        let mut prev_t = f64::NEG_INFINITY;
-        let mut t0 = None;
+        let mut times = PointTimes::new(self.max_duration_s);
         for (index, (t_s, positions, velocities)) in points.into_iter().take(n_points).enumerate() {
             if positions.len() != 6 {
                 return Err(IntakeError::PositionCount {
@@ -197,67 +196,9 @@ impl Intake {
                     expected: 6,
                 });
             }
-            if !(t_s.is_finite() && t_s > prev_t) {
-                return Err(IntakeError::Time {
-                    index,
-                    t_s,
-                    prev_t_s: prev_t,
-                });
-            }
-            let start = *t0.get_or_insert(t_s);
-            if t_s - start > self.max_duration_s {
-                return Err(IntakeError::TooLong {
-                    duration_s: t_s - start,
-                    max_s: self.max_duration_s,
-                });
-            }
-            prev_t = t_s;
-            let mut q_rad = [0.0; 6];
-            for axis in 0..6 {
-                let v = positions[order[axis]];
-                let joint = || self.joint_names[axis].clone();
-                if !v.is_finite() {
-                    return Err(IntakeError::NonFinite {
-                        index,
-                        joint: joint(),
-                    });
-                }
-                let q_deg = v.to_degrees();
-                let (lo, hi) = (self.limits.min_deg[axis], self.limits.max_deg[axis]);
-                if q_deg < lo - 1e-9 || q_deg > hi + 1e-9 {
-                    return Err(IntakeError::JointLimit {
-                        index,
-                        joint: joint(),
-                        q_deg,
-                        min_deg: lo,
-                        max_deg: hi,
-                    });
-                }
-                q_rad[axis] = v;
-            }
-            let qd_rad_s = match velocities.len() {
-                0 => None,
-                6 => {
-                    let mut qd = [0.0; 6];
-                    for axis in 0..6 {
-                        qd[axis] = velocities[order[axis]];
-                        if !qd[axis].is_finite() {
-                            return Err(IntakeError::NonFiniteVelocity {
-                                index,
-                                joint: self.joint_names[axis].clone(),
-                            });
-                        }
-                    }
-                    Some(qd)
-                }
-                found => {
-                    return Err(IntakeError::VelocityCount {
-                        index,
-                        found,
-                        expected: 6,
-                    })
-                }
-            };
+            times.next(index, t_s)?;
+            let q_rad = self.positions_in_axis_order(&order, index, positions)?;
+            let qd_rad_s = self.velocities_in_axis_order(&order, index, velocities)?;
             out.push(TrajectoryPoint {
                 t_s,
                 q_rad,
@@ -272,6 +213,112 @@ impl Intake {
             return Err(IntakeError::NoPoints);
         }
         Ok(Trajectory { points: out })
+    }
+
+    /// Point `index`'s six positions (rad, in the given names' order, `order` mapping axis
+    /// to slot) in axis order, each finite and inside its joint limits.
+    fn positions_in_axis_order(
+        &self,
+        order: &[usize; 6],
+        index: usize,
+        positions: &[f64],
+    ) -> Result<[f64; 6], IntakeError> {
+        let mut q_rad = [0.0; 6];
+        for axis in 0..6 {
+            let v = positions[order[axis]];
+            let joint = || self.joint_names[axis].clone();
+            if !v.is_finite() {
+                return Err(IntakeError::NonFinite {
+                    index,
+                    joint: joint(),
+                });
+            }
+            let q_deg = v.to_degrees();
+            let (lo, hi) = (self.limits.min_deg[axis], self.limits.max_deg[axis]);
+            if q_deg < lo - 1e-9 || q_deg > hi + 1e-9 {
+                return Err(IntakeError::JointLimit {
+                    index,
+                    joint: joint(),
+                    q_deg,
+                    min_deg: lo,
+                    max_deg: hi,
+                });
+            }
+            q_rad[axis] = v;
+        }
+        Ok(q_rad)
+    }
+
+    /// Point `index`'s velocities (rad/s, in the given names' order) in axis order: `None`
+    /// when none were given, else six finite values.
+    fn velocities_in_axis_order(
+        &self,
+        order: &[usize; 6],
+        index: usize,
+        velocities: &[f64],
+    ) -> Result<Option<[f64; 6]>, IntakeError> {
+        match velocities.len() {
+            0 => Ok(None),
+            6 => {
+                let mut qd = [0.0; 6];
+                for axis in 0..6 {
+                    qd[axis] = velocities[order[axis]];
+                    if !qd[axis].is_finite() {
+                        return Err(IntakeError::NonFiniteVelocity {
+                            index,
+                            joint: self.joint_names[axis].clone(),
+                        });
+                    }
+                }
+                Ok(Some(qd))
+            }
+            found => Err(IntakeError::VelocityCount {
+                index,
+                found,
+                expected: 6,
+            }),
+        }
+    }
+}
+
+/// The time checks along a trajectory: each point's time finite and after the previous
+/// one, and no point more than `max_duration_s` after the first.
+struct PointTimes {
+    max_duration_s: f64,
+    /// The previous point's time, s (−∞ before the first).
+    prev_t_s: f64,
+    /// The first point's time, s.
+    t0_s: Option<f64>,
+}
+
+impl PointTimes {
+    /// Before the first point, for a trajectory of at most `max_duration_s`.
+    fn new(max_duration_s: f64) -> PointTimes {
+        PointTimes {
+            max_duration_s,
+            prev_t_s: f64::NEG_INFINITY,
+            t0_s: None,
+        }
+    }
+
+    /// Check point `index`'s time `t_s` and take it as the previous one.
+    fn next(&mut self, index: usize, t_s: f64) -> Result<(), IntakeError> {
+        if !(t_s.is_finite() && t_s > self.prev_t_s) {
+            return Err(IntakeError::Time {
+                index,
+                t_s,
+                prev_t_s: self.prev_t_s,
+            });
+        }
+        let start = *self.t0_s.get_or_insert(t_s);
+        if t_s - start > self.max_duration_s {
+            return Err(IntakeError::TooLong {
+                duration_s: t_s - start,
+                max_s: self.max_duration_s,
+            });
+        }
+        self.prev_t_s = t_s;
+        Ok(())
     }
 }
 

@@ -147,12 +147,23 @@ impl<'a> Stack<'a> {
 fn walk<'a>(
     buf: &'a [u8],
     root: &'static str,
-    mut on_root: impl FnMut(&Attrs<'a>, usize) -> Result<(), RsiError>,
-    mut on_child: impl FnMut(&'a [u8], &Attrs<'a>, bool, usize) -> Result<(), RsiError>,
-    mut on_text: impl FnMut(&'a [u8], &'a [u8], usize) -> Result<(), RsiError>,
+    on_root: impl FnMut(&Attrs<'a>, usize) -> Result<(), RsiError>,
+    on_child: impl FnMut(&'a [u8], &Attrs<'a>, bool, usize) -> Result<(), RsiError>,
+    on_text: impl FnMut(&'a [u8], &'a [u8], usize) -> Result<(), RsiError>,
 ) -> Result<(), RsiError> {
     let mut sc = Scanner::new(buf);
-    // Root: skip leading whitespace.
+    open_root(&mut sc, root, on_root)?;
+    walk_root_content(&mut sc, root, on_child, on_text)?;
+    check_trailing(&mut sc)
+}
+
+/// Read up to and including the root's start tag `root` (only whitespace may come
+/// before it) and call `on_root` with its attributes.
+fn open_root<'a>(
+    sc: &mut Scanner<'a>,
+    root: &'static str,
+    mut on_root: impl FnMut(&Attrs<'a>, usize) -> Result<(), RsiError>,
+) -> Result<(), RsiError> {
     loop {
         let offset = sc.offset();
         match sc.next_token()? {
@@ -178,11 +189,22 @@ fn walk<'a>(
                     });
                 }
                 on_root(&attrs, offset)?;
-                break;
+                return Ok(());
             }
             Some(Token::End { offset, .. }) => return Err(RsiError::MismatchedEndTag { offset }),
         }
     }
+}
+
+/// Read the open root `root`'s content up to and including its end tag, checking that tags
+/// nest; `on_child` gets the root's direct children's start tags, `on_text` the text inside
+/// them.
+fn walk_root_content<'a>(
+    sc: &mut Scanner<'a>,
+    root: &'static str,
+    mut on_child: impl FnMut(&'a [u8], &Attrs<'a>, bool, usize) -> Result<(), RsiError>,
+    mut on_text: impl FnMut(&'a [u8], &'a [u8], usize) -> Result<(), RsiError>,
+) -> Result<(), RsiError> {
     let mut stack = Stack::new();
     stack.push(root.as_bytes(), 0)?;
     while stack.len > 0 {
@@ -212,6 +234,11 @@ fn walk<'a>(
             }
         }
     }
+    Ok(())
+}
+
+/// After the root: nothing but whitespace (or NUL padding) may follow.
+fn check_trailing(sc: &mut Scanner<'_>) -> Result<(), RsiError> {
     while let Some(t) = sc.next_token()? {
         match t {
             Token::Text { text, .. } if xml::is_blank(text) => {}
@@ -254,6 +281,139 @@ fn ipoc_text(text: &[u8], offset: usize) -> Result<u64, RsiError> {
     })
 }
 
+/// The `IPOC` text is not an unsigned integer (or absent, or split), at `offset`.
+fn invalid_ipoc(offset: usize) -> RsiError {
+    RsiError::InvalidNumber {
+        element: "IPOC",
+        attribute: "text",
+        offset,
+        expected: "unsigned integer",
+    }
+}
+
+/// The value of a `<Delay D="…"/>` element whose tag starts at `offset`.
+fn delay_count(attrs: &Attrs<'_>, offset: usize) -> Result<u64, RsiError> {
+    let a = attrs.get(b"D").ok_or(RsiError::MissingAttribute {
+        element: "Delay",
+        attribute: "D",
+        offset,
+    })?;
+    xml::parse_u64(a.value).ok_or(RsiError::InvalidNumber {
+        element: "Delay",
+        attribute: "D",
+        offset: a.value_offset,
+        expected: "unsigned integer",
+    })
+}
+
+/// The robot packet's known elements as [`RobotFrame::parse`] meets them (each at most
+/// once), but the `IPOC` text, which arrives separately.
+#[derive(Default)]
+struct RobotElements {
+    r_ist: Option<CartesianPose>,
+    r_sol: Option<CartesianPose>,
+    ai_pos: Option<[f64; 6]>,
+    as_pos: Option<[f64; 6]>,
+    delay: Option<u64>,
+    /// Where the `<IPOC>` start tag was.
+    ipoc_open: Option<usize>,
+}
+
+impl RobotElements {
+    /// Read the root's child element `name` (start tag at `offset`) if it is one we know.
+    fn child(
+        &mut self,
+        name: &[u8],
+        attrs: &Attrs<'_>,
+        self_closing: bool,
+        offset: usize,
+    ) -> Result<(), RsiError> {
+        match name {
+            b"RIst" => set_once(
+                &mut self.r_ist,
+                cartesian(attrs, "RIst", offset)?,
+                "RIst",
+                offset,
+            )?,
+            b"RSol" => set_once(
+                &mut self.r_sol,
+                cartesian(attrs, "RSol", offset)?,
+                "RSol",
+                offset,
+            )?,
+            b"AIPos" => set_once(
+                &mut self.ai_pos,
+                axes(attrs, "AIPos", offset)?,
+                "AIPos",
+                offset,
+            )?,
+            b"ASPos" => set_once(
+                &mut self.as_pos,
+                axes(attrs, "ASPos", offset)?,
+                "ASPos",
+                offset,
+            )?,
+            b"Delay" => set_once(
+                &mut self.delay,
+                delay_count(attrs, offset)?,
+                "Delay",
+                offset,
+            )?,
+            b"IPOC" => {
+                if self.ipoc_open.is_some() {
+                    return Err(RsiError::DuplicateElement {
+                        element: "IPOC",
+                        offset,
+                    });
+                }
+                if self_closing {
+                    return Err(invalid_ipoc(offset));
+                }
+                self.ipoc_open = Some(offset);
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The frame, with `ipoc` the `IPOC` text read; refused without `AIPos` or `IPOC`.
+    fn into_frame(self, ipoc: Option<u64>) -> Result<RobotFrame, RsiError> {
+        let ai_pos_deg = self
+            .ai_pos
+            .ok_or(RsiError::MissingElement { element: "AIPos" })?;
+        let ipoc = match (ipoc, self.ipoc_open) {
+            (Some(v), _) => v,
+            (None, Some(offset)) => return Err(invalid_ipoc(offset)),
+            (None, None) => return Err(RsiError::MissingElement { element: "IPOC" }),
+        };
+        Ok(RobotFrame {
+            r_ist: self.r_ist,
+            r_sol: self.r_sol,
+            ai_pos_deg,
+            as_pos_deg: self.as_pos,
+            delay: self.delay,
+            ipoc,
+        })
+    }
+}
+
+/// Read text inside the root's child `parent` into `ipoc` when it is the `IPOC`'s.
+fn robot_text(
+    ipoc: &mut Option<u64>,
+    parent: &[u8],
+    text: &[u8],
+    offset: usize,
+) -> Result<(), RsiError> {
+    if parent == b"IPOC" {
+        if ipoc.is_some() {
+            // Text split by a comment: refuse rather than guess.
+            return Err(invalid_ipoc(offset));
+        }
+        *ipoc = Some(ipoc_text(text, offset)?);
+    }
+    Ok(())
+}
+
 impl RobotFrame {
     /// Parse one robot packet `<Rob Type="KUKA">…</Rob>`.
     ///
@@ -262,112 +422,18 @@ impl RobotFrame {
     /// Rejects malformed XML, missing `AIPos`/`IPOC`, duplicated known elements, and
     /// non-numeric or non-finite values, naming the element, attribute and byte offset.
     ///
-    /// Long on purpose: a single-pass, allocation-free scanner of the robot's packet (it
-    /// runs every 4 ms), one branch per element it knows.
+    /// A single pass over the packet that does not allocate (it runs every 4 ms).
     pub fn parse(buf: &[u8]) -> Result<RobotFrame, RsiError> {
-        let mut r_ist = None;
-        let mut r_sol = None;
-        let mut ai_pos = None;
-        let mut as_pos = None;
-        let mut delay = None;
+        let mut elements = RobotElements::default();
         let mut ipoc: Option<u64> = None;
-        let mut ipoc_open: Option<usize> = None;
         walk(
             buf,
             "Rob",
             |_, _| Ok(()),
-            |name, attrs, self_closing, offset| {
-                match name {
-                    b"RIst" => set_once(
-                        &mut r_ist,
-                        cartesian(attrs, "RIst", offset)?,
-                        "RIst",
-                        offset,
-                    )?,
-                    b"RSol" => set_once(
-                        &mut r_sol,
-                        cartesian(attrs, "RSol", offset)?,
-                        "RSol",
-                        offset,
-                    )?,
-                    b"AIPos" => {
-                        set_once(&mut ai_pos, axes(attrs, "AIPos", offset)?, "AIPos", offset)?
-                    }
-                    b"ASPos" => {
-                        set_once(&mut as_pos, axes(attrs, "ASPos", offset)?, "ASPos", offset)?
-                    }
-                    b"Delay" => {
-                        let a = attrs.get(b"D").ok_or(RsiError::MissingAttribute {
-                            element: "Delay",
-                            attribute: "D",
-                            offset,
-                        })?;
-                        let d = xml::parse_u64(a.value).ok_or(RsiError::InvalidNumber {
-                            element: "Delay",
-                            attribute: "D",
-                            offset: a.value_offset,
-                            expected: "unsigned integer",
-                        })?;
-                        set_once(&mut delay, d, "Delay", offset)?;
-                    }
-                    b"IPOC" => {
-                        if ipoc_open.is_some() {
-                            return Err(RsiError::DuplicateElement {
-                                element: "IPOC",
-                                offset,
-                            });
-                        }
-                        if self_closing {
-                            return Err(RsiError::InvalidNumber {
-                                element: "IPOC",
-                                attribute: "text",
-                                offset,
-                                expected: "unsigned integer",
-                            });
-                        }
-                        ipoc_open = Some(offset);
-                    }
-                    _ => {}
-                }
-                Ok(())
-            },
-            |parent, text, offset| {
-                if parent == b"IPOC" {
-                    if ipoc.is_some() {
-                        // Text split by a comment: refuse rather than guess.
-                        return Err(RsiError::InvalidNumber {
-                            element: "IPOC",
-                            attribute: "text",
-                            offset,
-                            expected: "unsigned integer",
-                        });
-                    }
-                    ipoc = Some(ipoc_text(text, offset)?);
-                }
-                Ok(())
-            },
+            |name, attrs, self_closing, offset| elements.child(name, attrs, self_closing, offset),
+            |parent, text, offset| robot_text(&mut ipoc, parent, text, offset),
         )?;
-        let ai_pos_deg = ai_pos.ok_or(RsiError::MissingElement { element: "AIPos" })?;
-        let ipoc = match (ipoc, ipoc_open) {
-            (Some(v), _) => v,
-            (None, Some(offset)) => {
-                return Err(RsiError::InvalidNumber {
-                    element: "IPOC",
-                    attribute: "text",
-                    offset,
-                    expected: "unsigned integer",
-                })
-            }
-            (None, None) => return Err(RsiError::MissingElement { element: "IPOC" }),
-        };
-        Ok(RobotFrame {
-            r_ist,
-            r_sol,
-            ai_pos_deg,
-            as_pos_deg: as_pos,
-            delay,
-            ipoc,
-        })
+        elements.into_frame(ipoc)
     }
 }
 

@@ -591,76 +591,88 @@ impl Session {
                     CycleStatus::Holding { state: self.state }
                 }
             }
-            SessionState::Approaching | SessionState::Streaming => {
-                let Some(motion) = self.motion.as_ref() else {
-                    self.state = SessionState::Finishing;
-                    return self.advance();
-                };
-                let (n, approach_len) = (motion.len(), motion.approach_len);
-                if self.index >= n {
-                    self.state = SessionState::Finishing;
-                    return self.advance();
-                }
-                let target = motion.sample(self.index, &mut self.seg);
-                let last = motion.last_deg();
-                self.index += 1;
-                self.apply(target);
-                if self.index >= n {
-                    self.state = if last == Some(self.cmd_deg) {
-                        SessionState::Finished
-                    } else {
-                        SessionState::Finishing
-                    };
-                } else if self.index >= approach_len {
-                    self.state = SessionState::Streaming;
-                }
-                if self.index <= approach_len {
-                    CycleStatus::Approaching {
-                        sample: self.index,
-                        samples: approach_len,
-                    }
-                } else if self.state == SessionState::Finished {
-                    CycleStatus::Finished
-                } else {
-                    CycleStatus::Streaming {
-                        sample: self.index - approach_len,
-                        samples: n - approach_len,
-                    }
-                }
+            SessionState::Approaching | SessionState::Streaming => self.advance_motion(),
+            SessionState::Finishing => self.advance_finishing(),
+            SessionState::Stopping => self.advance_stopping(),
+        }
+    }
+
+    /// [`Session::advance`] while approaching or streaming: command the motion's next
+    /// sample and move on to streaming, finishing or finished as the sample count says.
+    fn advance_motion(&mut self) -> CycleStatus {
+        let Some(motion) = self.motion.as_ref() else {
+            self.state = SessionState::Finishing;
+            return self.advance();
+        };
+        let (n, approach_len) = (motion.len(), motion.approach_len);
+        if self.index >= n {
+            self.state = SessionState::Finishing;
+            return self.advance();
+        }
+        let target = motion.sample(self.index, &mut self.seg);
+        let last = motion.last_deg();
+        self.index += 1;
+        self.apply(target);
+        if self.index >= n {
+            self.state = if last == Some(self.cmd_deg) {
+                SessionState::Finished
+            } else {
+                SessionState::Finishing
+            };
+        } else if self.index >= approach_len {
+            self.state = SessionState::Streaming;
+        }
+        if self.index <= approach_len {
+            CycleStatus::Approaching {
+                sample: self.index,
+                samples: approach_len,
             }
-            SessionState::Finishing => {
-                let target = self
-                    .motion
-                    .as_ref()
-                    .and_then(Motion::last_deg)
-                    .unwrap_or(self.cmd_deg);
-                self.apply(target);
-                if self.cmd_deg == target {
-                    self.state = SessionState::Finished;
-                    CycleStatus::Finished
-                } else {
-                    CycleStatus::Finishing
-                }
-            }
-            SessionState::Stopping => {
-                // Synchronised linear deceleration: every axis reaches zero speed in the same
-                // number of cycles, none faster than its acceleration limit.
-                let cycles_to_rest = (0..6)
-                    .map(|i| self.step_deg[i].abs() / self.dstep_max_deg[i])
-                    .fold(0.0_f64, f64::max);
-                if cycles_to_rest <= 1.0 || !cycles_to_rest.is_finite() {
-                    self.step_deg = [0.0; 6];
-                    self.state = SessionState::Stopped;
-                    return CycleStatus::Holding {
-                        state: SessionState::Stopped,
-                    };
-                }
-                let keep = 1.0 - 1.0 / cycles_to_rest;
-                let target = per_axis(|i| self.cmd_deg[i] + self.step_deg[i] * keep);
-                self.apply(target);
-                CycleStatus::Stopping
+        } else if self.state == SessionState::Finished {
+            CycleStatus::Finished
+        } else {
+            CycleStatus::Streaming {
+                sample: self.index - approach_len,
+                samples: n - approach_len,
             }
         }
+    }
+
+    /// [`Session::advance`] while finishing: converge on the motion's last pose through the
+    /// limiter; finished once the command is exactly there.
+    fn advance_finishing(&mut self) -> CycleStatus {
+        let target = self
+            .motion
+            .as_ref()
+            .and_then(Motion::last_deg)
+            .unwrap_or(self.cmd_deg);
+        self.apply(target);
+        if self.cmd_deg == target {
+            self.state = SessionState::Finished;
+            CycleStatus::Finished
+        } else {
+            CycleStatus::Finishing
+        }
+    }
+
+    /// [`Session::advance`] while stopping: shrink the step towards rest; stopped once a
+    /// cycle or less of deceleration is left.
+    fn advance_stopping(&mut self) -> CycleStatus {
+        // Synchronised linear deceleration: every axis reaches zero speed in the same
+        // number of cycles, none faster than its acceleration limit.
+        let cycles_to_rest = (0..6)
+            .map(|i| self.step_deg[i].abs() / self.dstep_max_deg[i])
+            .fold(0.0_f64, f64::max);
+        if cycles_to_rest <= 1.0 || !cycles_to_rest.is_finite() {
+            self.step_deg = [0.0; 6];
+            self.state = SessionState::Stopped;
+            return CycleStatus::Holding {
+                state: SessionState::Stopped,
+            };
+        }
+        let keep = 1.0 - 1.0 / cycles_to_rest;
+        let target = per_axis(|i| self.cmd_deg[i] + self.step_deg[i] * keep);
+        self.apply(target);
+        CycleStatus::Stopping
     }
 
     /// The limiter every commanded pose goes through: clamp into the allowed range (joint
@@ -746,45 +758,11 @@ impl Session {
         config.validate()?;
         let points = trajectory.points;
         let first = points.first().ok_or(RsiError::EmptyTrajectory)?;
-        let mut prev_t = f64::NEG_INFINITY;
-        for (index, p) in points.iter().enumerate() {
-            if !(p.t_s.is_finite() && p.t_s > prev_t) {
-                return Err(RsiError::NonIncreasingTime {
-                    index,
-                    t_s: p.t_s,
-                    prev_t_s: prev_t,
-                });
-            }
-            prev_t = p.t_s;
-            if let Some(j) = p.q_rad.iter().position(|v| !v.is_finite()) {
-                return Err(RsiError::NonFinite {
-                    index,
-                    joint: JOINT_NAMES[j],
-                });
-            }
-        }
+        let t_end = check_points(&points)?;
         let first_deg = first.q_rad.map(f64::to_degrees);
         let cycle_s = config.cycle_s;
-        let (t0, t_end) = (first.t_s, prev_t);
-        // Approach: needed whenever the first point is not exactly the commanded pose; only
-        // allowed beyond the tolerance when configured.
-        let far = (0..6)
-            .find(|&i| (first_deg[i] - context.actual_deg[i]).abs() > config.start_tolerance_deg);
-        let approach = match (far, config.approach) {
-            (Some(i), None) => {
-                return Err(RsiError::StartTooFar {
-                    joint: JOINT_NAMES[i],
-                    first_deg: first_deg[i],
-                    actual_deg: context.actual_deg[i],
-                    tolerance_deg: config.start_tolerance_deg,
-                })
-            }
-            (Some(_), Some(a)) => a,
-            // Within tolerance: settle with the gentle default profile.
-            (None, a) => a.unwrap_or_default(),
-        };
-        let approach = (first_deg != context.cmd_deg)
-            .then(|| Approach::new(config, &context.cmd_deg, &first_deg, &approach));
+        let t0 = first.t_s;
+        let approach = approach_to(config, context, &first_deg)?;
 
         // Refuse an over-long load before walking it (the walk below is linear in cycles).
         let approach_s = approach.as_ref().map_or(0.0, |a| a.cycles as f64 * cycle_s);
@@ -796,25 +774,7 @@ impl Session {
             });
         }
         let approach_len = approach.as_ref().map_or(0, |a| a.cycles);
-
-        // Samples at t0 + k·cycle strictly before the end (`crate::interp::hermite`), then
-        // exactly the last point. `inner` is the number of k ≥ 1 with t0 + k·cycle < the end
-        // (an estimate, then corrected by the exact test both ways).
-        let end_margin = 1e-9 * cycle_s.max(1.0);
-        let before_end = |k: usize| t0 + k as f64 * cycle_s < t_end - end_margin;
-        let span_cycles = (t_end - end_margin - t0) / cycle_s;
-        let mut inner = if span_cycles > 1.0 {
-            // ≤ max_duration_s / cycle_s: checked above, so the cast is in range
-            span_cycles.ceil() as usize - 1
-        } else {
-            0
-        };
-        while inner > 0 && !before_end(inner) {
-            inner -= 1;
-        }
-        while before_end(inner + 1) {
-            inner += 1;
-        }
+        let inner = inner_samples(cycle_s, t0, t_end);
         let has_last = points.len() > 1 || approach_len + inner == 0;
         let motion = Motion {
             points,
@@ -1008,6 +968,82 @@ impl Motion {
             None => self.last_deg().unwrap_or([0.0; 6]),
         }
     }
+}
+
+/// The times of `points` are finite and strictly increasing and their joints finite;
+/// returns the last point's time, s (−∞ for no points).
+fn check_points(points: &[TrajectoryPoint]) -> Result<f64, RsiError> {
+    let mut prev_t = f64::NEG_INFINITY;
+    for (index, p) in points.iter().enumerate() {
+        if !(p.t_s.is_finite() && p.t_s > prev_t) {
+            return Err(RsiError::NonIncreasingTime {
+                index,
+                t_s: p.t_s,
+                prev_t_s: prev_t,
+            });
+        }
+        prev_t = p.t_s;
+        if let Some(j) = p.q_rad.iter().position(|v| !v.is_finite()) {
+            return Err(RsiError::NonFinite {
+                index,
+                joint: JOINT_NAMES[j],
+            });
+        }
+    }
+    Ok(prev_t)
+}
+
+/// The approach move from `context`'s commanded pose to the trajectory's first point
+/// `first_deg`, `None` when it is exactly there. Refused when the first point is farther
+/// than the start tolerance from the actual pose and no approach is configured.
+fn approach_to(
+    config: &SessionConfig,
+    context: &LoadContext,
+    first_deg: &[f64; 6],
+) -> Result<Option<Approach>, RsiError> {
+    // Approach: needed whenever the first point is not exactly the commanded pose; only
+    // allowed beyond the tolerance when configured.
+    let far =
+        (0..6).find(|&i| (first_deg[i] - context.actual_deg[i]).abs() > config.start_tolerance_deg);
+    let approach = match (far, config.approach) {
+        (Some(i), None) => {
+            return Err(RsiError::StartTooFar {
+                joint: JOINT_NAMES[i],
+                first_deg: first_deg[i],
+                actual_deg: context.actual_deg[i],
+                tolerance_deg: config.start_tolerance_deg,
+            })
+        }
+        (Some(_), Some(a)) => a,
+        // Within tolerance: settle with the gentle default profile.
+        (None, a) => a.unwrap_or_default(),
+    };
+    Ok((*first_deg != context.cmd_deg)
+        .then(|| Approach::new(config, &context.cmd_deg, first_deg, &approach)))
+}
+
+/// How many samples of the trajectory's cubic the motion streams before its last point:
+/// the number of k ≥ 1 with t0 + k·cycle_s before `t_end` (less a margin of
+/// 1e-9·max(cycle_s, 1) s), sampled by `crate::interp::hermite`; the last point follows
+/// exactly. The caller has refused spans longer than `max_duration_s`.
+fn inner_samples(cycle_s: f64, t0: f64, t_end: f64) -> usize {
+    // An estimate, then corrected by the exact test both ways.
+    let end_margin = 1e-9 * cycle_s.max(1.0);
+    let before_end = |k: usize| t0 + k as f64 * cycle_s < t_end - end_margin;
+    let span_cycles = (t_end - end_margin - t0) / cycle_s;
+    let mut inner = if span_cycles > 1.0 {
+        // ≤ max_duration_s / cycle_s: checked by the caller, so the cast is in range
+        span_cycles.ceil() as usize - 1
+    } else {
+        0
+    };
+    while inner > 0 && !before_end(inner) {
+        inner -= 1;
+    }
+    while before_end(inner + 1) {
+        inner += 1;
+    }
+    inner
 }
 
 /// Every streamed sample of `motion`, walked once as the cycle will compute it (no sample is

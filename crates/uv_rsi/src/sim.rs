@@ -236,137 +236,233 @@ pub fn run_simulator(
         .map_err(|e| RsiError::io("simulator local_addr", &e))?;
     check_loopback(&local)?;
     enable_receive_timestamps(socket)?;
-    let cycle = Duration::from_secs_f64(config.cycle_s);
-    let cycle_ms = (config.cycle_s * 1000.0).round().max(1.0) as u64;
-    let overrun = cycle.mul_f64(OVERRUN_FRACTION);
-    let mut stats = SimStats {
-        final_q_deg: config.start_q_deg,
-        ..SimStats::default()
-    };
-    let mut correction_deg = [0.0; 6];
-    let mut packet = Vec::with_capacity(1024);
-    let mut rx = [0u8; 4096];
-    let mut cmsg = nix::cmsg_space!(TimeSpec);
-    let mut rtt_ns: Vec<u32> =
-        Vec::with_capacity(usize::try_from(config.max_cycles).unwrap_or(0).min(1 << 24));
-    // The packet in flight: its IPOC and when it went out (wall clock).
-    let mut in_flight: Option<(u64, SystemTime)> = None;
-    // The schedule: packet k goes out at anchor + (k − anchor_k) cycles.
-    let mut anchor = Instant::now();
-    let mut anchor_k: u64 = 0;
-    let mut k: u64 = 0;
+    let mut robot = SimRobot::new(config, socket);
     loop {
-        let mut send_at = anchor + cycle * u32::try_from(k - anchor_k).unwrap_or(u32::MAX);
+        let (send_at, overran) = robot.wait_for_send_time();
+        // Close the previous cycle: which replies reached the socket before this send time?
+        let deadline = wall_time_of(send_at);
+        let answer = robot.take_answer(deadline)?;
+        if robot.k > 0 && robot.close_cycle(answer, overran) {
+            break;
+        }
+        if robot.k >= config.max_cycles || done.load(Ordering::Acquire) {
+            break;
+        }
+        robot.send_next()?;
+    }
+    Ok(robot.into_stats())
+}
+
+/// The simulated robot between cycles for [`run_simulator`]: its clock's schedule, the
+/// packet in flight, the correction its axes hold, and what it counted. Every buffer is
+/// allocated up front, so a cycle does not allocate.
+struct SimRobot<'s> {
+    config: &'s SimConfig,
+    socket: &'s UdpSocket,
+    /// The cycle period.
+    cycle: Duration,
+    /// The cycle period in whole milliseconds (the IPOC step).
+    cycle_ms: u64,
+    /// How far a send may lag its schedule before it counts as a clock overrun.
+    overrun: Duration,
+    stats: SimStats,
+    /// The correction last accepted, degrees.
+    correction_deg: [f64; 6],
+    /// The outgoing packet.
+    packet: Vec<u8>,
+    /// The incoming datagram.
+    rx: [u8; 4096],
+    /// Room for the kernel's receive timestamp.
+    cmsg: Vec<u8>,
+    /// Round trip per answered cycle, ns (at most its reserved capacity).
+    rtt_ns: Vec<u32>,
+    /// The packet in flight: its IPOC and when it went out (wall clock).
+    in_flight: Option<(u64, SystemTime)>,
+    /// The schedule: packet k goes out at anchor + (k − anchor_k) cycles.
+    anchor: Instant,
+    anchor_k: u64,
+    /// The next packet's number (0-based).
+    k: u64,
+}
+
+impl<'s> SimRobot<'s> {
+    /// At rest at `config.start_q_deg`, packet 0 due now.
+    fn new(config: &'s SimConfig, socket: &'s UdpSocket) -> SimRobot<'s> {
+        let cycle = Duration::from_secs_f64(config.cycle_s);
+        let cycle_ms = (config.cycle_s * 1000.0).round().max(1.0) as u64;
+        let overrun = cycle.mul_f64(OVERRUN_FRACTION);
+        let stats = SimStats {
+            final_q_deg: config.start_q_deg,
+            ..SimStats::default()
+        };
+        let packet = Vec::with_capacity(1024);
+        let cmsg = nix::cmsg_space!(TimeSpec);
+        let rtt_ns =
+            Vec::with_capacity(usize::try_from(config.max_cycles).unwrap_or(0).min(1 << 24));
+        SimRobot {
+            config,
+            socket,
+            cycle,
+            cycle_ms,
+            overrun,
+            stats,
+            correction_deg: [0.0; 6],
+            packet,
+            rx: [0u8; 4096],
+            cmsg,
+            rtt_ns,
+            in_flight: None,
+            anchor: Instant::now(),
+            anchor_k: 0,
+            k: 0,
+        }
+    }
+
+    /// Sleep until packet `k`'s send time and return it, with whether the wake-up lagged it
+    /// by more than [`OVERRUN_FRACTION`] of a cycle; such an overrun re-anchors the
+    /// schedule at the wake-up, which becomes the send time (module docs).
+    fn wait_for_send_time(&mut self) -> (Instant, bool) {
+        let mut send_at =
+            self.anchor + self.cycle * u32::try_from(self.k - self.anchor_k).unwrap_or(u32::MAX);
         sleep_until(send_at);
         let woke = Instant::now();
         let lag = woke.saturating_duration_since(send_at);
-        stats.max_send_lag_us = stats.max_send_lag_us.max(lag.as_micros() as u64);
-        let overran = lag > overrun && k > 0;
+        self.stats.max_send_lag_us = self.stats.max_send_lag_us.max(lag.as_micros() as u64);
+        let overran = lag > self.overrun && self.k > 0;
         if overran {
             // Descheduled: the packet in flight had more than a cycle; judge it now, and
             // give the next packets their full cycles again instead of bursting them.
-            stats.clock_overruns += 1;
-            anchor = woke;
-            anchor_k = k;
+            self.stats.clock_overruns += 1;
+            self.anchor = woke;
+            self.anchor_k = self.k;
             send_at = woke;
         }
-        // Close the previous cycle: which replies reached the socket before this send time?
-        let deadline = wall_time_of(send_at);
+        (send_at, overran)
+    }
+
+    /// Take every reply queued on the socket: the first that carries the in-flight IPOC
+    /// and reached the socket by `deadline` is the answer (its correction, degrees, and
+    /// its round trip recorded); the others are counted stale or malformed.
+    fn take_answer(&mut self, deadline: SystemTime) -> Result<Option<[f64; 6]>, RsiError> {
         let mut answer = None;
         while let Some(Received { len, at, .. }) = receive_stamped(
-            socket,
-            &mut rx,
-            &mut cmsg,
+            self.socket,
+            &mut self.rx,
+            &mut self.cmsg,
             MsgFlags::MSG_DONTWAIT,
             "simulator recv",
         )? {
-            let parsed = rx
+            let parsed = self
+                .rx
                 .get(..len)
-                .map(|b| ReplyFrame::parse(b, &config.correction_element, None));
-            match (parsed, in_flight) {
+                .map(|b| ReplyFrame::parse(b, &self.config.correction_element, None));
+            match (parsed, self.in_flight) {
                 (Some(Ok(r)), Some((ipoc, sent)))
                     if r.ipoc == ipoc && answer.is_none() && at <= deadline =>
                 {
                     answer = Some(r.correction_deg);
                     let ns = at.duration_since(sent).unwrap_or_default().as_nanos();
-                    if rtt_ns.len() < rtt_ns.capacity() {
-                        rtt_ns.push(u32::try_from(ns).unwrap_or(u32::MAX));
+                    if self.rtt_ns.len() < self.rtt_ns.capacity() {
+                        self.rtt_ns.push(u32::try_from(ns).unwrap_or(u32::MAX));
                     }
                 }
                 // another IPOC, a second answer, or one that came after the deadline
-                (Some(Ok(_)), _) => stats.stale_replies += 1,
-                _ => stats.malformed_replies += 1,
+                (Some(Ok(_)), _) => self.stats.stale_replies += 1,
+                _ => self.stats.malformed_replies += 1,
             }
         }
-        if k > 0 {
-            match answer {
-                Some(mut c) => {
-                    for (v, range) in c.iter_mut().zip(config.correction_range_deg) {
-                        if v.abs() > range {
-                            stats.range_violations += 1;
-                            *v = v.clamp(-range, range);
-                        }
-                    }
-                    for i in 0..6 {
-                        let step = (c[i] - correction_deg[i]).abs();
-                        stats.max_step_deg[i] = stats.max_step_deg[i].max(step);
-                    }
-                    correction_deg = c;
-                    // Ideal axes: the robot is where it was told to be by the next cycle.
-                    stats.final_q_deg = std::array::from_fn(|i| config.start_q_deg[i] + c[i]);
+        Ok(answer)
+    }
+
+    /// Close the cycle of the packet in flight with its `answer`: move the axes by it
+    /// (clamped to the controller's range), or count the cycle late (`overran`: at a clock
+    /// overrun). True when the late limit stops the robot.
+    fn close_cycle(&mut self, answer: Option<[f64; 6]>, overran: bool) -> bool {
+        match answer {
+            Some(c) => {
+                self.accept(c);
+                false
+            }
+            None => {
+                self.stats.late_replies += 1;
+                if overran {
+                    self.stats.late_at_clock_overruns += 1;
                 }
-                None => {
-                    stats.late_replies += 1;
-                    if overran {
-                        stats.late_at_clock_overruns += 1;
-                    }
-                    if stats.late_replies >= config.late_limit {
-                        stats.stopped_by_late_limit = true;
-                        break;
-                    }
+                if self.stats.late_replies >= self.config.late_limit {
+                    self.stats.stopped_by_late_limit = true;
+                    return true;
                 }
+                false
             }
         }
-        if k >= config.max_cycles || done.load(Ordering::Acquire) {
-            break;
+    }
+
+    /// Apply the answered correction `c` (degrees): clamp it to the controller's range,
+    /// track the largest step, and move the ideal axes there.
+    fn accept(&mut self, mut c: [f64; 6]) {
+        for (v, range) in c.iter_mut().zip(self.config.correction_range_deg) {
+            if v.abs() > range {
+                self.stats.range_violations += 1;
+                *v = v.clamp(-range, range);
+            }
         }
-        let ipoc = config.ipoc_start + k * cycle_ms;
+        for i in 0..6 {
+            let step = (c[i] - self.correction_deg[i]).abs();
+            self.stats.max_step_deg[i] = self.stats.max_step_deg[i].max(step);
+        }
+        self.correction_deg = c;
+        // Ideal axes: the robot is where it was told to be by the next cycle.
+        self.stats.final_q_deg = std::array::from_fn(|i| self.config.start_q_deg[i] + c[i]);
+    }
+
+    /// Write packet `k` (corrupted when it is one of `malformed_every`), send it, and
+    /// stall the clock after it when the fault injection says so.
+    fn send_next(&mut self) -> Result<(), RsiError> {
+        let config = self.config;
+        let k = self.k;
+        let ipoc = config.ipoc_start + k * self.cycle_ms;
         let commanded: [f64; 6] =
-            std::array::from_fn(|i| config.start_q_deg[i] + correction_deg[i]);
+            std::array::from_fn(|i| config.start_q_deg[i] + self.correction_deg[i]);
         write_robot_packet(
-            &mut packet,
-            &stats.final_q_deg,
+            &mut self.packet,
+            &self.stats.final_q_deg,
             &commanded,
-            stats.late_replies,
+            self.stats.late_replies,
             ipoc,
         )?;
         if config
             .malformed_every
             .is_some_and(|n| n > 0 && (k + 1) % n == 0)
         {
-            corrupt(&mut packet);
-            stats.injected_malformed += 1;
+            corrupt(&mut self.packet);
+            self.stats.injected_malformed += 1;
         }
         let sent = SystemTime::now();
-        socket
-            .send_to(&packet, config.pc_addr)
+        self.socket
+            .send_to(&self.packet, config.pc_addr)
             .map_err(|e| RsiError::io("simulator send", &e))?;
-        in_flight = Some((ipoc, sent));
-        stats.cycles += 1;
+        self.in_flight = Some((ipoc, sent));
+        self.stats.cycles += 1;
         if let Some((n, stall_s)) = config.inject_clock_stall {
             if n == k {
                 std::thread::sleep(Duration::from_secs_f64(stall_s.max(0.0)));
             }
         }
-        k += 1;
+        self.k += 1;
+        Ok(())
     }
-    (
-        stats.rtt_p50_us,
-        stats.rtt_p99_us,
-        stats.rtt_p999_us,
-        stats.rtt_max_us,
-    ) = latency_percentiles_us(&rtt_ns);
-    Ok(stats)
+
+    /// The statistics, with the round-trip percentiles.
+    fn into_stats(self) -> SimStats {
+        let mut stats = self.stats;
+        (
+            stats.rtt_p50_us,
+            stats.rtt_p99_us,
+            stats.rtt_p999_us,
+            stats.rtt_max_us,
+        ) = latency_percentiles_us(&self.rtt_ns);
+        stats
+    }
 }
 
 /// Replace the value of AIPos A1 with garbage, keeping the IPOC readable.
@@ -558,17 +654,12 @@ pub fn serve_session(
     check_loopback(&local)?;
     pc.set_read_timeout(Some(Duration::from_millis(100)))
         .map_err(|e| RsiError::io("PC set_read_timeout", &e))?;
-    let mut latency_ns =
-        Vec::with_capacity(usize::try_from(config.max_cycles).unwrap_or(0).min(1 << 24));
-    let mut arrival_to_send_ns = Vec::with_capacity(latency_ns.capacity());
+    let mut log = LatencyLog::with_capacity(config.max_cycles);
     enable_receive_timestamps(pc)?;
     let mut cmsg = nix::cmsg_space!(TimeSpec);
     let mut reply = Reply::default();
     let mut rx = [0u8; 4096];
-    let mut answered: u64 = 0;
-    let mut settled: u64 = 0;
-    let mut pending = trajectory;
-    let mut load = None;
+    let mut progress = ServeProgress::new(trajectory);
     loop {
         let Some(Received { len, from, at }) =
             receive_stamped(pc, &mut rx, &mut cmsg, MsgFlags::empty(), "PC recv")?
@@ -589,44 +680,106 @@ pub fn serve_session(
         if !reply.is_empty() {
             pc.send_to(reply.as_bytes(), from)
                 .map_err(|e| RsiError::io("PC send", &e))?;
-            let ns = t_rx.elapsed().as_nanos();
-            let queued_ns = SystemTime::now()
-                .duration_since(at)
-                .unwrap_or_default()
-                .as_nanos();
-            if latency_ns.len() < latency_ns.capacity() {
-                latency_ns.push(u32::try_from(ns).unwrap_or(u32::MAX));
-                arrival_to_send_ns.push(u32::try_from(queued_ns).unwrap_or(u32::MAX));
+            log.record(t_rx, at);
+        }
+        progress.after_cycle(session, config, done)?;
+    }
+    Ok(ServeReport {
+        latency_ns: log.latency_ns,
+        arrival_to_send_ns: log.arrival_to_send_ns,
+        load: progress.load,
+        received: progress.answered,
+    })
+}
+
+/// [`serve_session`]'s per-answer latencies, reserved up front so that recording one
+/// does not allocate (answers beyond the capacity are not recorded).
+struct LatencyLog {
+    /// From `recv` returning to `send` returning, ns.
+    latency_ns: Vec<u32>,
+    /// From the packet's kernel arrival to `send` returning, ns.
+    arrival_to_send_ns: Vec<u32>,
+}
+
+impl LatencyLog {
+    /// Room for `max_cycles` answers (at most 2²⁴).
+    fn with_capacity(max_cycles: u64) -> LatencyLog {
+        let latency_ns = Vec::with_capacity(usize::try_from(max_cycles).unwrap_or(0).min(1 << 24));
+        let arrival_to_send_ns = Vec::with_capacity(latency_ns.capacity());
+        LatencyLog {
+            latency_ns,
+            arrival_to_send_ns,
+        }
+    }
+
+    /// Record the answer just sent to the packet read at `t_rx` that reached the socket at
+    /// `arrival` (kernel timestamp).
+    fn record(&mut self, t_rx: Instant, arrival: SystemTime) {
+        let ns = t_rx.elapsed().as_nanos();
+        let queued_ns = SystemTime::now()
+            .duration_since(arrival)
+            .unwrap_or_default()
+            .as_nanos();
+        if self.latency_ns.len() < self.latency_ns.capacity() {
+            self.latency_ns.push(u32::try_from(ns).unwrap_or(u32::MAX));
+            self.arrival_to_send_ns
+                .push(u32::try_from(queued_ns).unwrap_or(u32::MAX));
+        }
+    }
+}
+
+/// [`serve_session`]'s bookkeeping between cycles: the trajectory still to load, the
+/// load's report, and the cycles answered and rested.
+struct ServeProgress<'t> {
+    pending: Option<&'t Trajectory>,
+    load: Option<LoadReport>,
+    answered: u64,
+    settled: u64,
+}
+
+impl<'t> ServeProgress<'t> {
+    /// Nothing answered yet, `trajectory` (if any) still to load.
+    fn new(trajectory: Option<&'t Trajectory>) -> ServeProgress<'t> {
+        ServeProgress {
+            pending: trajectory,
+            load: None,
+            answered: 0,
+            settled: 0,
+        }
+    }
+
+    /// Count the packet just handled, then between cycles: load the trajectory when due,
+    /// request the stop when due, and set `done` once the session has rested for
+    /// `config.settle_cycles`.
+    fn after_cycle(
+        &mut self,
+        session: &mut Session,
+        config: &LoopbackConfig,
+        done: &AtomicBool,
+    ) -> Result<(), RsiError> {
+        self.answered += 1;
+        if self.answered >= config.hold_cycles_before_load.max(1) {
+            if let Some(t) = self.pending.take() {
+                self.load = Some(session.load_trajectory(t)?);
             }
         }
-        answered += 1;
-        // Between cycles: load, stop, finish bookkeeping.
-        if answered >= config.hold_cycles_before_load.max(1) {
-            if let Some(t) = pending.take() {
-                load = Some(session.load_trajectory(t)?);
-            }
-        }
-        if config.stop_after_cycles == Some(answered) {
+        if config.stop_after_cycles == Some(self.answered) {
             session.request_stop();
         }
-        let resting =
-            matches!(
-                session.state(),
-                SessionState::Finished | SessionState::Stopped
-            ) || (pending.is_none() && load.is_none() && session.state() == SessionState::Holding);
+        let resting = matches!(
+            session.state(),
+            SessionState::Finished | SessionState::Stopped
+        ) || (self.pending.is_none()
+            && self.load.is_none()
+            && session.state() == SessionState::Holding);
         if resting {
-            settled += 1;
-            if settled >= config.settle_cycles {
+            self.settled += 1;
+            if self.settled >= config.settle_cycles {
                 done.store(true, Ordering::Release);
             }
         }
+        Ok(())
     }
-    Ok(ServeReport {
-        latency_ns,
-        arrival_to_send_ns,
-        load,
-        received: answered,
-    })
 }
 
 /// Latency percentiles in microseconds of `latency_ns` (sorted copy), as (p50, p99, p99.9, max).
