@@ -5,7 +5,9 @@
 use nalgebra::Isometry3;
 use uv_core::reference::ReferencePath;
 use uv_core::trajectory::{JointTrajectory, TrajectoryPoint};
-use uv_kinematics::{FrameId, IkOptions, Joints, Kinematics, KinematicsError, Robot, N_JOINTS};
+use uv_kinematics::{
+    FrameId, IkOptions, IkSolution, Joints, Kinematics, KinematicsError, Robot, N_JOINTS,
+};
 
 use crate::{Plan, PlanError, PlannerParams, PointDiagnostic, PointIssue, NEAR_SINGULAR_WARNING};
 
@@ -46,46 +48,17 @@ pub fn plan_move(
         match kin.solve_within_limits(tcp, target, &opts) {
             Ok(sols) => {
                 // solve_within_limits never returns an empty list (it errors instead)
-                let best = sols
-                    .iter()
-                    .min_by(|a, b| {
-                        weighted_distance(&a.q_rad, &prev, &params.joint_weights)
-                            .total_cmp(&weighted_distance(&b.q_rad, &prev, &params.joint_weights))
-                    })
-                    .copied();
-                if let Some(best) = best {
+                if let Some(best) = nearest_solution(&sols, &prev, &params.joint_weights) {
                     let cfg = best.config.to_string();
-                    if let Some(pc) = &prev_config {
-                        if *pc != cfg {
-                            issues.push(PointIssue::BranchChange {
-                                from: pc.clone(),
-                                to: cfg.clone(),
-                            });
-                        }
-                    }
-                    let (kind, measure) = best.singularity.closest(1.0);
-                    if measure < NEAR_SINGULAR_WARNING {
-                        issues.push(PointIssue::NearSingular {
-                            kind: kind.to_string(),
-                            measure,
-                        });
-                    }
+                    chosen_solution_issues(&best, &cfg, prev_config.as_deref(), &mut issues);
                     prev_config = Some(cfg);
                     prev = best.q_rad;
                     have_any = true;
                 }
             }
-            Err(e @ KinematicsError::NoSolutionWithinLimits { .. }) => {
-                first_problem.get_or_insert((i, e.to_string()));
-                issues.push(PointIssue::JointLimit {
-                    reason: e.to_string(),
-                });
-            }
             Err(e) => {
                 first_problem.get_or_insert((i, e.to_string()));
-                issues.push(PointIssue::OutOfReach {
-                    reason: e.to_string(),
-                });
+                issues.push(unsolved_issue(&e));
             }
         }
         q_path.push(prev);
@@ -106,6 +79,59 @@ pub fn plan_move(
         diagnostics,
         notes: Vec::new(),
     })
+}
+
+/// The solution in `sols` nearest (|Δq| weighted by `weights`) to `prev_rad`, the first of
+/// equally near ones; `None` for no solutions.
+fn nearest_solution(
+    sols: &[IkSolution],
+    prev_rad: &Joints,
+    weights: &[f64; N_JOINTS],
+) -> Option<IkSolution> {
+    sols.iter()
+        .min_by(|a, b| {
+            weighted_distance(&a.q_rad, prev_rad, weights)
+                .total_cmp(&weighted_distance(&b.q_rad, prev_rad, weights))
+        })
+        .copied()
+}
+
+/// The issues of choosing `best` (on configuration `cfg`) after a point on `prev_config`:
+/// a change of branch, and a singularity nearer than [`NEAR_SINGULAR_WARNING`].
+fn chosen_solution_issues(
+    best: &IkSolution,
+    cfg: &str,
+    prev_config: Option<&str>,
+    issues: &mut Vec<PointIssue>,
+) {
+    if let Some(pc) = prev_config {
+        if pc != cfg {
+            issues.push(PointIssue::BranchChange {
+                from: pc.to_string(),
+                to: cfg.to_string(),
+            });
+        }
+    }
+    let (kind, measure) = best.singularity.closest(1.0);
+    if measure < NEAR_SINGULAR_WARNING {
+        issues.push(PointIssue::NearSingular {
+            kind: kind.to_string(),
+            measure,
+        });
+    }
+}
+
+/// The issue of a point without a solution, with the solver's reason: a joint limit where
+/// the pose has solutions only outside the limits, else out of reach.
+fn unsolved_issue(e: &KinematicsError) -> PointIssue {
+    match e {
+        KinematicsError::NoSolutionWithinLimits { .. } => PointIssue::JointLimit {
+            reason: e.to_string(),
+        },
+        _ => PointIssue::OutOfReach {
+            reason: e.to_string(),
+        },
+    }
 }
 
 /// Times of the reference points when the TCP moves at the print speed on print segments

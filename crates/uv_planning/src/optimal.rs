@@ -458,72 +458,36 @@ fn branch_search(
     let n = layers.len();
     // nominal segment times for pruning
     let seg_time = |i: usize| -> f64 { crate::step_time_s(reference, i, params) };
-    let node_cost = |c: &Candidate| -> f64 {
-        opt.rotation_weight * c.delta_rad.abs()
-            + opt.singularity_weight * (0.1 - c.singularity.wrist).max(0.0)
-    };
 
     // --- DP over layers (unreachable layers are skipped: the path bridges them)
     let mut cost: Vec<Vec<f64>> = Vec::with_capacity(n);
     let mut back: Vec<Vec<(usize, usize)>> = Vec::with_capacity(n); // (layer, index)
     let mut prev_layer: Option<usize> = None;
     let mut speed_issue = vec![false; n];
-    // reciprocals: twelve divisions per edge were once the DP's largest cost
-    let inv_vmax: Joints = std::array::from_fn(|j| 1.0 / vmax[j]);
-    let mut alive = Predecessors::default();
-    let mut totals: Vec<f64> = Vec::new();
+    let mut dp = BranchDp {
+        opt,
+        vmax,
+        // reciprocals: twelve divisions per edge were once the DP's largest cost
+        inv_vmax: std::array::from_fn(|j| 1.0 / vmax[j]),
+        alive: Predecessors::default(),
+        totals: Vec::new(),
+    };
     for i in 0..n {
         let l = &layers[i];
         let mut c = vec![f64::INFINITY; l.len()];
         let mut b = vec![(usize::MAX, usize::MAX); l.len()];
         match prev_layer {
-            None => {
-                for (k, cand) in l.iter().enumerate() {
-                    c[k] = node_cost(cand)
-                        + (0..N_JOINTS)
-                            .map(|j| (cand.q[j] - seed[j]).abs() / vmax[j])
-                            .sum::<f64>()
-                            * 1e-3;
-                }
-            }
+            None => dp.first_layer(l, seed, &mut c),
             Some(p) => {
-                let dt: f64 = (p + 1..=i).map(seg_time).sum();
-                // Every edge is weighed, too fast ones with a penalty in proportion to
-                // how much too fast (and flips far more): pruning them per layer as soon as
-                // any candidate had a feasible edge dropped the continuous branch wherever
-                // another branch happened to be slower there, and the path flipped later.
-                let mut any_feasible = false;
-                // per layer: the live predecessors and the reciprocal of each joint's
-                // distance allowed in dt
-                alive.refill(&layers[p], &cost[p]);
-                let inv_reach: Joints =
-                    std::array::from_fn(|j| 1.0 / (vmax[j] * dt * opt.velocity_factor));
-                for (k, cand) in l.iter().enumerate() {
-                    let nc = node_cost(cand);
-                    any_feasible |=
-                        edge_totals(&alive, nc, cand, &inv_vmax, &inv_reach, opt, &mut totals);
-                    // the first least total, in the order of the predecessors' own totals
-                    for (&total, &m) in totals.iter().zip(&alive.index) {
-                        if total < c[k] {
-                            c[k] = total;
-                            b[k] = (p, m);
-                        }
-                    }
-                }
+                let dt_s: f64 = (p + 1..=i).map(seg_time).sum();
+                // per layer: the live predecessors
+                dp.alive.refill(&layers[p], &cost[p]);
+                let any_feasible = dp.relax(l, p, dt_s, &mut c, &mut b);
                 // no feasible edge into this layer: reported below if the path flips here
                 speed_issue[i] = !any_feasible;
             }
         }
-        // A node whose cost is half a flip above the layer's best has been reached through
-        // one flip more than the best node: any path through it has at least as many
-        // flips as the best path through the best node, so it is dropped, which keeps the
-        // later layers' edge loops short (the optimum and its flip count are unchanged).
-        let best = c.iter().copied().fold(f64::INFINITY, f64::min);
-        for v in c.iter_mut() {
-            if *v > best + 0.5 * FLIP_COST {
-                *v = f64::INFINITY;
-            }
-        }
+        drop_nodes_a_flip_behind(&mut c);
         cost.push(c);
         back.push(b);
         if !layers[i].is_empty() {
@@ -531,8 +495,110 @@ fn branch_search(
         }
     }
     // backtrack from the best node of the last non-empty layer
-    let last = prev_layer.unwrap_or(0);
-    let mut chosen: Vec<Option<Candidate>> = vec![None; n];
+    let chosen = backtrack(layers, &cost, &back, prev_layer.unwrap_or(0));
+    (chosen, speed_issue)
+}
+
+/// A node's own cost in the branch graph: its rotation |δ| about the tool axis and its
+/// nearness to the wrist singularity.
+#[inline]
+fn node_cost(c: &Candidate, opt: &OptimalParams) -> f64 {
+    opt.rotation_weight * c.delta_rad.abs()
+        + opt.singularity_weight * (0.1 - c.singularity.wrist).max(0.0)
+}
+
+/// What [`branch_search`]'s layers are relaxed with: the weights and limits, and the
+/// buffers reused from layer to layer (no allocation per candidate or edge).
+struct BranchDp<'a> {
+    opt: &'a OptimalParams,
+    vmax: &'a Joints,
+    /// 1 / `vmax` per joint, rad⁻¹·s.
+    inv_vmax: Joints,
+    /// The live nodes of the previous non-empty layer (refilled per layer).
+    alive: Predecessors,
+    /// The totals over the edges into one candidate ([`edge_totals`]).
+    totals: Vec<f64>,
+}
+
+impl BranchDp<'_> {
+    /// The DP totals `c` of the first reachable layer `l`: each node's own cost plus a
+    /// small cost for its joints' travel (over their speed limits) from `seed`.
+    fn first_layer(&self, l: &[Candidate], seed: &Joints, c: &mut [f64]) {
+        let (opt, vmax) = (self.opt, self.vmax);
+        for (k, cand) in l.iter().enumerate() {
+            c[k] = node_cost(cand, opt)
+                + (0..N_JOINTS)
+                    .map(|j| (cand.q[j] - seed[j]).abs() / vmax[j])
+                    .sum::<f64>()
+                    * 1e-3;
+        }
+    }
+
+    /// The DP totals `c` and back pointers `b` (layer, index) of layer `l` over the edges
+    /// from [`Self::alive`] (the live nodes of layer `p`, `dt_s` before `l` at the nominal
+    /// speeds). Returns whether any edge into `l` is within the joint speeds.
+    fn relax(
+        &mut self,
+        l: &[Candidate],
+        p: usize,
+        dt_s: f64,
+        c: &mut [f64],
+        b: &mut [(usize, usize)],
+    ) -> bool {
+        let (opt, vmax) = (self.opt, self.vmax);
+        // Every edge is weighed, too fast ones with a penalty in proportion to
+        // how much too fast (and flips far more): pruning them per layer as soon as
+        // any candidate had a feasible edge dropped the continuous branch wherever
+        // another branch happened to be slower there, and the path flipped later.
+        let mut any_feasible = false;
+        // the reciprocal of each joint's distance allowed in dt_s
+        let inv_reach: Joints =
+            std::array::from_fn(|j| 1.0 / (vmax[j] * dt_s * opt.velocity_factor));
+        for (k, cand) in l.iter().enumerate() {
+            let nc = node_cost(cand, opt);
+            any_feasible |= edge_totals(
+                &self.alive,
+                nc,
+                cand,
+                &self.inv_vmax,
+                &inv_reach,
+                opt,
+                &mut self.totals,
+            );
+            // the first least total, in the order of the predecessors' own totals
+            for (&total, &m) in self.totals.iter().zip(&self.alive.index) {
+                if total < c[k] {
+                    c[k] = total;
+                    b[k] = (p, m);
+                }
+            }
+        }
+        any_feasible
+    }
+}
+
+/// A node whose cost is half a flip above the layer's best has been reached through one
+/// flip more than the best node: any path through it has at least as many flips as the
+/// best path through the best node, so it is dropped (its cost set to ∞), which keeps the
+/// later layers' edge loops short (the optimum and its flip count are unchanged).
+fn drop_nodes_a_flip_behind(c: &mut [f64]) {
+    let best = c.iter().copied().fold(f64::INFINITY, f64::min);
+    for v in c.iter_mut() {
+        if *v > best + 0.5 * FLIP_COST {
+            *v = f64::INFINITY;
+        }
+    }
+}
+
+/// The chosen candidate per layer: from the least-cost node of layer `last` back along the
+/// DP's back pointers (None on the layers the path bridges).
+fn backtrack(
+    layers: &[Vec<Candidate>],
+    cost: &[Vec<f64>],
+    back: &[Vec<(usize, usize)>],
+    last: usize,
+) -> Vec<Option<Candidate>> {
+    let mut chosen: Vec<Option<Candidate>> = vec![None; layers.len()];
     let mut cur = cost[last]
         .iter()
         .enumerate()
@@ -547,8 +613,7 @@ fn branch_search(
             Some((pl, pk))
         };
     }
-
-    (chosen, speed_issue)
+    chosen
 }
 
 /// The joint path: the chosen candidates, unreachable points holding the previous (or, before
@@ -657,18 +722,7 @@ fn time_path(
 ) -> (crate::timing::Timing, Vec<String>) {
     let s_mm: Vec<f64> = pts.iter().map(|p| p.s_m * 1000.0).collect();
     let print: Vec<bool> = pts.iter().map(|p| p.print).collect();
-    let limits = TimingLimits {
-        max_velocity_rad_s: vmax,
-        max_acceleration_rad_s2: amax,
-    };
-    let tparams = TimingParams {
-        print_speed_mm_s: params.print_speed_mm_s,
-        link_speed_mm_s: params.link_speed_mm_s,
-        velocity_factor: opt.velocity_factor,
-        acceleration_factor: opt.acceleration_factor,
-        hold_tolerance: opt.speed_hold_tolerance,
-        tangential_acceleration_share: opt.tangential_acceleration_share,
-    };
+    let (limits, tparams) = timing_inputs(vmax, amax, params, opt);
     let n = q_path.len();
     // the print points of each swath (notes) and its moves (speeds, segments): from the
     // point before its first print point, whose move arriving there prints
@@ -733,6 +787,29 @@ fn time_path(
     (timing, notes)
 }
 
+/// The timing's limits (the joints' own speed and acceleration limits, `vmax` / `amax`) and
+/// parameters (the planner's speeds, the print-grade planner's factors and tolerances).
+fn timing_inputs(
+    vmax: Joints,
+    amax: Joints,
+    params: &PlannerParams,
+    opt: &OptimalParams,
+) -> (TimingLimits, TimingParams) {
+    let limits = TimingLimits {
+        max_velocity_rad_s: vmax,
+        max_acceleration_rad_s2: amax,
+    };
+    let tparams = TimingParams {
+        print_speed_mm_s: params.print_speed_mm_s,
+        link_speed_mm_s: params.link_speed_mm_s,
+        velocity_factor: opt.velocity_factor,
+        acceleration_factor: opt.acceleration_factor,
+        hold_tolerance: opt.speed_hold_tolerance,
+        tangential_acceleration_share: opt.tangential_acceleration_share,
+    };
+    (limits, tparams)
+}
+
 /// Rounds of re-profiling to fit the samples (see [`reprofile_to_samples`]).
 const SAMPLED_ROUNDS: usize = 40;
 /// Points on either side of a link segment over a limit whose caps are lowered.
@@ -791,53 +868,23 @@ fn reprofile_to_samples(
         let mut lowered_caps = false;
         for o in &all {
             if print[o.segment + 1] {
-                if let Some(w) = runs
-                    .iter()
-                    .position(|&(a, b)| a <= o.segment && o.segment < b)
-                {
-                    if worst[w].is_none_or(|x| o.ratio > x.ratio) {
-                        worst[w] = Some(*o);
-                    }
-                }
+                note_worst_print_segment(&runs, o, &mut worst);
                 continue;
             }
-            // a speed scales with √x, an acceleration with x
-            let target = if o.acceleration {
-                SAMPLED_MARGIN / o.ratio
-            } else {
-                (SAMPLED_MARGIN / o.ratio).powi(2)
-            };
-            let (k, last) = (o.segment, o.segment + 1);
-            for m in k.saturating_sub(SAMPLED_WINDOW)..(last + SAMPLED_WINDOW + 1).min(n) {
-                if in_run[m] {
-                    continue;
-                }
-                let dist = if m <= k { k - m } else { m - last } as f64;
-                let w = hann(dist / (SAMPLED_WINDOW as f64 + 1.0));
-                x_scale[m] = (x_scale[m] * (1.0 - w * (1.0 - target))).max(1e-6);
-                lowered_caps = true;
-            }
+            lowered_caps |= lower_caps_around(o, &in_run, x_scale);
         }
         let any_print = worst.iter().any(Option::is_some);
         if !any_print && !lowered_caps {
             break;
         }
         if any_print {
-            let held: Vec<f64> = runs
-                .iter()
-                .map(|&(first, last)| held_mm_s(&timing.speed_mm_s, first, last))
-                .collect();
-            if uniform_print_speed {
-                let r = worst.iter().flatten().map(|o| o.ratio).fold(1.0, f64::max);
-                let slowest = held.iter().copied().fold(asked[0], f64::min);
-                *asked = vec![slowest * 0.98 / r.sqrt(); n_swaths];
-            } else {
-                for (w, o) in worst.iter().enumerate() {
-                    if let Some(o) = o {
-                        asked[w] = held[w].min(asked[w]) * 0.98 / o.ratio.sqrt();
-                    }
-                }
-            }
+            lower_print_speeds(
+                &timing.speed_mm_s,
+                &runs,
+                &worst,
+                uniform_print_speed,
+                asked,
+            );
             for (w, o) in worst.into_iter().enumerate() {
                 if o.is_some() {
                     sampled_binding[w] = o;
@@ -847,6 +894,80 @@ fn reprofile_to_samples(
         *timing = profile(asked, x_scale);
     }
     sampled_binding
+}
+
+/// Records `o`, a print segment over a limit as sampled, in `worst` (per swath of `runs`)
+/// where it is the first or the farthest over of its swath.
+#[inline]
+fn note_worst_print_segment(
+    runs: &[(usize, usize)],
+    o: &OverLimit,
+    worst: &mut [Option<OverLimit>],
+) {
+    if let Some(w) = runs
+        .iter()
+        .position(|&(a, b)| a <= o.segment && o.segment < b)
+    {
+        if worst[w].is_none_or(|x| o.ratio > x.ratio) {
+            worst[w] = Some(*o);
+        }
+    }
+}
+
+/// Lowers the speed caps (`x_scale`, on ṡ²) of the points around `o`, a link segment over a
+/// limit as sampled, towards [`SAMPLED_MARGIN`] of the limit: by its ratio at the segment,
+/// tapered (Hann) over [`SAMPLED_WINDOW`] points on either side, print-run points
+/// (`in_run`) untouched. Returns whether any cap was lowered.
+#[inline]
+fn lower_caps_around(o: &OverLimit, in_run: &[bool], x_scale: &mut [f64]) -> bool {
+    let n = in_run.len();
+    let mut lowered_caps = false;
+    // a speed scales with √x, an acceleration with x
+    let target = if o.acceleration {
+        SAMPLED_MARGIN / o.ratio
+    } else {
+        (SAMPLED_MARGIN / o.ratio).powi(2)
+    };
+    let (k, last) = (o.segment, o.segment + 1);
+    for m in k.saturating_sub(SAMPLED_WINDOW)..(last + SAMPLED_WINDOW + 1).min(n) {
+        if in_run[m] {
+            continue;
+        }
+        let dist = if m <= k { k - m } else { m - last } as f64;
+        let w = hann(dist / (SAMPLED_WINDOW as f64 + 1.0));
+        x_scale[m] = (x_scale[m] * (1.0 - w * (1.0 - target))).max(1e-6);
+        lowered_caps = true;
+    }
+    lowered_caps
+}
+
+/// The speeds `asked` of the swaths (`runs`) after a round whose `worst` print segments (per
+/// swath) were over a limit as sampled: each such swath at its held speed (`speed_mm_s`
+/// over its interior; what it was asked, if less) slowed by 2 % and the square root of its
+/// ratio (accelerations scale with the speed squared); with `uniform_print_speed` every
+/// swath at the slowest held speed, slowed the same way by the worst ratio.
+fn lower_print_speeds(
+    speed_mm_s: &[f64],
+    runs: &[(usize, usize)],
+    worst: &[Option<OverLimit>],
+    uniform_print_speed: bool,
+    asked: &mut Vec<f64>,
+) {
+    let held: Vec<f64> = runs
+        .iter()
+        .map(|&(first, last)| held_mm_s(speed_mm_s, first, last))
+        .collect();
+    if uniform_print_speed {
+        let r = worst.iter().flatten().map(|o| o.ratio).fold(1.0, f64::max);
+        let slowest = held.iter().copied().fold(asked[0], f64::min);
+        *asked = vec![slowest * 0.98 / r.sqrt(); runs.len()];
+    } else {
+        for (w, o) in worst.iter().enumerate() {
+            if let Some(o) = o {
+                asked[w] = held[w].min(asked[w]) * 0.98 / o.ratio.sqrt();
+            }
+        }
+    }
 }
 
 /// One note per swath printed below the requested speed, naming what binds; with
@@ -1112,6 +1233,38 @@ fn smooth_link_orientation(
         return out;
     }
     let pts = &reference.points;
+    let protected = link_protected_points(pts, n);
+    if protected.iter().all(|&p| p) {
+        return out;
+    }
+    let window = LinkWindow::new(targets, pts, chosen, &protected, params, half_width_mm);
+    for k in 0..n {
+        if protected[k] {
+            continue;
+        }
+        let Some(c) = chosen[k] else { continue };
+        let Some(correction_rad) = window.correction_rad(k) else {
+            continue;
+        };
+        let head = window.head_in_base[k] * UnitQuaternion::from_scaled_axis(correction_rad);
+        let pose = Isometry3::from_parts(targets[k].translation, head);
+        match resolve_on_branch(kin, tcp, &pose, ik_opts, &c) {
+            Some(s) => {
+                chosen[k] = Some(Candidate::new(&s, c.delta_rad));
+                out.smoothed += 1;
+                out.max_deviation_deg = out
+                    .max_deviation_deg
+                    .max(targets[k].rotation.angle_to(&head).to_degrees());
+            }
+            _ => out.kept += 1,
+        }
+    }
+    out
+}
+
+/// Per point of the `n`, whether the link smoothing leaves its orientation as it is: the
+/// print runs of `pts` and [`LINK_SMOOTHING_MARGIN_POINTS`] points on either side.
+fn link_protected_points(pts: &[uv_core::reference::ReferencePoint], n: usize) -> Vec<bool> {
     let print: Vec<bool> = pts.iter().map(|p| p.print).collect();
     let mut protected = vec![false; n];
     for (first, last) in print_runs(&print) {
@@ -1119,17 +1272,101 @@ fn smooth_link_orientation(
         let b = (last + LINK_SMOOTHING_MARGIN_POINTS).min(n - 1);
         protected[a..=b].iter_mut().for_each(|p| *p = true);
     }
-    if protected.iter().all(|&p| p) {
-        return out;
+    protected
+}
+
+/// What [`smooth_link_orientation`] weighs each point's neighbours with, per point: its head
+/// orientation now, its place along the path, the length it stands for and its distance to
+/// the nearest protected point.
+struct LinkWindow {
+    /// The head orientation each point has now (in base_link): reference · Rz(δ).
+    head_in_base: Vec<UnitQuaternion<f64>>,
+    /// Link-equivalent length along the path, mm.
+    u_mm: Vec<f64>,
+    /// The length each sample stands for, mm (the weights integrate over the path).
+    spacing_mm: Vec<f64>,
+    /// Distance to the nearest protected point, mm (none: unbounded).
+    to_protected_mm: Vec<f64>,
+    /// Half-width of the Hann window and of the ramp from the protected points, mm.
+    half_width_mm: f64,
+}
+
+impl LinkWindow {
+    /// The window over `chosen`'s points (`targets` their reference poses in base_link,
+    /// `pts` the reference points, `protected` from [`link_protected_points`]).
+    fn new(
+        targets: &[Isometry3<f64>],
+        pts: &[uv_core::reference::ReferencePoint],
+        chosen: &[Option<Candidate>],
+        protected: &[bool],
+        params: &PlannerParams,
+        half_width_mm: f64,
+    ) -> Self {
+        let n = chosen.len();
+        // the head orientation each point has now (in base_link): reference · Rz(δ)
+        let head_in_base: Vec<UnitQuaternion<f64>> = (0..n)
+            .map(|k| {
+                let delta_rad = chosen[k].map(|c| c.delta_rad).unwrap_or(0.0);
+                (targets[k] * head_rotation(delta_rad)).rotation
+            })
+            .collect();
+        let u_mm = link_equivalent_length_mm(pts, &head_in_base, params);
+        // the length each sample stands for (the weights integrate over the path)
+        let spacing_mm: Vec<f64> = (0..n)
+            .map(|k| 0.5 * (u_mm[(k + 1).min(n - 1)] - u_mm[k.saturating_sub(1)]))
+            .collect();
+        let to_protected_mm = distance_to_protected_mm(&u_mm, protected);
+        LinkWindow {
+            head_in_base,
+            u_mm,
+            spacing_mm,
+            to_protected_mm,
+            half_width_mm,
+        }
     }
-    // the head orientation each point has now (in base_link): reference · Rz(δ)
-    let head_in_base: Vec<UnitQuaternion<f64>> = (0..n)
-        .map(|k| {
-            let delta_rad = chosen[k].map(|c| c.delta_rad).unwrap_or(0.0);
-            (targets[k] * head_rotation(delta_rad)).rotation
-        })
-        .collect();
-    // link-equivalent length along the path, mm
+
+    /// The smoothing's rotation vector at point `k` (in its head frame, rad): the
+    /// Hann-weighted mean of its neighbours' rotation vectors seen from it, times the ramp
+    /// from the nearest protected point; `None` where there is nothing to turn.
+    #[inline]
+    fn correction_rad(&self, k: usize) -> Option<Vector3<f64>> {
+        let (u_mm, head_in_base) = (&self.u_mm, &self.head_in_base);
+        let (n, half_width_mm) = (u_mm.len(), self.half_width_mm);
+        // Hann-weighted mean of the neighbours' rotation vectors seen from this point
+        let (mut sum_rad, mut sum_w) = (Vector3::zeros(), 0.0);
+        let mut m = k;
+        while m > 0 && u_mm[k] - u_mm[m - 1] < half_width_mm {
+            m -= 1;
+        }
+        while m < n && u_mm[m] - u_mm[k] < half_width_mm {
+            let w = hann((u_mm[m] - u_mm[k]) / half_width_mm) * self.spacing_mm[m];
+            sum_rad += (head_in_base[k].inverse() * head_in_base[m]).scaled_axis() * w;
+            sum_w += w;
+            m += 1;
+        }
+        if sum_w <= 0.0 {
+            return None;
+        }
+        let ramp = 0.5
+            * (1.0
+                - (std::f64::consts::PI * (self.to_protected_mm[k] / half_width_mm).min(1.0))
+                    .cos());
+        let correction_rad = sum_rad * (ramp / sum_w);
+        if correction_rad.norm() < 1e-12 {
+            return None;
+        }
+        Some(correction_rad)
+    }
+}
+
+/// Link-equivalent length along the path at each point, mm: per step the TCP travel or the
+/// turn of the head (`head_in_base`) at the link rotation speed, whichever is more.
+fn link_equivalent_length_mm(
+    pts: &[uv_core::reference::ReferencePoint],
+    head_in_base: &[UnitQuaternion<f64>],
+    params: &PlannerParams,
+) -> Vec<f64> {
+    let n = head_in_base.len();
     let mm_per_deg = params.link_speed_mm_s / params.link_rotation_speed_deg_s;
     let mut u_mm = vec![0.0; n];
     for k in 1..n {
@@ -1137,11 +1374,13 @@ fn smooth_link_orientation(
         let turn_deg = head_in_base[k - 1].angle_to(&head_in_base[k]).to_degrees();
         u_mm[k] = u_mm[k - 1] + ds_mm.max(turn_deg * mm_per_deg);
     }
-    // the length each sample stands for (the weights integrate over the path)
-    let spacing_mm: Vec<f64> = (0..n)
-        .map(|k| 0.5 * (u_mm[(k + 1).min(n - 1)] - u_mm[k.saturating_sub(1)]))
-        .collect();
-    // distance to the nearest protected point, mm (none: unbounded)
+    u_mm
+}
+
+/// Per point at `u_mm` along the path, the distance to the nearest `protected` point, mm
+/// (none: unbounded).
+fn distance_to_protected_mm(u_mm: &[f64], protected: &[bool]) -> Vec<f64> {
+    let n = u_mm.len();
     let mut to_protected_mm = vec![f64::INFINITY; n];
     let mut last_protected: Option<f64> = None;
     for k in 0..n {
@@ -1161,46 +1400,7 @@ fn smooth_link_orientation(
             to_protected_mm[k] = to_protected_mm[k].min(u - u_mm[k]);
         }
     }
-    for k in 0..n {
-        if protected[k] {
-            continue;
-        }
-        let Some(c) = chosen[k] else { continue };
-        // Hann-weighted mean of the neighbours' rotation vectors seen from this point
-        let (mut sum_rad, mut sum_w) = (Vector3::zeros(), 0.0);
-        let mut m = k;
-        while m > 0 && u_mm[k] - u_mm[m - 1] < half_width_mm {
-            m -= 1;
-        }
-        while m < n && u_mm[m] - u_mm[k] < half_width_mm {
-            let w = hann((u_mm[m] - u_mm[k]) / half_width_mm) * spacing_mm[m];
-            sum_rad += (head_in_base[k].inverse() * head_in_base[m]).scaled_axis() * w;
-            sum_w += w;
-            m += 1;
-        }
-        if sum_w <= 0.0 {
-            continue;
-        }
-        let ramp = 0.5
-            * (1.0 - (std::f64::consts::PI * (to_protected_mm[k] / half_width_mm).min(1.0)).cos());
-        let correction_rad = sum_rad * (ramp / sum_w);
-        if correction_rad.norm() < 1e-12 {
-            continue;
-        }
-        let head = head_in_base[k] * UnitQuaternion::from_scaled_axis(correction_rad);
-        let pose = Isometry3::from_parts(targets[k].translation, head);
-        match resolve_on_branch(kin, tcp, &pose, ik_opts, &c) {
-            Some(s) => {
-                chosen[k] = Some(Candidate::new(&s, c.delta_rad));
-                out.smoothed += 1;
-                out.max_deviation_deg = out
-                    .max_deviation_deg
-                    .max(targets[k].rotation.angle_to(&head).to_degrees());
-            }
-            _ => out.kept += 1,
-        }
-    }
-    out
+    to_protected_mm
 }
 
 fn l1(a: &Joints, b: &Joints) -> f64 {

@@ -237,25 +237,65 @@ fn parameterize_with(
     let swaths = print_runs(print);
     let print_points = swath_ranges(print);
     let prof = Profile::new(q, s_mm, &swaths, lim, p, ask.x_scale);
-    let mut swath_speed: Vec<f64> = match ask.swath_speed_mm_s {
+    let swath_speed: Vec<f64> = match ask.swath_speed_mm_s {
         Some(v) if v.len() == swaths.len() => v.to_vec(),
         _ => vec![p.print_speed_mm_s; swaths.len()],
     };
 
-    let (mut f, mut x_raw) = prof.passes(&swath_speed);
+    let (f, x_raw) = prof.passes(&swath_speed);
+    let mut lowering = SwathLowering {
+        prof: &prof,
+        full_profile_in_bisection: ask.full_profile_in_bisection,
+        swath_speed,
+        f,
+        x_raw,
+    };
     let mut lowered = Vec::new();
     // lower each swath until its interior is held (ends may be limited by the lead moves)
-    for (w, &(a, b)) in swaths.iter().enumerate() {
+    for (w, &run) in swaths.iter().enumerate() {
+        if let Some(sw) = lowering.lower(w, run, print_points[w]) {
+            lowered.push(sw);
+        }
+    }
+    finish_timing(&prof, &lowering.x_raw, &lowering.swath_speed, lowered, p)
+}
+
+/// The swath-by-swath lowering of [`parameterize_with`]: the profile, the speed asked of
+/// each swath so far, and the passes at those speeds.
+struct SwathLowering<'p, 'a> {
+    prof: &'p Profile<'a>,
+    /// See [`ProfileAsk::full_profile_in_bisection`].
+    full_profile_in_bisection: bool,
+    /// Per swath ([`print_runs`] order), mm/s.
+    swath_speed: Vec<f64>,
+    /// The forward pass and the whole profile of ṡ² (not clamped) at `swath_speed`
+    /// ([`Profile::passes`]).
+    f: Vec<f64>,
+    x_raw: Vec<f64>,
+}
+
+impl SwathLowering<'_, '_> {
+    /// Swath `w` (its print run `a..=b`, its print points `print_points`) lowered by
+    /// bisection until its interior is held at its speed, and the passes redone at the
+    /// lowered speed; `None` (nothing changed) where the swath is held already.
+    fn lower(
+        &mut self,
+        w: usize,
+        (a, b): (usize, usize),
+        print_points: (usize, usize),
+    ) -> Option<SwathSpeed> {
+        let prof = self.prof;
+        let n = prof.len();
         // `x` holds the profile on a..=b (index k − a)
         // The swath's ends are held too where a lead move reaches them (the point before
         // or after is passed moving): a lead too short for the acceleration lowers the
         // swath rather than printing its first or last drops slower. Ends entered from
         // rest (no lead) cannot be held at any speed and are left out.
-        let moving = |k: usize| x_raw[k] > 1e-9;
+        let moving = |k: usize| self.x_raw[k] > 1e-9;
         let start_held = a > 0 && moving(a - 1);
         let end_held = b + 1 < n && moving(b + 1);
-        let interior = |x: &[f64], v: f64| -> bool {
-            let (mut ia, mut ib) = self::interior(a, b);
+        let held = |x: &[f64], v: f64| -> bool {
+            let (mut ia, mut ib) = interior(a, b);
             if start_held {
                 ia = a;
             }
@@ -264,38 +304,51 @@ fn parameterize_with(
             }
             (ia..=ib).all(|k| x[k - a].sqrt() >= v * (1.0 - 1e-6))
         };
-        if interior(&clamp_at_zero(&x_raw[a..=b]), swath_speed[w]) {
-            continue;
+        if held(&clamp_at_zero(&self.x_raw[a..=b]), self.swath_speed[w]) {
+            return None;
         }
-        let requested = swath_speed[w];
+        let requested = self.swath_speed[w];
         let (mut lo, mut hi) = (0.0, requested);
         for _ in 0..30 {
             let mid = 0.5 * (lo + hi);
-            swath_speed[w] = mid;
-            let xm = if ask.full_profile_in_bisection {
-                clamp_at_zero(&prof.passes(&swath_speed).1[a..=b])
+            self.swath_speed[w] = mid;
+            let xm = if self.full_profile_in_bisection {
+                clamp_at_zero(&prof.passes(&self.swath_speed).1[a..=b])
             } else {
-                prof.local(&f, &x_raw, (a, b), &swath_speed)
+                prof.local(&self.f, &self.x_raw, (a, b), &self.swath_speed)
             };
-            if interior(&xm, mid) {
+            if held(&xm, mid) {
                 lo = mid;
             } else {
                 hi = mid;
             }
         }
-        swath_speed[w] = lo.max(1e-3);
-        (f, x_raw) = prof.passes(&swath_speed);
-        lowered.push(SwathSpeed {
-            first: print_points[w].0,
-            last: print_points[w].1,
-            speed_mm_s: swath_speed[w],
+        self.swath_speed[w] = lo.max(1e-3);
+        (self.f, self.x_raw) = prof.passes(&self.swath_speed);
+        Some(SwathSpeed {
+            first: print_points.0,
+            last: print_points.1,
+            speed_mm_s: self.swath_speed[w],
             requested_mm_s: requested,
             binding: prof
                 .binding(a, b)
                 .filter(|bd| bd.allows_mm_s < requested * (1.0 - 1e-6)),
-        });
+        })
     }
-    let x = clamp_at_zero(&x_raw);
+}
+
+/// The [`Timing`] of the profile `x_raw` (ṡ² per point, clamped at 0 here) with the
+/// `lowered` swaths: the times, the TCP speeds and joint velocities, and the points of a
+/// swath below its speed `swath_speed` (beyond `p.hold_tolerance`).
+fn finish_timing(
+    prof: &Profile<'_>,
+    x_raw: &[f64],
+    swath_speed: &[f64],
+    lowered: Vec<SwathSpeed>,
+    p: &TimingParams,
+) -> Timing {
+    let n = prof.len();
+    let x = clamp_at_zero(x_raw);
     let t = prof.times(&x);
     let speed: Vec<f64> = x.iter().map(|v| v.sqrt()).collect();
     let velocities: Vec<Joints> = (0..n)
