@@ -105,16 +105,46 @@ fn build_nodes(root: &Path, bin_dir: &Path, missing: &[&str]) -> anyhow::Result<
     Ok(())
 }
 
-/// Runs `uv_print cell`.
+/// Runs `uv_print cell`: checks the parameter file and the node binaries (building the
+/// missing ones when it can), starts every node, waits for Ctrl-C / SIGTERM or a node's
+/// exit, then stops them all.
 pub fn run(args: &CellArgs) -> anyhow::Result<()> {
-    let bin_dir = match &args.bin_dir {
+    let bin_dir = node_bin_dir(args)?;
+    let root = repo_root();
+    let params_file = cell_params_file(args, &root)?;
+    ensure_node_binaries(args, &root, &bin_dir)?;
+    let shutdown = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&shutdown))?;
+    }
+    let mut children = start_nodes(args, &root, &bin_dir, &params_file)?;
+    eprintln!(
+        "uv_print cell: {} running (params {}); try `ros2 service call /plan_path uv_print_msgs/srv/PlanPath \"{{method: move}}\"`; Ctrl-C stops",
+        NODES.join(", "),
+        params_file.display()
+    );
+    let failed = watch_nodes(&shutdown, &mut children);
+    stop(&mut children);
+    match failed {
+        Some(why) => anyhow::bail!("cell: {why}"),
+        None => Ok(()),
+    }
+}
+
+/// The directory of the node binaries: `--bin-dir`, else the directory of this executable.
+fn node_bin_dir(args: &CellArgs) -> anyhow::Result<PathBuf> {
+    Ok(match &args.bin_dir {
         Some(d) => d.clone(),
         None => std::env::current_exe()?
             .parent()
             .map(Path::to_path_buf)
             .ok_or_else(|| anyhow::anyhow!("cannot find the directory of uv_print"))?,
-    };
-    let root = repo_root();
+    })
+}
+
+/// The nodes' parameter file (`--params-file`, else `params/cell.yaml` under `root`); an
+/// error when it is not a file.
+fn cell_params_file(args: &CellArgs, root: &Path) -> anyhow::Result<PathBuf> {
     let params_file = args
         .params_file
         .clone()
@@ -122,12 +152,18 @@ pub fn run(args: &CellArgs) -> anyhow::Result<()> {
     if !params_file.is_file() {
         anyhow::bail!("cell: parameter file {} not found", params_file.display());
     }
+    Ok(params_file)
+}
+
+/// Every node binary in `bin_dir`: the missing ones built with cargo first when `bin_dir`
+/// is the default and `root` is a source tree; an error naming the first still missing.
+fn ensure_node_binaries(args: &CellArgs, root: &Path, bin_dir: &Path) -> anyhow::Result<()> {
     let missing: Vec<&str> = NODES
         .into_iter()
         .filter(|n| !bin_dir.join(n).is_file())
         .collect();
     if !missing.is_empty() && args.bin_dir.is_none() && root.join("Cargo.toml").is_file() {
-        build_nodes(&root, &bin_dir, &missing)?;
+        build_nodes(root, bin_dir, &missing)?;
     }
     for n in NODES {
         if !bin_dir.join(n).is_file() {
@@ -137,29 +173,49 @@ pub fn run(args: &CellArgs) -> anyhow::Result<()> {
             );
         }
     }
-    let shutdown = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&shutdown))?;
+    Ok(())
+}
+
+/// The command line of node `n`: run in `root` with the cell's parameter file, log level,
+/// namespace and (for `cnc_importer`) CNC file, on loopback DDS unless the environment
+/// says otherwise.
+fn node_command(
+    args: &CellArgs,
+    root: &Path,
+    bin_dir: &Path,
+    params_file: &Path,
+    n: &str,
+) -> Command {
+    let mut cmd = Command::new(bin_dir.join(n));
+    cmd.current_dir(root).env("UV_PRINT_ROOT", root);
+    if std::env::var_os("ROS_AUTOMATIC_DISCOVERY_RANGE").is_none() {
+        cmd.env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST");
     }
+    cmd.args(["--ros-args", "--params-file"])
+        .arg(params_file)
+        .args(["--log-level", &args.log_level]);
+    if let Some(ns) = &args.namespace {
+        cmd.args(["-r", &format!("__ns:={ns}")]);
+    }
+    if n == "cnc_importer" {
+        if let Some(f) = &args.cnc_file {
+            cmd.args(["-p", &format!("cnc_file:={}", f.display())]);
+        }
+    }
+    cmd
+}
+
+/// Starts every node in [`NODES`] order; when one cannot start, stops those already
+/// running and fails naming it.
+fn start_nodes(
+    args: &CellArgs,
+    root: &Path,
+    bin_dir: &Path,
+    params_file: &Path,
+) -> anyhow::Result<Vec<(String, Child)>> {
     let mut children: Vec<(String, Child)> = Vec::new();
     for n in NODES {
-        let mut cmd = Command::new(bin_dir.join(n));
-        cmd.current_dir(&root).env("UV_PRINT_ROOT", &root);
-        if std::env::var_os("ROS_AUTOMATIC_DISCOVERY_RANGE").is_none() {
-            cmd.env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST");
-        }
-        cmd.args(["--ros-args", "--params-file"])
-            .arg(&params_file)
-            .args(["--log-level", &args.log_level]);
-        if let Some(ns) = &args.namespace {
-            cmd.args(["-r", &format!("__ns:={ns}")]);
-        }
-        if n == "cnc_importer" {
-            if let Some(f) = &args.cnc_file {
-                cmd.args(["-p", &format!("cnc_file:={}", f.display())]);
-            }
-        }
-        match cmd.spawn() {
+        match node_command(args, root, bin_dir, params_file, n).spawn() {
             Ok(child) => children.push((n.to_owned(), child)),
             Err(e) => {
                 stop(&mut children);
@@ -167,27 +223,22 @@ pub fn run(args: &CellArgs) -> anyhow::Result<()> {
             }
         }
     }
-    eprintln!(
-        "uv_print cell: {} running (params {}); try `ros2 service call /plan_path uv_print_msgs/srv/PlanPath \"{{method: move}}\"`; Ctrl-C stops",
-        NODES.join(", "),
-        params_file.display()
-    );
-    let mut failed = None;
+    Ok(children)
+}
+
+/// Polls every 100 ms until `shutdown` is set (`None`) or a node exits (why, as the
+/// failure to report).
+fn watch_nodes(shutdown: &AtomicBool, children: &mut [(String, Child)]) -> Option<String> {
     while !shutdown.load(Ordering::Relaxed) {
         std::thread::sleep(Duration::from_millis(100));
         if let Some((name, status)) = children
             .iter_mut()
             .find_map(|(n, c)| c.try_wait().ok().flatten().map(|s| (n.clone(), s)))
         {
-            failed = Some(format!("{name} exited ({status}); stopping the cell"));
-            break;
+            return Some(format!("{name} exited ({status}); stopping the cell"));
         }
     }
-    stop(&mut children);
-    match failed {
-        Some(why) => anyhow::bail!("cell: {why}"),
-        None => Ok(()),
-    }
+    None
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@ use uv_methods::{MethodId, Planner as _, PolicyFiles, Registry};
 use uv_metrics::metrics::{Evaluation, Evaluator, Metrics};
 use uv_metrics::plot::{write_figures, Run};
 use uv_planning::PlannerConfig;
-use uv_toolpath::{import_file, FrameId, ImportParams};
+use uv_toolpath::{import_file, FrameId, ImportParams, ReferencePath};
 
 use crate::plan_rl::learned_planner;
 use crate::robot_args::RobotArgs;
@@ -100,18 +100,15 @@ fn default_cnc() -> PathBuf {
         .join("../uv_toolpath/tests/fixtures/windshield/windshield.nc")
 }
 
+/// Runs `uv_print demo`: imports the part, plans and evaluates it with every classical
+/// method and every learned one that has a policy, draws the figures and writes the
+/// report folder.
 pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let t_all = Instant::now();
     let robot = a.robot.load()?;
     let tcp = robot.frame("tcp")?;
     let cnc = a.cnc.clone().unwrap_or_else(default_cnc);
-    let mut cfg = PlannerConfig::from_yaml_file(
-        &a.params.clone().unwrap_or_else(PlannerConfig::default_path),
-    )?;
-    if a.quick {
-        cfg.ga.generations = 3;
-        cfg.pso.iterations = 3;
-    }
+    let cfg = demo_config(a)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
 
     eprintln!("[demo] importing {}", cnc.display());
@@ -121,110 +118,203 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     reference.save(&a.out.join("ref.json"))?;
     let evaluator = Evaluator::new(&robot, tcp, &reference)?;
 
-    // the classical methods of the registry (uv_methods), then the learned ones below
-    let methods: Vec<MethodId> = MethodId::ALL
-        .into_iter()
-        .filter(|m| !m.is_learned())
-        .collect();
-    let mut evaluations: Vec<(String, Evaluation)> = Vec::new();
-    let mut rows = Vec::new();
-    let mut notes = Vec::new();
-    for (i, m) in methods.iter().enumerate() {
-        eprintln!(
-            "[demo] ({}/{}) planning with {} …",
-            i + 1,
-            methods.len(),
-            m.name()
-        );
-        let t0 = Instant::now();
-        let planner = Registry::with(&[*m], &PolicyFiles::default());
-        let p = planner
-            .plan(m.name(), &robot, tcp, &reference, &cfg)
-            .with_context(|| format!("planning with {}", m.name()))?;
-        let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let (r, ev) = save_and_evaluate(&a.out, *m, m.name(), &p, plan_ms, &evaluator, &mut notes)?;
-        rows.push(r);
-        eprintln!(
-            "[demo]     {} in {:.0} ms: max error {:.3} mm, TCP speed CV {}",
-            m.name(),
-            plan_ms,
-            ev.metrics.max_position_error_mm,
-            ev.metrics
-                .tcp_speed_cv
-                .map_or("-".into(), |v| format!("{v:.4}"))
-        );
-        evaluations.push((m.name().to_string(), ev));
-    }
-    // The learned methods: the shipped policy of each, else an experimental one (table
-    // only: its figures would swamp the plots), else a note.
-    let mut plotted = evaluations.len();
-    for m in [MethodId::Sac, MethodId::Bc, MethodId::GailSac] {
-        let Some(shipped) = m.default_policy() else {
-            continue;
-        };
-        let stem = shipped
-            .file_stem()
-            .and_then(|f| f.to_str())
-            .unwrap_or("")
-            .to_string();
-        let experimental = shipped.parent().map(|d| {
-            d.join("experimental")
-                .join(format!("{stem}_v0.safetensors"))
-        });
-        let (policy, label) = if shipped.exists() {
-            (shipped, m.name().to_string())
-        } else if let Some(e) = experimental.filter(|e| e.exists()) {
-            (e, format!("{} (experimental)", m.name()))
-        } else {
-            notes.push(format!(
-                "{}: not run — no trained policy ships with the repository yet (issue 6)",
-                m.name()
-            ));
-            continue;
-        };
-        eprintln!("[demo] planning with {label} ({}) …", policy.display());
-        let t0 = Instant::now();
-        let p = learned_planner(m, Some(&policy), None)?.plan(&robot, tcp, &reference, &cfg)?;
-        let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let (r, ev) = save_and_evaluate(&a.out, m, &label, &p, plan_ms, &evaluator, &mut notes)?;
-        rows.push(r);
-        eprintln!(
-            "[demo]     {label} in {plan_ms:.0} ms: max error {:.3} mm",
-            ev.metrics.max_position_error_mm
-        );
-        let err_mm = ev.metrics.max_position_error_mm;
-        if label == m.name() && err_mm <= PLOT_MAX_ERROR_MM {
-            evaluations.insert(plotted, (label, ev));
-            plotted += 1;
-        } else {
-            notes.push(format!(
-                "{label}: in the table only (max error {err_mm:.0} mm would swamp the figures; they show the other methods)"
-            ));
-        }
-    }
+    let demo = Demo {
+        out: &a.out,
+        robot: &robot,
+        tcp,
+        reference: &reference,
+        cfg: &cfg,
+        evaluator: &evaluator,
+    };
+    let mut results = Results::default();
+    demo.classical_methods(&mut results)?;
+    demo.learned_methods(&mut results)?;
+    let figures = demo.figures(&results.evaluations, &mut results.notes)?;
 
-    eprintln!("[demo] writing figures");
-    let runs: Vec<Run<'_>> = evaluations
-        .iter()
-        .map(|(n, e)| Run {
-            name: n,
-            evaluation: e,
-        })
-        .collect();
-    let mut figures = write_figures(
-        &a.out.join("figures"),
-        evaluator.reference_in_base_m(),
-        &runs,
-    )?;
-    figures.extend(training_figures(&a.out.join("figures"), &mut notes)?);
-
-    write_reports(&a.out, &cnc, &rows, &notes, &figures)?;
+    write_reports(&a.out, &cnc, &results.rows, &results.notes, &figures)?;
     eprintln!(
         "[demo] done in {:.1} s: {}",
         t_all.elapsed().as_secs_f64(),
         a.out.join("report.html").display()
     );
     Ok(())
+}
+
+/// The planner parameters: `--params` (or params/planner.yaml), with 3 GA generations
+/// and 3 PSO iterations under `--quick`.
+fn demo_config(a: &DemoArgs) -> anyhow::Result<PlannerConfig> {
+    let mut cfg = PlannerConfig::from_yaml_file(
+        &a.params.clone().unwrap_or_else(PlannerConfig::default_path),
+    )?;
+    if a.quick {
+        cfg.ga.generations = 3;
+        cfg.pso.iterations = 3;
+    }
+    Ok(cfg)
+}
+
+/// What the demo plans with and writes to: the report folder, the robot and its tool
+/// frame, the imported part, the planner parameters and the one evaluator of all methods.
+struct Demo<'a> {
+    out: &'a Path,
+    robot: &'a uv_kinematics::Robot,
+    tcp: uv_kinematics::FrameId,
+    reference: &'a ReferencePath,
+    cfg: &'a PlannerConfig,
+    evaluator: &'a Evaluator<'a>,
+}
+
+/// What the methods gave so far: the evaluations drawn in the figures (in plot order),
+/// the table rows and the notes.
+#[derive(Default)]
+struct Results {
+    evaluations: Vec<(String, Evaluation)>,
+    rows: Vec<Row>,
+    notes: Vec<String>,
+}
+
+impl Demo<'_> {
+    /// Plans with each classical method of the registry (uv_methods), in registry order,
+    /// saves and evaluates each plan; all of them go into the figures.
+    fn classical_methods(&self, results: &mut Results) -> anyhow::Result<()> {
+        let methods: Vec<MethodId> = MethodId::ALL
+            .into_iter()
+            .filter(|m| !m.is_learned())
+            .collect();
+        for (i, m) in methods.iter().enumerate() {
+            eprintln!(
+                "[demo] ({}/{}) planning with {} …",
+                i + 1,
+                methods.len(),
+                m.name()
+            );
+            let t0 = Instant::now();
+            let planner = Registry::with(&[*m], &PolicyFiles::default());
+            let p = planner
+                .plan(m.name(), self.robot, self.tcp, self.reference, self.cfg)
+                .with_context(|| format!("planning with {}", m.name()))?;
+            let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
+            let (r, ev) = save_and_evaluate(
+                self.out,
+                *m,
+                m.name(),
+                &p,
+                plan_ms,
+                self.evaluator,
+                &mut results.notes,
+            )?;
+            results.rows.push(r);
+            eprintln!(
+                "[demo]     {} in {:.0} ms: max error {:.3} mm, TCP speed CV {}",
+                m.name(),
+                plan_ms,
+                ev.metrics.max_position_error_mm,
+                ev.metrics
+                    .tcp_speed_cv
+                    .map_or("-".into(), |v| format!("{v:.4}"))
+            );
+            results.evaluations.push((m.name().to_string(), ev));
+        }
+        Ok(())
+    }
+
+    /// Plans with each learned method that has a policy (see [`learned_policy`]), saves
+    /// and evaluates each plan. A shipped policy's plan goes into the figures after the
+    /// classical ones unless it strays over [`PLOT_MAX_ERROR_MM`]; an experimental one
+    /// (or a straying one) is in the table only, with a note.
+    fn learned_methods(&self, results: &mut Results) -> anyhow::Result<()> {
+        let mut plotted = results.evaluations.len();
+        for m in [MethodId::Sac, MethodId::Bc, MethodId::GailSac] {
+            let Some((policy, label)) = learned_policy(m, &mut results.notes) else {
+                continue;
+            };
+            eprintln!("[demo] planning with {label} ({}) …", policy.display());
+            let t0 = Instant::now();
+            let p = learned_planner(m, Some(&policy), None)?.plan(
+                self.robot,
+                self.tcp,
+                self.reference,
+                self.cfg,
+            )?;
+            let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
+            let (r, ev) = save_and_evaluate(
+                self.out,
+                m,
+                &label,
+                &p,
+                plan_ms,
+                self.evaluator,
+                &mut results.notes,
+            )?;
+            results.rows.push(r);
+            eprintln!(
+                "[demo]     {label} in {plan_ms:.0} ms: max error {:.3} mm",
+                ev.metrics.max_position_error_mm
+            );
+            let err_mm = ev.metrics.max_position_error_mm;
+            if label == m.name() && err_mm <= PLOT_MAX_ERROR_MM {
+                results.evaluations.insert(plotted, (label, ev));
+                plotted += 1;
+            } else {
+                results.notes.push(format!(
+                    "{label}: in the table only (max error {err_mm:.0} mm would swamp the figures; they show the other methods)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The figures in `OUT/figures`: the paths of `evaluations` against the reference,
+    /// then the training curves; their paths (missing logs noted in `notes`).
+    fn figures(
+        &self,
+        evaluations: &[(String, Evaluation)],
+        notes: &mut Vec<String>,
+    ) -> anyhow::Result<Vec<PathBuf>> {
+        eprintln!("[demo] writing figures");
+        let runs: Vec<Run<'_>> = evaluations
+            .iter()
+            .map(|(n, e)| Run {
+                name: n,
+                evaluation: e,
+            })
+            .collect();
+        let mut figures = write_figures(
+            &self.out.join("figures"),
+            self.evaluator.reference_in_base_m(),
+            &runs,
+        )?;
+        figures.extend(training_figures(&self.out.join("figures"), notes)?);
+        Ok(figures)
+    }
+}
+
+/// The policy of learned method `m` and its label: the shipped policy (labelled with the
+/// method's name), else `experimental/<stem>_v0.safetensors` beside it (labelled
+/// "(experimental)"); `None` when the method takes no policy, or (with a note in `notes`)
+/// when neither file exists.
+fn learned_policy(m: MethodId, notes: &mut Vec<String>) -> Option<(PathBuf, String)> {
+    let shipped = m.default_policy()?;
+    let stem = shipped
+        .file_stem()
+        .and_then(|f| f.to_str())
+        .unwrap_or("")
+        .to_string();
+    let experimental = shipped.parent().map(|d| {
+        d.join("experimental")
+            .join(format!("{stem}_v0.safetensors"))
+    });
+    if shipped.exists() {
+        Some((shipped, m.name().to_string()))
+    } else if let Some(e) = experimental.filter(|e| e.exists()) {
+        Some((e, format!("{} (experimental)", m.name())))
+    } else {
+        notes.push(format!(
+            "{}: not run — no trained policy ships with the repository yet (issue 6)",
+            m.name()
+        ));
+        None
+    }
 }
 
 /// A learned method whose path strays further than this (mm) is reported in the table only:

@@ -4,7 +4,9 @@ use anyhow::{bail, Context};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde::Serialize;
 use uv_core::SplitMix64;
-use uv_kinematics::{rotation_from_rows, rotation_rows, IkOptions, Kinematics, Robot};
+use uv_kinematics::{
+    rotation_from_rows, rotation_rows, FrameId, IkOptions, IkSolutions, Kinematics, Robot,
+};
 
 use crate::robot_args::RobotArgs;
 
@@ -236,84 +238,25 @@ struct RoundtripJson {
     ik_time_per_pose_us: f64,
 }
 
+/// Runs `uv_print roundtrip`: FK of random joint vectors inside the limits, IK of each
+/// pose, FK of every solution; prints the figures and fails when an original configuration
+/// (other than at a singular pose) was not among the solutions.
 pub fn roundtrip(a: &RoundtripArgs) -> anyhow::Result<()> {
     let robot: Robot = a.robot.load()?;
     let frame = robot.frame(a.frame.name())?;
     let kin = Kinematics::new(&robot)?;
-    let opts = IkOptions::default();
-    let mut rng = SplitMix64::new(a.seed);
     let mut out = RoundtripJson {
         robot: robot.name().into(),
         frame: a.frame.name().into(),
         samples: a.samples,
         ..Default::default()
     };
-    let mut ik_time = std::time::Duration::ZERO;
-    for _ in 0..a.samples {
-        let q: [f64; 6] = std::array::from_fn(|i| {
-            let j = &robot.joints()[i];
-            j.lower_rad + rng.uniform() * (j.upper_rad - j.lower_rad)
-        });
-        let target = robot.fk(&q, frame);
-        let t0 = std::time::Instant::now();
-        let res = kin.solve(frame, &target, &opts);
-        ik_time += t0.elapsed();
-        let sols = match res {
-            Ok(s) => s,
-            Err(uv_kinematics::KinematicsError::Singular { .. }) => {
-                out.singular += 1;
-                continue;
-            }
-            Err(e) => return Err(e).context("IK of a pose produced by FK"),
-        };
-        out.solved += 1;
-        out.solutions_total += sols.len();
-        let mut found = false;
-        for s in sols.iter() {
-            let back = robot.fk(&s.q_rad, frame);
-            out.max_position_error_m = out
-                .max_position_error_m
-                .max((back.translation.vector - target.translation.vector).norm());
-            out.max_rotation_error_rad = out
-                .max_rotation_error_rad
-                .max(back.rotation.angle_to(&target.rotation));
-            found |= (0..6).all(|i| uv_kinematics::ik::wrap_pi(s.q_rad[i] - q[i]).abs() < 1e-7);
-        }
-        out.original_found += usize::from(found);
-    }
+    let ik_time = out.sample(&robot, &kin, frame, a.seed)?;
     out.ik_time_per_pose_us = ik_time.as_secs_f64() * 1e6 / a.samples.max(1) as f64;
     if a.json {
         println!("{}", serde_json::to_string(&out)?);
     } else {
-        println!(
-            "kinematics round trip on {} ({} frame), seed {}",
-            out.robot, out.frame, a.seed
-        );
-        println!("  random joint vectors inside the limits : {}", out.samples);
-        println!(
-            "  solved / singular                      : {} / {}",
-            out.solved, out.singular
-        );
-        println!(
-            "  IK solutions checked by FK             : {}",
-            out.solutions_total
-        );
-        println!(
-            "  original configuration recovered       : {}",
-            out.original_found
-        );
-        println!(
-            "  max position error                     : {:.3e} m",
-            out.max_position_error_m
-        );
-        println!(
-            "  max rotation error                     : {:.3e} rad",
-            out.max_rotation_error_rad
-        );
-        println!(
-            "  IK time per pose (all solutions)       : {:.2} µs",
-            out.ik_time_per_pose_us
-        );
+        out.print_table(a.seed);
     }
     if out.original_found + out.singular < out.samples {
         bail!(
@@ -323,4 +266,102 @@ pub fn roundtrip(a: &RoundtripArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+impl RoundtripJson {
+    /// Round-trips `self.samples` joint vectors drawn from `seed` in `frame`, counting
+    /// into `self`; the time spent in IK alone.
+    fn sample(
+        &mut self,
+        robot: &Robot,
+        kin: &Kinematics<'_>,
+        frame: FrameId,
+        seed: u64,
+    ) -> anyhow::Result<std::time::Duration> {
+        let opts = IkOptions::default();
+        let mut rng = SplitMix64::new(seed);
+        let mut ik_time = std::time::Duration::ZERO;
+        for _ in 0..self.samples {
+            let q_rad: [f64; 6] = std::array::from_fn(|i| {
+                let j = &robot.joints()[i];
+                j.lower_rad + rng.uniform() * (j.upper_rad - j.lower_rad)
+            });
+            let target = robot.fk(&q_rad, frame);
+            let t0 = std::time::Instant::now();
+            let res = kin.solve(frame, &target, &opts);
+            ik_time += t0.elapsed();
+            let sols = match res {
+                Ok(s) => s,
+                Err(uv_kinematics::KinematicsError::Singular { .. }) => {
+                    self.singular += 1;
+                    continue;
+                }
+                Err(e) => return Err(e).context("IK of a pose produced by FK"),
+            };
+            self.check_solutions(robot, frame, &q_rad, &target, &sols);
+        }
+        Ok(ik_time)
+    }
+
+    /// Counts the IK solutions `sols` of `target` (the FK of `q_rad`): their FK errors
+    /// against it (m, rad) and whether `q_rad` itself is among them (modulo whole turns).
+    fn check_solutions(
+        &mut self,
+        robot: &Robot,
+        frame: FrameId,
+        q_rad: &[f64; 6],
+        target: &Isometry3<f64>,
+        sols: &IkSolutions,
+    ) {
+        self.solved += 1;
+        self.solutions_total += sols.len();
+        let mut found = false;
+        for s in sols.iter() {
+            let back = robot.fk(&s.q_rad, frame);
+            self.max_position_error_m = self
+                .max_position_error_m
+                .max((back.translation.vector - target.translation.vector).norm());
+            self.max_rotation_error_rad = self
+                .max_rotation_error_rad
+                .max(back.rotation.angle_to(&target.rotation));
+            found |= (0..6).all(|i| uv_kinematics::ik::wrap_pi(s.q_rad[i] - q_rad[i]).abs() < 1e-7);
+        }
+        self.original_found += usize::from(found);
+    }
+
+    /// The figures as the human-readable table on stdout.
+    fn print_table(&self, seed: u64) {
+        println!(
+            "kinematics round trip on {} ({} frame), seed {}",
+            self.robot, self.frame, seed
+        );
+        println!(
+            "  random joint vectors inside the limits : {}",
+            self.samples
+        );
+        println!(
+            "  solved / singular                      : {} / {}",
+            self.solved, self.singular
+        );
+        println!(
+            "  IK solutions checked by FK             : {}",
+            self.solutions_total
+        );
+        println!(
+            "  original configuration recovered       : {}",
+            self.original_found
+        );
+        println!(
+            "  max position error                     : {:.3e} m",
+            self.max_position_error_m
+        );
+        println!(
+            "  max rotation error                     : {:.3e} rad",
+            self.max_rotation_error_rad
+        );
+        println!(
+            "  IK time per pose (all solutions)       : {:.2} µs",
+            self.ik_time_per_pose_us
+        );
+    }
 }

@@ -192,6 +192,8 @@ fn method_name(m: PlanMethodArg) -> String {
         .unwrap_or_default()
 }
 
+/// Runs `uv_print parts`: every case with every method, then `table.json`, `table.md`
+/// and the table on stdout.
 pub fn run(a: &PartsArgs) -> anyhow::Result<()> {
     let robot = a.robot.load()?;
     let tcp = robot.frame("tcp")?;
@@ -211,98 +213,18 @@ pub fn run(a: &PartsArgs) -> anyhow::Result<()> {
         let reference = imported.reference;
         reference.save(&dir.join("ref.json"))?;
         let (intake, limits) = crate::cmd_stream::robot_intake(&robot, &case.stream)?;
+        let case_run = CaseRun {
+            robot: &robot,
+            tcp,
+            cfg: &cfg,
+            case,
+            reference: &reference,
+            intake: &intake,
+            limits,
+            dir: &dir,
+        };
         for &method in &a.methods {
-            let name = method_name(method);
-            let mut row = Row {
-                part: case.part.clone(),
-                placement: case.placement,
-                expect: match case.expect {
-                    Expect::Printable => "printable",
-                    Expect::Unreachable => "unreachable",
-                },
-                method: name.clone(),
-                points: reference.points.len(),
-                print_runs: runs(&reference).len(),
-                max_error_mm: None,
-                max_print_error_mm: None,
-                print_speed_mm_s: None,
-                slow_swaths: 0,
-                limited_by: String::new(),
-                job_s: None,
-                points_with_issues: 0,
-                accepted: false,
-                reason: String::new(),
-                plan_ms: 0.0,
-            };
-            let t0 = Instant::now();
-            let planned = plan_one(&robot, tcp, &reference, method, &cfg);
-            row.plan_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let (traj, diagnostics, notes) = match planned {
-                Ok(p) => p,
-                Err(e) => {
-                    row.reason = format!("{e:#}");
-                    eprintln!(
-                        "parts: {} {} {name}: {}",
-                        case.part, case.placement, row.reason
-                    );
-                    rows.push(row);
-                    continue;
-                }
-            };
-            traj.save(&dir.join(format!("{name}.json")))?;
-            // one forward-kinematics pass for both figures
-            let errors = uv_planning::position_errors_mm(&robot, tcp, &reference, &traj);
-            row.max_error_mm = errors.iter().copied().reduce(f64::max);
-            row.max_print_error_mm = errors
-                .iter()
-                .zip(&reference.points)
-                .filter(|(_, r)| r.print)
-                .map(|(e, _)| *e)
-                .reduce(f64::max);
-            let (speed, slow) = swath_speeds(
-                &reference,
-                &traj,
-                cfg.common.print_speed_mm_s,
-                cfg.optimal.speed_hold_tolerance,
-            );
-            row.print_speed_mm_s = speed;
-            row.slow_swaths = slow;
-            row.limited_by = notes
-                .iter()
-                .find_map(|n| n.split_once(", limited by ").map(|(_, why)| why.to_owned()))
-                .unwrap_or_default();
-            row.job_s = traj.points.last().map(|p| p.t_s);
-            let defects = uv_planning::summarize_defects(
-                &reference,
-                &diagnostics,
-                uv_planning::PointIssue::is_defect,
-            );
-            row.points_with_issues = defects.as_ref().map_or(0, |d| d.count);
-            let session =
-                Session::new(case.stream.session_config(limits)).context("stream parameters")?;
-            match crate::cmd_stream::check_trajectory(session, &intake, &traj)? {
-                Ok(_) => row.accepted = true,
-                Err(reason) => row.reason = format!("stream check: {reason}"),
-            }
-            if let Some(d) = defects {
-                let first = format!("point {}: {}", d.first, d.what);
-                row.reason = if row.reason.is_empty() {
-                    first
-                } else {
-                    format!("{first}; {}", row.reason)
-                };
-            }
-            eprintln!(
-                "parts: {} {} {name}: {} points, max error {:.4} mm, print speed {:.1} mm/s, {} issues, {}",
-                case.part,
-                case.placement,
-                row.points,
-                row.max_error_mm.unwrap_or(f64::NAN),
-                row.print_speed_mm_s.unwrap_or(f64::NAN),
-                row.points_with_issues,
-                if row.accepted { "accepted" } else { "refused" }
-            );
-            rows.push(row);
+            rows.push(case_run.row(method)?);
         }
     }
     let json = serde_json::to_string_pretty(&rows)?;
@@ -310,6 +232,138 @@ pub fn run(a: &PartsArgs) -> anyhow::Result<()> {
     std::fs::write(a.out.join("table.md"), markdown(&rows, &cfg))?;
     println!("{}", markdown(&rows, &cfg));
     Ok(())
+}
+
+/// One case (part and placement), imported, with what its methods are planned and
+/// checked with.
+struct CaseRun<'a> {
+    robot: &'a uv_kinematics::Robot,
+    tcp: uv_kinematics::FrameId,
+    cfg: &'a PlannerConfig,
+    case: &'a Case,
+    reference: &'a ReferencePath,
+    intake: &'a uv_rsi::Intake,
+    limits: uv_rsi::JointLimits,
+    /// `OUT/<part>/<placement>/`, where the plans go.
+    dir: &'a Path,
+}
+
+impl CaseRun<'_> {
+    /// The table row of `method`: planned (the plan saved as `<method>.json`), checked
+    /// against the reference and by the bridge's stream check, logged on stderr. A
+    /// planner's refusal is the row's reason, not an error.
+    fn row(&self, method: PlanMethodArg) -> anyhow::Result<Row> {
+        let name = method_name(method);
+        let mut row = self.unplanned_row(name.clone());
+        let t0 = Instant::now();
+        let planned = plan_one(self.robot, self.tcp, self.reference, method, self.cfg);
+        row.plan_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let (traj, diagnostics, notes) = match planned {
+            Ok(p) => p,
+            Err(e) => {
+                row.reason = format!("{e:#}");
+                eprintln!(
+                    "parts: {} {} {name}: {}",
+                    self.case.part, self.case.placement, row.reason
+                );
+                return Ok(row);
+            }
+        };
+        traj.save(&self.dir.join(format!("{name}.json")))?;
+        self.measure(&mut row, &traj, &notes);
+        let defects = uv_planning::summarize_defects(
+            self.reference,
+            &diagnostics,
+            uv_planning::PointIssue::is_defect,
+        );
+        row.points_with_issues = defects.as_ref().map_or(0, |d| d.count);
+        self.stream_check(&mut row, &traj)?;
+        if let Some(d) = defects {
+            let first = format!("point {}: {}", d.first, d.what);
+            row.reason = if row.reason.is_empty() {
+                first
+            } else {
+                format!("{first}; {}", row.reason)
+            };
+        }
+        eprintln!(
+            "parts: {} {} {name}: {} points, max error {:.4} mm, print speed {:.1} mm/s, {} issues, {}",
+            self.case.part,
+            self.case.placement,
+            row.points,
+            row.max_error_mm.unwrap_or(f64::NAN),
+            row.print_speed_mm_s.unwrap_or(f64::NAN),
+            row.points_with_issues,
+            if row.accepted { "accepted" } else { "refused" }
+        );
+        Ok(row)
+    }
+
+    /// The row of method `method` before planning: the case and the reference's figures,
+    /// nothing measured, not accepted.
+    fn unplanned_row(&self, method: String) -> Row {
+        Row {
+            part: self.case.part.clone(),
+            placement: self.case.placement,
+            expect: match self.case.expect {
+                Expect::Printable => "printable",
+                Expect::Unreachable => "unreachable",
+            },
+            method,
+            points: self.reference.points.len(),
+            print_runs: runs(self.reference).len(),
+            max_error_mm: None,
+            max_print_error_mm: None,
+            print_speed_mm_s: None,
+            slow_swaths: 0,
+            limited_by: String::new(),
+            job_s: None,
+            points_with_issues: 0,
+            accepted: false,
+            reason: String::new(),
+            plan_ms: 0.0,
+        }
+    }
+
+    /// The plan `traj`'s figures into `row`: position errors (all points and print points,
+    /// mm), held swath speeds (mm/s), what limited the first slow swath (from the planner's
+    /// `notes`) and the job's duration (s).
+    fn measure(&self, row: &mut Row, traj: &JointTrajectory, notes: &[String]) {
+        // one forward-kinematics pass for both figures
+        let errors = uv_planning::position_errors_mm(self.robot, self.tcp, self.reference, traj);
+        row.max_error_mm = errors.iter().copied().reduce(f64::max);
+        row.max_print_error_mm = errors
+            .iter()
+            .zip(&self.reference.points)
+            .filter(|(_, r)| r.print)
+            .map(|(e, _)| *e)
+            .reduce(f64::max);
+        let (speed, slow) = swath_speeds(
+            self.reference,
+            traj,
+            self.cfg.common.print_speed_mm_s,
+            self.cfg.optimal.speed_hold_tolerance,
+        );
+        row.print_speed_mm_s = speed;
+        row.slow_swaths = slow;
+        row.limited_by = notes
+            .iter()
+            .find_map(|n| n.split_once(", limited by ").map(|(_, why)| why.to_owned()))
+            .unwrap_or_default();
+        row.job_s = traj.points.last().map(|p| p.t_s);
+    }
+
+    /// The bridge's stream check of `traj` (with the case's stream parameters) into
+    /// `row`: accepted, or the refusal as its reason.
+    fn stream_check(&self, row: &mut Row, traj: &JointTrajectory) -> anyhow::Result<()> {
+        let session = Session::new(self.case.stream.session_config(self.limits))
+            .context("stream parameters")?;
+        match crate::cmd_stream::check_trajectory(session, self.intake, traj)? {
+            Ok(_) => row.accepted = true,
+            Err(reason) => row.reason = format!("stream check: {reason}"),
+        }
+        Ok(())
+    }
 }
 
 type Planned = (

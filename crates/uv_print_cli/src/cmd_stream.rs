@@ -11,6 +11,7 @@
 
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, TryRecvError};
 use std::time::Duration;
 
 use anyhow::{bail, Context};
@@ -18,7 +19,8 @@ use serde::Serialize;
 use uv_core::JointTrajectory;
 use uv_rsi::bridge::Event;
 use uv_rsi::{
-    Bridge, Intake, JointLimits, Packet, Reply, Session, SessionState, StreamConfig, Trajectory,
+    Bridge, Intake, JointLimits, Packet, PreparedLoad, Reply, RsiError, Session, SessionState,
+    StreamConfig, Trajectory,
 };
 
 use crate::robot_args::RobotArgs;
@@ -107,6 +109,8 @@ pub fn robot_intake(
     Ok((Intake::new(names, limits, config), limits))
 }
 
+/// Runs `uv_print stream`: `--check` only checks the trajectory; otherwise serves the
+/// robot on `--bind` until the trajectory is done and held, then prints the summary.
 pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
     let config = stream_config(a)?;
     let robot = a.robot_model.load()?;
@@ -129,91 +133,174 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
     Bridge::prepare_socket(&sock)?;
     let first_wait = Duration::from_secs_f64(a.wait_s.max(0.01));
     sock.set_read_timeout(Some(first_wait))?;
-    let mut reply = Reply::default();
-    let mut loaded = false;
-    let mut checking = None;
-    let mut settled = 0u64;
-    let mut seen_robot = false;
-    let mut warned_foreign = false;
-    loop {
-        match bridge.serve_one(&sock, &mut reply)? {
+    Serve::new(a, &config).until_settled(&mut bridge, &sock, &rsi_traj)?;
+    let summary = summary(&bridge, &last_deg);
+    println!("{}", serde_json::to_string(&summary)?);
+    Ok(())
+}
+
+/// The serve loop of one streaming session: what it has seen of the robot, where the
+/// load check of the trajectory stands, and how long the session has been settled.
+struct Serve<'a> {
+    args: &'a StreamArgs,
+    config: &'a StreamConfig,
+    /// The trajectory is loaded into the session.
+    loaded: bool,
+    /// The load check running on another thread, while it runs.
+    checking: Option<Receiver<Result<PreparedLoad, RsiError>>>,
+    /// Consecutive cycles in a finished or stopped state.
+    settled: u64,
+    /// A packet of the robot came in.
+    seen_robot: bool,
+    /// A foreign packet was logged (only the first is).
+    warned_foreign: bool,
+}
+
+impl<'a> Serve<'a> {
+    /// Nothing seen yet, nothing loaded.
+    fn new(args: &'a StreamArgs, config: &'a StreamConfig) -> Self {
+        Serve {
+            args,
+            config,
+            loaded: false,
+            checking: None,
+            settled: 0,
+            seen_robot: false,
+            warned_foreign: false,
+        }
+    }
+
+    /// Answers the robot on `sock` until the session has been finished or stopped for
+    /// `settle_cycles` cycles, loading `rsi_traj` as soon as the session can take it.
+    fn until_settled(
+        &mut self,
+        bridge: &mut Bridge,
+        sock: &UdpSocket,
+        rsi_traj: &Trajectory,
+    ) -> anyhow::Result<()> {
+        let mut reply = Reply::default();
+        loop {
+            if !self.robot_spoke(bridge.serve_one(sock, &mut reply)?)? {
+                continue;
+            }
+            if !self.seen_robot {
+                self.seen_robot = true;
+                // the robot's timeout takes over from the first wait
+                let cycle = Duration::from_secs_f64(self.config.cycle_s);
+                sock.set_read_timeout(Some(cycle.saturating_mul(5)))?;
+            }
+            self.start_load_check(bridge, rsi_traj);
+            self.poll_load_check(bridge)?;
+            if self.settle(bridge) {
+                return Ok(());
+            }
+        }
+    }
+
+    /// Whether `event` was a packet of the robot (answered or not); silence fails before
+    /// the first packet and once the robot counts as lost, foreign packets are logged once.
+    fn robot_spoke(&mut self, event: Event) -> anyhow::Result<bool> {
+        match event {
             Event::Silence { robot_lost } => {
-                if !seen_robot {
-                    bail!("no RSI packet on {} within {} s", a.bind, a.wait_s);
+                if !self.seen_robot {
+                    bail!(
+                        "no RSI packet on {} within {} s",
+                        self.args.bind,
+                        self.args.wait_s
+                    );
                 }
                 if robot_lost {
                     bail!(
                         "the robot stopped sending (no packet for {} cycles) while {}",
-                        config.robot_timeout_cycles,
-                        if loaded {
+                        self.config.robot_timeout_cycles,
+                        if self.loaded {
                             "streaming"
                         } else {
                             "waiting to load"
                         }
                     );
                 }
-                continue;
+                Ok(false)
             }
             Event::Packet(Packet::Foreign(from)) => {
-                if !warned_foreign {
+                if !self.warned_foreign {
                     log::warn!("RSI packet from {from} ignored: it is not the robot (more are counted in ignored_packets)");
-                    warned_foreign = true;
+                    self.warned_foreign = true;
                 }
-                continue;
+                Ok(false)
             }
-            Event::Packet(Packet::Unanswerable(e)) => log::warn!("RSI frame: {e}"),
-            Event::Packet(Packet::Answered(_)) => {}
-        }
-        if !seen_robot {
-            seen_robot = true;
-            // the robot's timeout takes over from the first wait
-            let cycle = Duration::from_secs_f64(config.cycle_s);
-            sock.set_read_timeout(Some(cycle.saturating_mul(5)))?;
-        }
-        // The load check walks every cycle of the trajectory: on another thread, while this
-        // one keeps answering the robot (holding); the checked load is swapped in between
-        // two cycles.
-        if !loaded && checking.is_none() {
-            if let Ok(context) = bridge.session().load_context() {
-                let (tx, rx) = std::sync::mpsc::channel();
-                let (config, trajectory) = (bridge.session().config().clone(), rsi_traj.clone());
-                std::thread::spawn(move || {
-                    let _ = tx.send(Session::prepare(&config, &context, trajectory));
-                });
-                checking = Some(rx);
+            Event::Packet(Packet::Unanswerable(e)) => {
+                log::warn!("RSI frame: {e}");
+                Ok(true)
             }
-        }
-        if let Some(rx) = &checking {
-            match rx.try_recv() {
-                Ok(prepared) => {
-                    let load = prepared.and_then(|p| bridge.session_mut().commit(p));
-                    load.with_context(|| format!("loading {}", a.trajectory.display()))?;
-                    loaded = true;
-                    checking = None;
-                }
-                Err(std::sync::mpsc::TryRecvError::Empty) => {}
-                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
-                    bail!(
-                        "loading {}: the load check ended without an answer",
-                        a.trajectory.display()
-                    )
-                }
-            }
-        }
-        match bridge.session().state() {
-            SessionState::Finished | SessionState::Stopped => {
-                settled += 1;
-                if settled >= config.settle_cycles {
-                    break;
-                }
-            }
-            _ => settled = 0,
+            Event::Packet(Packet::Answered(_)) => Ok(true),
         }
     }
+
+    /// Starts the load check of `rsi_traj` when nothing is loaded or being checked and
+    /// the session can load. The check walks every cycle of the trajectory: on another
+    /// thread, while this one keeps answering the robot (holding).
+    fn start_load_check(&mut self, bridge: &Bridge, rsi_traj: &Trajectory) {
+        if self.loaded || self.checking.is_some() {
+            return;
+        }
+        if let Ok(context) = bridge.session().load_context() {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let (config, trajectory) = (bridge.session().config().clone(), rsi_traj.clone());
+            std::thread::spawn(move || {
+                let _ = tx.send(Session::prepare(&config, &context, trajectory));
+            });
+            self.checking = Some(rx);
+        }
+    }
+
+    /// Swaps the checked load in (between two cycles) once the check has answered; fails
+    /// on a refusal or when the check ended without an answer.
+    fn poll_load_check(&mut self, bridge: &mut Bridge) -> anyhow::Result<()> {
+        let Some(rx) = &self.checking else {
+            return Ok(());
+        };
+        match rx.try_recv() {
+            Ok(prepared) => {
+                let load = prepared.and_then(|p| bridge.session_mut().commit(p));
+                load.with_context(|| format!("loading {}", self.args.trajectory.display()))?;
+                self.loaded = true;
+                self.checking = None;
+            }
+            Err(TryRecvError::Empty) => {}
+            Err(TryRecvError::Disconnected) => {
+                bail!(
+                    "loading {}: the load check ended without an answer",
+                    self.args.trajectory.display()
+                )
+            }
+        }
+        Ok(())
+    }
+
+    /// Counts the cycles the session has been finished or stopped in a row; whether that
+    /// reached `settle_cycles`.
+    fn settle(&mut self, bridge: &Bridge) -> bool {
+        match bridge.session().state() {
+            SessionState::Finished | SessionState::Stopped => {
+                self.settled += 1;
+                self.settled >= self.config.settle_cycles
+            }
+            _ => {
+                self.settled = 0;
+                false
+            }
+        }
+    }
+}
+
+/// The summary of the session behind `bridge`, with the final error against the
+/// trajectory's last point `last_deg`.
+fn summary(bridge: &Bridge, last_deg: &[f64; 6]) -> Summary {
     let session = bridge.session();
     let link = bridge.link();
     let actual = session.actual_deg();
-    let summary = Summary {
+    Summary {
         cycles: session.counters().cycles,
         late_replies: link.late_replies(),
         malformed_frames: session.counters().malformed_frames,
@@ -225,9 +312,7 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
         robot_gap_cycles: link.robot_gap_cycles,
         missing_answers: link.missing_answers,
         robot: bridge.robot().map(|r| r.to_string()),
-    };
-    println!("{}", serde_json::to_string(&summary)?);
-    Ok(())
+    }
 }
 
 /// The bridge's intake and load checks of `traj` with the robot standing at its first
