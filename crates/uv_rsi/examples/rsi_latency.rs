@@ -26,12 +26,12 @@ use uv_rsi::{LoopbackConfig, LoopbackReport, Session, SessionConfig, StreamConfi
 
 fn main() {
     if let Err(e) = run() {
-        eprintln!("rsi_latency: {e}");
+        eprintln!("rsi_latency: {e:#}");
         std::process::exit(1);
     }
 }
 
-fn run() -> Result<(), String> {
+fn run() -> anyhow::Result<()> {
     let cycles: u64 = common::arg("--cycles", 10_000)?;
     let cycle_ms: f64 = common::arg("--cycle-ms", 4.0)?;
     let cycle_s = cycle_ms / 1000.0;
@@ -39,12 +39,12 @@ fn run() -> Result<(), String> {
     let stream = if params.is_empty() {
         StreamConfig::default()
     } else {
-        StreamConfig::load(std::path::Path::new(&params)).map_err(|e| e.to_string())?
+        StreamConfig::load(std::path::Path::new(&params))?
     };
-    let placed = uv_rsi::rt::apply_to_current_thread(&stream).map_err(|e| e.to_string())?;
+    let placed = uv_rsi::rt::apply_to_current_thread(&stream)?;
     let sim_cpu: i64 = common::arg("--sim-cpu", -1)?;
     let mut session =
-        Session::new(SessionConfig::new(common::kr210()?, cycle_s)).map_err(|e| e.to_string())?;
+        Session::new(SessionConfig::new(common::kr210()?, cycle_s))?;
     // Stream smooth waves for (almost) the whole run so every cycle does real work.
     let duration_s = (cycles as f64 * cycle_s - 1.0).max(1.0);
     let trajectory = common::waves(duration_s, duration_s.min(4.0), 20.0);
@@ -55,12 +55,12 @@ fn run() -> Result<(), String> {
     lb.late_limit = u64::MAX;
     lb.sim_cpu = usize::try_from(sim_cpu).ok();
     let started = std::time::Instant::now();
-    let report = run_loopback(&mut session, Some(&trajectory), &lb).map_err(|e| e.to_string())?;
+    let report = run_loopback(&mut session, Some(&trajectory), &lb)?;
     let latency = PcLatency::of(&report, cycle_s);
     let out = summary_json(&report, &latency, cycle_ms, started, &placed);
     println!(
         "{}",
-        serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
+        serde_json::to_string_pretty(&out)?
     );
     print_verdict(&report, &latency, cycle_ms);
     Ok(())

@@ -34,8 +34,10 @@ use uv_print_msgs::sensor_msgs::JointState;
 use uv_print_msgs::std_msgs::Header;
 use uv_print_msgs::std_srvs::{Trigger, TriggerResponse};
 use uv_print_msgs::trajectory_msgs::JointTrajectory as JointTrajectoryMsg;
+use ros2_client::Publisher;
 use uv_ros_common::node::qos_default;
-use uv_ros_common::{CommonParams, NodeSpec, RosNode, Waiter};
+use uv_ros_common::runner::NodeProgram;
+use uv_ros_common::{RosNode, Waiter};
 use uv_rsi::bridge::Event;
 use uv_rsi::{Bridge, Intake, JointLimits, Reply, Session, StreamConfig, StreamConfigError};
 
@@ -232,116 +234,189 @@ fn joint_state(names: &[String], q_deg: &[f64; 6]) -> JointState {
     }
 }
 
-fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
-    let mut trajs =
-        node.subscription::<JointTrajectoryMsg>("planned_trajectory", &qos_default())?;
-    let states = node.publisher::<JointState>("joint_states", &qos_default())?;
-    let diagnostics = node.publisher::<DiagnosticArray>("/diagnostics", &qos_default())?;
-    let mut stop_server = node.server::<Trigger>("~/stop")?;
-    let diag_name = format!("{}: RSI", node.spec.fully_qualified_name());
+/// The RSI side of the node: its thread (and the simulator's), the channels to it and the
+/// copy of its state the node reads.
+struct RsiSide {
+    rsi: std::thread::JoinHandle<anyhow::Result<()>>,
+    sim: Option<SimThread>,
+    shared: Arc<Mutex<Snapshot>>,
+    done: Arc<AtomicBool>,
+    commands: Sender<RsiCommand>,
+    events: Receiver<RsiEvent>,
+}
 
-    let socket = UdpSocket::bind(s.rsi_address)
-        .with_context(|| format!("bind the RSI socket {}", s.rsi_address))?;
-    let pc_addr = socket.local_addr()?;
-    let session_config = s.stream.session_config(s.limits);
-    let session = Session::new(session_config.clone()).context("RSI session")?;
-    let bridge = Bridge::new(session, &s.stream)?;
-    let mut supervisor = Supervisor::new(
-        Intake::new(s.joint_names.clone(), s.limits, &s.stream),
-        session_config,
-        s.stream.on_new_trajectory,
-    );
-    let shared = Arc::new(Mutex::new(Snapshot::of(&bridge)));
-    let done = Arc::new(AtomicBool::new(false));
-    let (cmd_tx, cmd_rx) = mpsc::channel();
-    let (ev_tx, ev_rx) = mpsc::channel();
-    let sim = start_simulator_or_wait(&s, pc_addr, &done)?;
-    let rsi = spawn_rsi_thread(
-        socket,
-        bridge,
-        s.stream.clone(),
-        cmd_rx,
-        ev_tx,
-        Arc::clone(&shared),
-        Arc::clone(&done),
-    )?;
+impl RsiSide {
+    /// Binds the RSI socket, builds the session and the bridge, starts the simulator (or
+    /// waits for the robot) and the RSI thread; returns them with the node's supervisor.
+    fn start(s: &Settings) -> anyhow::Result<(RsiSide, Supervisor)> {
+        let socket = UdpSocket::bind(s.rsi_address)
+            .with_context(|| format!("bind the RSI socket {}", s.rsi_address))?;
+        let pc_addr = socket.local_addr()?;
+        let session_config = s.stream.session_config(s.limits);
+        let session = Session::new(session_config.clone()).context("RSI session")?;
+        let bridge = Bridge::new(session, &s.stream)?;
+        let supervisor = Supervisor::new(
+            Intake::new(s.joint_names.clone(), s.limits, &s.stream),
+            session_config,
+            s.stream.on_new_trajectory,
+        );
+        let shared = Arc::new(Mutex::new(Snapshot::of(&bridge)));
+        let done = Arc::new(AtomicBool::new(false));
+        let (cmd_tx, cmd_rx) = mpsc::channel();
+        let (ev_tx, ev_rx) = mpsc::channel();
+        let sim = start_simulator_or_wait(s, pc_addr, &done)?;
+        let rsi = spawn_rsi_thread(
+            socket,
+            bridge,
+            s.stream.clone(),
+            cmd_rx,
+            ev_tx,
+            Arc::clone(&shared),
+            Arc::clone(&done),
+        )?;
+        let side = RsiSide {
+            rsi,
+            sim,
+            shared,
+            done,
+            commands: cmd_tx,
+            events: ev_rx,
+        };
+        Ok((side, supervisor))
+    }
 
-    let publish = |report: Option<&Report>, supervisor: &Supervisor| {
-        let snap = snapshot(&shared);
+    /// The RSI thread's state, at most one cycle old.
+    fn snapshot(&self) -> Snapshot {
+        snapshot(&self.shared)
+    }
+
+    /// Commands for the RSI thread, applied between its cycles.
+    fn send(&self, commands: Vec<RsiCommand>) {
+        for c in commands {
+            let _ = self.commands.send(c);
+        }
+    }
+
+    /// Ends both threads; the RSI thread's result, the simulator's end logged.
+    fn stop(self) -> anyhow::Result<()> {
+        self.done.store(true, Ordering::Relaxed);
+        let rsi_result = self
+            .rsi
+            .join()
+            .map_err(|_| anyhow::anyhow!("the RSI thread panicked"))?;
+        if let Some(sim) = self.sim {
+            log_simulator_end(sim);
+        }
+        rsi_result
+    }
+}
+
+/// What the node publishes, and when its periodic messages are next due.
+struct Outputs {
+    states: Publisher<JointState>,
+    diagnostics: Publisher<DiagnosticArray>,
+    diag_name: String,
+    joint_names: [String; 6],
+    publish_period: Duration,
+    next_publish: Instant,
+    next_diag: Instant,
+    /// The foreign-packet count and time of the last log line about them.
+    foreign_logged: (u64, Instant),
+}
+
+impl Outputs {
+    /// `/diagnostics` now: the RSI state and the supervisor's, with `report` when given.
+    fn diagnostics(&self, rsi: &RsiSide, report: Option<&Report>, supervisor: &Supervisor) {
         let msg = DiagnosticArray {
             header: Header {
                 stamp: Time::now(),
                 frame_id: String::new(),
             },
-            status: vec![diagnostic_status(&diag_name, &snap, report, supervisor)],
+            status: vec![diagnostic_status(
+                &self.diag_name,
+                &rsi.snapshot(),
+                report,
+                supervisor,
+            )],
         };
-        if let Err(e) = diagnostics.publish(msg) {
+        if let Err(e) = self.diagnostics.publish(msg) {
             log::warn!("publish /diagnostics: {e:?}");
         }
-    };
-    let send = |commands: Vec<RsiCommand>| {
-        for c in commands {
-            let _ = cmd_tx.send(c);
-        }
-    };
+    }
 
-    let mut waiter = Waiter::new(s.publish_period.min(Duration::from_millis(50)))?;
-    waiter.register(&mut trajs)?;
-    waiter.register(&mut stop_server)?;
-    let mut next_publish = Instant::now();
-    let mut next_diag = Instant::now();
-    let mut foreign_logged = (0u64, Instant::now());
-    while !node.shutting_down() && !rsi.is_finished() {
-        waiter.wait();
-        stop_server.answer_pending("~/stop", |_req| {
-            let (commands, success, message) = supervisor.on_stop(&snapshot(&shared));
-            send(commands);
-            log::warn!("~/stop: {message}");
-            TriggerResponse { success, message }
-        });
-        while let Ok(Some((msg, _))) = trajs.take() {
-            let (commands, report) = supervisor.on_trajectory(&msg, &snapshot(&shared));
-            send(commands);
-            log_report(&report);
-            publish(Some(&report), &supervisor);
-        }
-        while let Ok(event) = ev_rx.try_recv() {
-            if let Some(r) = report_of(event, &mut supervisor) {
-                log_report(&r);
-                publish(Some(&r), &supervisor);
-            }
-        }
-        let snap = snapshot(&shared);
-        let (commands, reports) = supervisor.on_tick(&snap);
-        send(commands);
-        for r in &reports {
-            log_report(r);
-            publish(Some(r), &supervisor);
-        }
-        log_foreign_senders(&snap, &mut foreign_logged);
+    /// A report in the log and on `/diagnostics`.
+    fn report(&self, r: &Report, rsi: &RsiSide, supervisor: &Supervisor) {
+        log_report(r);
+        self.diagnostics(rsi, Some(r), supervisor);
+    }
+
+    /// What is due at each wake-up: foreign senders in the log, `/diagnostics` once a
+    /// second, `joint_states` at `publish_rate_hz` from the robot's actual axes.
+    fn periodic(&mut self, snap: &Snapshot, rsi: &RsiSide, supervisor: &Supervisor) {
+        log_foreign_senders(snap, &mut self.foreign_logged);
         let now = Instant::now();
-        if now >= next_diag {
-            next_diag = now + Duration::from_secs(1);
-            publish(None, &supervisor);
+        if now >= self.next_diag {
+            self.next_diag = now + Duration::from_secs(1);
+            self.diagnostics(rsi, None, supervisor);
         }
-        if now >= next_publish {
-            next_publish += s.publish_period;
+        if now >= self.next_publish {
+            self.next_publish += self.publish_period;
             if let Some(q_deg) = snap.actual_deg {
-                if let Err(e) = states.publish(joint_state(&s.joint_names, &q_deg)) {
+                if let Err(e) = self.states.publish(joint_state(&self.joint_names, &q_deg)) {
                     log::warn!("publish joint_states: {e:?}");
                 }
             }
         }
     }
-    done.store(true, Ordering::Relaxed);
-    let rsi_result = rsi
-        .join()
-        .map_err(|_| anyhow::anyhow!("the RSI thread panicked"))?;
-    if let Some(sim) = sim {
-        log_simulator_end(sim);
+}
+
+fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
+    let mut trajs =
+        node.subscription::<JointTrajectoryMsg>("planned_trajectory", &qos_default())?;
+    let mut outputs = Outputs {
+        states: node.publisher::<JointState>("joint_states", &qos_default())?,
+        diagnostics: node.publisher::<DiagnosticArray>("/diagnostics", &qos_default())?,
+        diag_name: format!("{}: RSI", node.spec.fully_qualified_name()),
+        joint_names: s.joint_names.clone(),
+        publish_period: s.publish_period,
+        next_publish: Instant::now(),
+        next_diag: Instant::now(),
+        foreign_logged: (0, Instant::now()),
+    };
+    let mut stop_server = node.server::<Trigger>("~/stop")?;
+    let (rsi, mut supervisor) = RsiSide::start(&s)?;
+    let mut waiter = Waiter::new(s.publish_period.min(Duration::from_millis(50)))?;
+    waiter.register(&mut trajs)?;
+    waiter.register(&mut stop_server)?;
+    while !node.shutting_down() && !rsi.rsi.is_finished() {
+        waiter.wait();
+        stop_server.answer_pending("~/stop", |_req| {
+            let (commands, success, message) = supervisor.on_stop(&rsi.snapshot());
+            rsi.send(commands);
+            log::warn!("~/stop: {message}");
+            TriggerResponse { success, message }
+        });
+        while let Ok(Some((msg, _))) = trajs.take() {
+            let (commands, report) = supervisor.on_trajectory(&msg, &rsi.snapshot());
+            rsi.send(commands);
+            outputs.report(&report, &rsi, &supervisor);
+        }
+        while let Ok(event) = rsi.events.try_recv() {
+            if let Some(r) = report_of(event, &mut supervisor) {
+                outputs.report(&r, &rsi, &supervisor);
+            }
+        }
+        let snap = rsi.snapshot();
+        let (commands, reports) = supervisor.on_tick(&snap);
+        rsi.send(commands);
+        for r in &reports {
+            outputs.report(r, &rsi, &supervisor);
+        }
+        outputs.periodic(&snap, &rsi, &supervisor);
     }
+    let result = rsi.stop();
     log::info!("shutting down");
-    rsi_result
+    result
 }
 
 /// The stream parameters: params/rsi_stream.yaml's keys, taken from the node's parameters
@@ -385,70 +460,92 @@ fn stream_config(params: &mut uv_ros_common::Params) -> anyhow::Result<StreamCon
     Ok(config)
 }
 
-fn main_inner() -> anyhow::Result<()> {
-    let (spec, mut params) = NodeSpec::from_args("kuka_bridge", std::env::args().skip(1))?;
-    let common = CommonParams::take(&mut params)?;
-    let addr_text: String = params.get("rsi_address", "127.0.0.1:49152".to_owned())?;
-    let rsi_address: SocketAddr = addr_text
-        .parse()
-        .map_err(|e| params.invalid("rsi_address", format!("{e}; expected IP:PORT")))?;
-    let simulator: bool = params.get("simulator", false)?;
-    if simulator && !rsi_address.ip().is_loopback() {
-        return Err(params
-            .invalid(
-                "rsi_address",
-                "the simulator only runs on a loopback address".into(),
-            )
-            .into());
-    }
-    let start: Vec<f64> = params.get("start_joints_deg", vec![0.0, -90.0, 90.0, 0.0, 45.0, 0.0])?;
-    let start_joints_deg: [f64; 6] = start.as_slice().try_into().map_err(|_| {
-        params.invalid(
-            "start_joints_deg",
-            format!("{} values; give 6", start.len()),
-        )
-    })?;
-    let stream = stream_config(&mut params)?;
-    let rate: f64 = params.get_checked("publish_rate_hz", 50.0, |v: &f64| {
-        if v.is_finite() && *v > 0.0 && *v <= 1000.0 {
-            Ok(())
-        } else {
-            Err("expected 0 < rate ≤ 1000 Hz".into())
+impl Settings {
+    /// `rsi_address`, `simulator`, `start_joints_deg`, the stream parameters,
+    /// `publish_rate_hz`, `robot_params` and `limits_file`, each checked.
+    fn from_params(params: &mut uv_ros_common::Params) -> anyhow::Result<Settings> {
+        let addr_text: String = params.get("rsi_address", "127.0.0.1:49152".to_owned())?;
+        let rsi_address: SocketAddr = addr_text
+            .parse()
+            .map_err(|e| params.invalid("rsi_address", format!("{e}; expected IP:PORT")))?;
+        let simulator: bool = params.get("simulator", false)?;
+        if simulator && !rsi_address.ip().is_loopback() {
+            return Err(params
+                .invalid(
+                    "rsi_address",
+                    "the simulator only runs on a loopback address".into(),
+                )
+                .into());
         }
-    })?;
-    let robot = params.robot_model()?;
-    // "" (the default): the robot model's limits, the same ones the planners use
+        let start: Vec<f64> =
+            params.get("start_joints_deg", vec![0.0, -90.0, 90.0, 0.0, 45.0, 0.0])?;
+        let start_joints_deg: [f64; 6] = start.as_slice().try_into().map_err(|_| {
+            params.invalid(
+                "start_joints_deg",
+                format!("{} values; give 6", start.len()),
+            )
+        })?;
+        let stream = stream_config(params)?;
+        let rate: f64 = params.get_checked("publish_rate_hz", 50.0, |v: &f64| {
+            if v.is_finite() && *v > 0.0 && *v <= 1000.0 {
+                Ok(())
+            } else {
+                Err("expected 0 < rate ≤ 1000 Hz".into())
+            }
+        })?;
+        let robot = params.robot_model()?;
+        let limits = joint_limits(params, &robot)?;
+        let joint_names: [String; 6] =
+            robot.joint_names().try_into().map_err(|n: Vec<String>| {
+                params.invalid(
+                    "robot_params",
+                    format!("the robot model has {} joints, not 6", n.len()),
+                )
+            })?;
+        Ok(Settings {
+            rsi_address,
+            simulator,
+            start_joints_deg,
+            stream,
+            limits,
+            publish_period: Duration::from_secs_f64(1.0 / rate),
+            joint_names,
+        })
+    }
+}
+
+/// `limits_file`; "" (the default): the robot model's limits, the same ones the planners
+/// use.
+fn joint_limits(
+    params: &mut uv_ros_common::Params,
+    robot: &uv_kinematics::Robot,
+) -> anyhow::Result<JointLimits> {
     let limits_file: PathBuf = params.get("limits_file", PathBuf::new())?;
-    let limits: JointLimits = if limits_file.as_os_str().is_empty() {
-        JointLimits::from_robot(&robot)
-            .map_err(|e| params.invalid("robot_params", e.to_string()))?
+    let limits = if limits_file.as_os_str().is_empty() {
+        JointLimits::from_robot(robot).map_err(|e| params.invalid("robot_params", e.to_string()))?
     } else {
         std::fs::read(&limits_file)
             .map_err(|e| e.to_string())
             .and_then(|b| serde_json::from_slice(&b).map_err(|e| e.to_string()))
             .map_err(|e| params.invalid("limits_file", e))?
     };
-    let joint_names: [String; 6] = robot.joint_names().try_into().map_err(|n: Vec<String>| {
-        params.invalid(
-            "robot_params",
-            format!("the robot model has {} joints, not 6", n.len()),
-        )
-    })?;
-    // every parameter is read at start-up: a run-time set is refused with that reason
-    let declared = params.finish()?;
-    let settings = Settings {
-        rsi_address,
-        simulator,
-        start_joints_deg,
-        stream,
-        limits,
-        publish_period: Duration::from_secs_f64(1.0 / rate),
-        joint_names,
-    };
-    let node = RosNode::start(spec, common, declared).context("start the node")?;
-    run(node, settings)
+    Ok(limits)
+}
+
+struct Program(Settings);
+
+impl NodeProgram for Program {
+    const NAME: &'static str = "kuka_bridge";
+
+    fn configure(params: &mut uv_ros_common::Params) -> anyhow::Result<Program> {
+        Settings::from_params(params).map(Program)
+    }
+
+    fn run(self, node: RosNode) -> anyhow::Result<()> {
+        run(node, self.0)
+    }
 }
 
 fn main() -> std::process::ExitCode {
-    uv_ros_common::exit_on_error("kuka_bridge", main_inner())
+    uv_ros_common::runner::main::<Program>()
 }

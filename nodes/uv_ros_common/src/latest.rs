@@ -38,18 +38,27 @@ impl LatestReference {
     pub fn poll(&mut self, paths: &Subscription<Path>, flags: &Subscription<PrintFlags>) -> bool {
         let mut changed = false;
         while let Ok(Some((f, _))) = flags.take() {
-            self.flags = Some(f);
+            self.on_flags(f);
             changed = true;
         }
         while let Ok(Some((p, _))) = paths.take() {
-            log::info!("reference_path: {} poses", p.poses.len());
-            self.path = Some(p);
+            self.on_path(p);
             changed = true;
         }
-        if changed {
-            self.converted = None;
-        }
         changed
+    }
+
+    /// A `reference_path` message arrived: it is the latest path from now on.
+    pub fn on_path(&mut self, path: Path) {
+        log::info!("reference_path: {} poses", path.poses.len());
+        self.path = Some(path);
+        self.converted = None;
+    }
+
+    /// A `reference_path_print` message arrived: its flags apply to the path of its stamp.
+    pub fn on_flags(&mut self, flags: PrintFlags) {
+        self.flags = Some(flags);
+        self.converted = None;
     }
 
     /// The reference path (print flags applied when they belong to this path).

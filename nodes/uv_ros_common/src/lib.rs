@@ -9,8 +9,12 @@
 //!   profiles, service mapping (`service_mapping` parameter), SIGINT/SIGTERM.
 //! * [`convert`] — wire types ↔ the libraries' types.
 //!
-//! Nodes stay thin: `main` parses with [`node::NodeSpec::from_args`], takes its parameters,
-//! starts a [`node::RosNode`] and hands off to its `run` loop.
+//! * [`latest`] — the latest `/reference_path` with its print flags.
+//! * [`runner`] — the one start-up of every node ([`runner::NodeProgram`]).
+//!
+//! Nodes stay thin: each is a [`runner::NodeProgram`] (its parameters, its loop) whose
+//! `main` is [`runner::main`]; its logic sits in its library, fed messages and requests
+//! and returning what to publish and answer, so its tests replay them without DDS.
 
 pub mod args;
 pub mod convert;
@@ -18,6 +22,7 @@ pub mod error;
 pub mod latest;
 pub mod node;
 pub mod params;
+pub mod runner;
 pub mod service;
 
 pub use error::RosError;

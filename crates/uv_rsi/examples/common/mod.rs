@@ -1,25 +1,26 @@
 // Shared by the examples: tiny argument parsing and the sample limits.
 #![allow(dead_code)]
 
+use anyhow::{anyhow, Context as _};
 use uv_rsi::{JointLimits, Trajectory, TrajectoryPoint};
 
 pub const HOME_DEG: [f64; 6] = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
 
-pub fn kr210() -> Result<JointLimits, String> {
+pub fn kr210() -> anyhow::Result<JointLimits> {
     serde_json::from_str(include_str!("../../config/kr210_r2700_2_limits.json"))
-        .map_err(|e| format!("sample limits: {e}"))
+        .context("sample limits")
 }
 
 /// `--name value` from the command line, parsed, or `default`.
-pub fn arg<T: std::str::FromStr>(name: &str, default: T) -> Result<T, String> {
+pub fn arg<T: std::str::FromStr>(name: &str, default: T) -> anyhow::Result<T> {
     let args: Vec<String> = std::env::args().collect();
     match args.iter().position(|a| a == name) {
         None => Ok(default),
         Some(i) => args
             .get(i + 1)
-            .ok_or_else(|| format!("{name} needs a value"))?
+            .ok_or_else(|| anyhow!("{name} needs a value"))?
             .parse()
-            .map_err(|_| format!("{name}: cannot parse {:?}", args.get(i + 1))),
+            .map_err(|_| anyhow!("{name}: cannot parse {:?}", args.get(i + 1))),
     }
 }
 
@@ -28,17 +29,17 @@ pub fn flag(name: &str) -> bool {
 }
 
 /// Six comma-separated degrees.
-pub fn pose(text: &str) -> Result<[f64; 6], String> {
+pub fn pose(text: &str) -> anyhow::Result<[f64; 6]> {
     let v: Vec<f64> = text
         .split(',')
         .map(|s| {
             s.trim()
                 .parse::<f64>()
-                .map_err(|_| format!("pose: {s:?} is not a number"))
+                .map_err(|_| anyhow!("pose: {s:?} is not a number"))
         })
         .collect::<Result<_, _>>()?;
     v.try_into()
-        .map_err(|_| "pose needs six comma-separated values".to_owned())
+        .map_err(|_| anyhow!("pose needs six comma-separated values"))
 }
 
 /// A smooth back-and-forth on every axis: home + Δ·(1 − cos(2πt/P))/2 for whole periods P,
