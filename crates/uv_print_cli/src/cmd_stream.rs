@@ -12,7 +12,7 @@
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, TryRecvError};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use serde::Serialize;
@@ -152,6 +152,10 @@ struct Serve<'a> {
     settled: u64,
     /// A packet of the robot came in.
     seen_robot: bool,
+    /// Until when the robot's first packet is awaited (`--wait-s` from the start): a
+    /// deadline, not only the socket's timeout, so that other senders' packets cannot
+    /// keep the wait going for ever.
+    first_packet_by: Instant,
     /// A foreign packet was logged (only the first is).
     warned_foreign: bool,
 }
@@ -166,6 +170,7 @@ impl<'a> Serve<'a> {
             checking: None,
             settled: 0,
             seen_robot: false,
+            first_packet_by: Instant::now() + Duration::from_secs_f64(args.wait_s.max(0.01)),
             warned_foreign: false,
         }
     }
@@ -226,6 +231,18 @@ impl<'a> Serve<'a> {
                 if !self.warned_foreign {
                     log::warn!("RSI packet from {from} ignored: it is not the robot (more are counted in ignored_packets)");
                     self.warned_foreign = true;
+                }
+                if !self.seen_robot && Instant::now() >= self.first_packet_by {
+                    bail!(
+                        "no RSI packet from the robot ({}) on {} within {} s; packets from {from}, which is not the robot, were ignored",
+                        if self.config.robot_address.is_empty() {
+                            "the first sender"
+                        } else {
+                            &self.config.robot_address
+                        },
+                        self.args.bind,
+                        self.args.wait_s
+                    );
                 }
                 Ok(false)
             }

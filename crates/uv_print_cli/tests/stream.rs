@@ -53,6 +53,30 @@ fn spawn_stream(traj: &std::path::Path, extra: &[&str]) -> (std::process::Child,
     (child, bind)
 }
 
+/// Waits until a socket of this network namespace is bound to `bind`'s UDP port, read
+/// from /proc/net/udp: the stream is listening. A robot started before that sends into a
+/// closed port, counts its unanswered packets as late and stops after `late_limit` of
+/// them; a fixed sleep loses that race on a loaded machine (both stream tests once did in
+/// CI, with the stream slower than 300 ms + 100 cycles to bind).
+fn wait_until_listening(bind: &str) {
+    let port: u16 = bind.rsplit(':').next().unwrap().parse().unwrap();
+    let suffix = format!(":{port:04X}");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::time::Instant::now() < deadline {
+        let table = std::fs::read_to_string("/proc/net/udp").unwrap();
+        let bound = table.lines().skip(1).any(|line| {
+            line.split_whitespace()
+                .nth(1)
+                .is_some_and(|local| local.ends_with(&suffix))
+        });
+        if bound {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("uv_print stream did not bind {bind} within 60 s");
+}
+
 /// The Rust robot simulator against `bind`, from `start`, on its own thread; set the flag to
 /// end it early.
 fn spawn_robot(
@@ -82,7 +106,7 @@ fn stream_reaches_the_last_point_and_reports() {
     let traj = dir.join("traj.json");
     write_traj(&traj, start);
     let (child, bind) = spawn_stream(&traj, &[]);
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    wait_until_listening(&bind);
     let (done, sim) = spawn_robot(&bind, start);
     let out = child.wait_with_output().unwrap();
     done.store(true, std::sync::atomic::Ordering::Release);
@@ -250,7 +274,8 @@ fn a_foreign_sender_is_never_answered_and_never_touches_the_session() {
         }
         (sent, answers)
     });
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    wait_until_listening(&bind);
+    std::thread::sleep(std::time::Duration::from_millis(100));
     let (done, sim) = spawn_robot(&bind, start);
     let out = child.wait_with_output().unwrap();
     done.store(true, std::sync::atomic::Ordering::Release);
@@ -364,4 +389,61 @@ fn a_hostile_trajectory_is_refused_with_its_figures_and_joints_map_by_name() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["reason"].as_str().unwrap().contains("names A6"), "{v}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// With `--robot 127.0.0.1` and only another sender (127.0.0.2) sending, the stream gives
+/// up after `--wait-s` naming both, instead of waiting for ever: another sender's packets
+/// are not the robot's first packet (before, they kept the socket's timeout from firing).
+#[test]
+fn a_foreign_sender_alone_does_not_keep_the_first_wait_going() {
+    if !in_private_netns("a_foreign_sender_alone_does_not_keep_the_first_wait_going") {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("uv_print_foreign_only_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let start = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
+    let traj = dir.join("traj.json");
+    write_traj(&traj, start);
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let bind = format!("127.0.0.1:{port}");
+    let t0 = std::time::Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_uv_print"))
+        .args(["stream", "--trajectory", traj.to_str().unwrap()])
+        .args(["--bind", &bind, "--wait-s", "1", "--robot", "127.0.0.1"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_until_listening(&bind);
+    let intruder = UdpSocket::bind("127.0.0.2:0").unwrap();
+    let target: std::net::SocketAddr = bind.parse().unwrap();
+    let mut p = Vec::new();
+    let mut ended = None;
+    for ipoc in 0..20_000u64 {
+        p.clear();
+        uv_rsi::protocol::write_robot_packet(&mut p, &start, &start, 0, ipoc).unwrap();
+        let _ = intruder.send_to(&p, target);
+        std::thread::sleep(std::time::Duration::from_millis(3));
+        if let Some(status) = child.try_wait().unwrap() {
+            ended = Some(status);
+            break;
+        }
+    }
+    let Some(status) = ended else {
+        child.kill().unwrap();
+        panic!("the stream still waits after {:?}", t0.elapsed());
+    };
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!status.success());
+    assert!(
+        stderr.contains("no RSI packet from the robot (127.0.0.1)")
+            && stderr.contains("within 1 s")
+            && stderr.contains("127.0.0.2"),
+        "{stderr}"
+    );
 }
