@@ -24,7 +24,8 @@ pub(crate) fn weighted_distance(a: &Joints, b: &Joints, w: &[f64; N_JOINTS]) -> 
 /// The paper's MOVE baseline: per-point closed-form IK inside the joint limits, choosing
 /// the solution nearest (weighted |Δq|) to the previous point's (the first point: nearest
 /// to `seed_joints_deg`). Timing: the reference arc length at the print / link speed,
-/// with no regard to joint limits; velocities are finite differences.
+/// with no regard to joint limits; velocities are the parabola tangents of
+/// [`timed_trajectory`].
 pub fn plan_move(
     robot: &Robot,
     tcp: FrameId,

@@ -271,7 +271,7 @@ pub fn sample_files(
         };
         out.cl_records(&machine.forward(&reread_axes), *print);
     }
-    Ok(out.finish(swaths, posted.len()))
+    Ok(out.finish())
 }
 
 /// The machine axes of every tool pose on a BC machine, each from the previous one's
@@ -313,6 +313,10 @@ struct SampleWriter {
     last_print: Option<bool>,
     /// The last tool axis written to the CL data.
     last_ijk: String,
+    /// Swaths of the part (in the headers and the result).
+    swaths: usize,
+    /// Points the posted program has (the result's count).
+    points: usize,
 }
 
 impl SampleWriter {
@@ -377,6 +381,8 @@ impl SampleWriter {
             last: Default::default(),
             last_print: None,
             last_ijk: String::new(),
+            swaths,
+            points,
         }
     }
 
@@ -452,7 +458,7 @@ impl SampleWriter {
     }
 
     /// The files' ends.
-    fn finish(mut self, swaths: usize, points: usize) -> SampleFiles {
+    fn finish(mut self) -> SampleFiles {
         let _ = writeln!(self.gcode, "N{} M30", self.n + 10);
         let _ = writeln!(self.gcode, "%");
         let _ = writeln!(self.clsf, "PAINT/SPEED,1");
@@ -461,8 +467,8 @@ impl SampleWriter {
             gcode: self.gcode,
             clsf: self.clsf,
             csv: self.csv,
-            swaths,
-            points,
+            swaths: self.swaths,
+            points: self.points,
         }
     }
 }
