@@ -13,6 +13,7 @@ use uv_core::JointTrajectory;
 use uv_core::ReferencePath;
 use uv_kinematics::{FrameId, Robot};
 
+use crate::callbacks::{CheckpointEvery, EpisodeCallback};
 use crate::env::print::{PrintEnv, PrintMdp, PrintTask};
 use crate::env::reacher::ReacherEnv;
 use crate::env::Env;
@@ -136,96 +137,64 @@ fn print_task(robot: &Arc<Robot>, tcp: FrameId, p: &PrintJob) -> Result<Arc<Prin
     }))
 }
 
+/// Where a job writes, under `OUT`.
+#[derive(Debug, Clone)]
+struct OutPaths {
+    /// `rewards.csv`: one row per episode.
+    rewards_csv: PathBuf,
+    /// `eval.csv`: one row per whole-path evaluation.
+    eval_csv: PathBuf,
+    /// `best/policy.safetensors`: the best evaluated policy.
+    best_policy: PathBuf,
+    /// `checkpoint/`: the periodic and final checkpoint.
+    checkpoint: PathBuf,
+}
+
+impl OutPaths {
+    fn of(job: &Job) -> Self {
+        OutPaths {
+            rewards_csv: job.out.join("rewards.csv"),
+            eval_csv: job.out.join("eval.csv"),
+            best_policy: job.out.join("best").join("policy.safetensors"),
+            checkpoint: job.out.join("checkpoint"),
+        }
+    }
+}
+
 /// Run a job to the end (or until `stop`).
 pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Result<JobSummary> {
     crate::set_torch_threads(job.params.train.torch_threads);
     std::fs::create_dir_all(&job.out)
         .map_err(|e| io_err(&job.out, "create the output directory", e))?;
     let (tasks, select) = tasks_and_selection(job, &robot, tcp)?;
-    let mdp_of = |t: &Arc<PrintTask>| print_mdp(job, t);
-    let envs = make_envs(job, &robot, tcp, &tasks)?;
-    let expert = expert_buffer(job, &robot, tcp, &tasks)?;
-    let base_pairs = expert.as_ref().map_or(0, |e| e.len());
-    let mut trainer = Trainer::new(job.algo, job.params.clone(), envs, expert, job.seed)?;
-    if let (Some((first, rest)), true) = (
-        tasks.split_first(),
-        job.params.dagger.every_env_steps > 0 && job.algo.needs_expert(),
-    ) {
-        trainer.dagger = Some(crate::expert::PrintDagger {
-            mdp: mdp_of(first),
-            more: rest.iter().map(mdp_of).collect(),
-            params: job.params.dagger.clone(),
-            base_pairs,
-        });
-    }
-    if let Some(f) = &job.init_actor {
-        trainer.agent.load_actor(f)?;
-    }
-    let env_name = job.env.name();
+    let mut trainer = new_trainer(job, &robot, tcp, &tasks)?;
     let meta = policy_meta(job, &trainer, &tasks);
-    let best_policy = job.out.join("best").join("policy.safetensors");
-    let eval_csv = job.out.join("eval.csv");
+    let paths = OutPaths::of(job);
     if !select.is_empty() && job.params.train.eval_every_env_steps > 0 {
         trainer.eval = Some(crate::train::PathEval {
-            parts: select.iter().map(|(n, t)| (n.clone(), mdp_of(t))).collect(),
+            parts: select
+                .iter()
+                .map(|(n, t)| (n.clone(), print_mdp(job, t)))
+                .collect(),
             every_env_steps: job.params.train.eval_every_env_steps,
-            csv: eval_csv.clone(),
-            best_policy: best_policy.clone(),
+            csv: paths.eval_csv.clone(),
+            best_policy: paths.best_policy.clone(),
             meta: meta.clone(),
         });
     }
-    let csv = job.out.join("rewards.csv");
-    let ckpt = job.out.join("checkpoint");
-    resume_or_start_clean(job, &mut trainer, &best_policy, &csv, &eval_csv)?;
+    resume_or_start_clean(
+        job,
+        &mut trainer,
+        &paths.best_policy,
+        &paths.rewards_csv,
+        &paths.eval_csv,
+    )?;
     let yaml =
         serde_yaml::to_string(&job.params).map_err(|e| io_err(&job.out, "write params.yaml", e))?;
     std::fs::write(job.out.join("params.yaml"), yaml)
         .map_err(|e| io_err(&job.out, "write params.yaml", e))?;
-    let mut recent: Vec<(f64, bool)> = Vec::new();
-    let every = job.params.train.checkpoint_every.max(1);
-    let mut on_episode = |log: &EpisodeLog, t: &Trainer| -> Result<()> {
-        append_csv(&csv, log)?;
-        recent.push((log.reward, log.success));
-        if recent.len() > 100 {
-            recent.remove(0);
-        }
-        if job.progress {
-            print_progress(job, log, t, &recent);
-        }
-        if log.episode % every == 0 {
-            t.save_checkpoint(&ckpt, env_name)?;
-        }
-        Ok(())
-    };
-    trainer.run(job.episodes, stop, &mut on_episode)?;
-    if job.progress {
-        eprintln!();
-    }
-    trainer.save_checkpoint(&ckpt, env_name)?;
-    if job.env == EnvKind::Print {
-        let policy = job.out.join("policy.safetensors");
-        trainer.agent.save_policy(&policy)?;
-        let meta = PolicyMeta {
-            episodes: trainer.episode,
-            ..meta
-        };
-        write_meta(&meta, &policy)?;
-    }
-    // (no curve when stopped before the first episode ended)
-    #[cfg(feature = "plot")]
-    if csv.is_file() {
-        let rows = crate::train::read_csv(&csv)?;
-        let curve = crate::plot::Curve {
-            label: format!("{} ({})", job.algo.name(), env_name),
-            points: rows.iter().map(|r| (r.0, r.1)).collect(),
-        };
-        crate::plot::reward_curves(
-            &job.out.join("reward.png"),
-            &format!("{} — {}", env_name, job.algo.name()),
-            &[curve],
-            50,
-        )?;
-    }
+    let recent = train(job, &mut trainer, &paths, stop)?;
+    finish(job, &trainer, &paths, meta)?;
     let (final_reward, final_success) = mean(&recent);
     let wall_s = trainer.wall_s();
     Ok(JobSummary {
@@ -237,6 +206,119 @@ pub fn run(job: &Job, robot: Arc<Robot>, tcp: FrameId, stop: &AtomicBool) -> Res
         final_success,
         interrupted: trainer.episode < job.episodes,
     })
+}
+
+/// The trainer of a job: its environments and expert buffer, DAgger when the recipe and
+/// the algorithm ask for it, the actor's warm start.
+fn new_trainer(
+    job: &Job,
+    robot: &Arc<Robot>,
+    tcp: FrameId,
+    tasks: &[Arc<PrintTask>],
+) -> Result<Trainer> {
+    let envs = make_envs(job, robot, tcp, tasks)?;
+    let expert = expert_buffer(job, robot, tcp, tasks)?;
+    let base_pairs = expert.as_ref().map_or(0, |e| e.len());
+    let mut trainer = Trainer::new(job.algo, job.params.clone(), envs, expert, job.seed)?;
+    if let (Some((first, rest)), true) = (
+        tasks.split_first(),
+        job.params.dagger.every_env_steps > 0 && job.algo.needs_expert(),
+    ) {
+        trainer.dagger = Some(crate::expert::PrintDagger {
+            mdp: print_mdp(job, first),
+            more: rest.iter().map(|t| print_mdp(job, t)).collect(),
+            params: job.params.dagger.clone(),
+            base_pairs,
+        });
+    }
+    if let Some(f) = &job.init_actor {
+        trainer.agent.load_actor(f)?;
+    }
+    Ok(trainer)
+}
+
+/// The per-episode log of a job: `rewards.csv`, the last 100 episodes for the summary and
+/// the progress line.
+struct EpisodeLogger<'a> {
+    job: &'a Job,
+    csv: &'a Path,
+    /// (reward, success) of the last 100 episodes.
+    recent: Vec<(f64, bool)>,
+}
+
+impl EpisodeCallback for EpisodeLogger<'_> {
+    fn on_episode(&mut self, log: &EpisodeLog, trainer: &Trainer) -> Result<()> {
+        append_csv(self.csv, log)?;
+        self.recent.push((log.reward, log.success));
+        if self.recent.len() > 100 {
+            self.recent.remove(0);
+        }
+        if self.job.progress {
+            print_progress(self.job, log, trainer, &self.recent);
+        }
+        Ok(())
+    }
+}
+
+/// Train to the job's episode count (or `stop`), logging each episode and checkpointing
+/// every `checkpoint_every` episodes; returns the last 100 episodes' (reward, success).
+fn train(
+    job: &Job,
+    trainer: &mut Trainer,
+    paths: &OutPaths,
+    stop: &AtomicBool,
+) -> Result<Vec<(f64, bool)>> {
+    let mut logger = EpisodeLogger {
+        job,
+        csv: &paths.rewards_csv,
+        recent: Vec::new(),
+    };
+    let mut checkpoints = CheckpointEvery {
+        dir: paths.checkpoint.clone(),
+        env_name: job.env.name().into(),
+        every_episodes: job.params.train.checkpoint_every.max(1),
+    };
+    let mut on_episode = |log: &EpisodeLog, t: &Trainer| -> Result<()> {
+        logger.on_episode(log, t)?;
+        checkpoints.on_episode(log, t)
+    };
+    trainer.run(job.episodes, stop, &mut on_episode)?;
+    if job.progress {
+        eprintln!();
+    }
+    Ok(logger.recent)
+}
+
+/// The end of a job: the last checkpoint, the exported policy (printing MDP) and the
+/// reward curve.
+fn finish(job: &Job, trainer: &Trainer, paths: &OutPaths, meta: PolicyMeta) -> Result<()> {
+    let env_name = job.env.name();
+    trainer.save_checkpoint(&paths.checkpoint, env_name)?;
+    if job.env == EnvKind::Print {
+        let policy = job.out.join("policy.safetensors");
+        trainer.agent.save_policy(&policy)?;
+        let meta = PolicyMeta {
+            episodes: trainer.episode,
+            ..meta
+        };
+        write_meta(&meta, &policy)?;
+    }
+    // (no curve when stopped before the first episode ended)
+    #[cfg(feature = "plot")]
+    if paths.rewards_csv.is_file() {
+        let rows = crate::train::read_csv(&paths.rewards_csv)?;
+        let curve = crate::plot::Curve {
+            label: format!("{} ({})", job.algo.name(), env_name),
+            points: rows.iter().map(|r| (r.0, r.1)).collect(),
+        };
+        crate::plot::reward_curves(
+            &job.out.join("reward.png"),
+            &format!("{} — {}", env_name, job.algo.name()),
+            &[curve],
+            50,
+        )?;
+    }
+    Ok(())
 }
 
 /// The MDP tasks of the training parts, and the parts policies are selected on (the

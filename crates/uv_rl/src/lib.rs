@@ -3,19 +3,36 @@
 //! Reinforcement learning for joint-space print-path planning (paper §3.3–§4.3) on
 //! libtorch through `tch`. This crate is the only one that links libtorch.
 //!
+//! Laid out as stable-baselines3 is: policies, buffers, one algorithm type per method,
+//! callbacks, and the one training loop they plug into.
+//!
 //! * [`env`]: the printing MDP (§4.2) and the Reacher task (§5.3), the environment checker
 //!   and vectorised stepping;
-//! * [`sac`]: SAC with the GAIL (Eq. 26–27) and BC actor terms; [`gail`]: the GAIL
-//!   discriminator it holds for GAIL-SAC; [`train`]: the training
-//!   loop for SAC, GAIL-SAC, BC-SAC and HER-SAC, checkpoints, logs;
-//! * [`nets`]: the one builder of each network, shared by trainer and planner;
-//! * [`policy`]: the deployed policies (`Policy`, `PrintPolicy` with its `PolicyMeta`),
-//!   apart from the algorithm that trains them;
+//! * policies: [`nets`] (the one builder of each network, shared by trainer and planner) and
+//!   [`policy`] (the deployed policies, `Policy`, `PrintPolicy` with its `PolicyMeta`, apart
+//!   from the algorithm that trains them);
+//! * buffers: [`buffer`] (the replay buffer) and [`expert`] (the expert buffer, the
+//!   demonstrations and DAgger's relabelling rounds); HER's relabelling is HER-SAC's
+//!   ([`algo::HerSac`]);
+//! * [`sac`]: the SAC core (critics, actor with the GAIL (Eq. 26–27) and BC terms,
+//!   temperature, weight average); [`gail`]: the GAIL discriminator it holds for GAIL-SAC;
+//! * [`algo`]: one algorithm type per method behind [`algo::Algorithm`] (ω, what a gradient
+//!   step does with the replay batch and the expert buffer, HER relabelling):
+//!   [`algo::SacAlgo`], [`algo::GailSac`], [`algo::BcSac`], [`algo::HerSac`], built from
+//!   their public name [`algo::Algo`];
+//! * [`callbacks`]: what runs beside learning, [`callbacks::Callback`] after each vectorised
+//!   step ([`callbacks::DaggerRelabel`], [`callbacks::BestPolicyEval`]: `eval.csv`,
+//!   `eval_parts.csv`, `best/`) and [`callbacks::EpisodeCallback`] after each episode
+//!   ([`callbacks::CheckpointEvery`]);
+//! * [`train`]: the one training loop ([`train::Trainer`]), checkpoints, logs; [`job`]: a
+//!   whole `uv_print train` run;
 //! * [`plan`]: rolling a trained policy out over a reference path into `traj.json`.
 //!
 //! See `docs/rl.md` for the design choices and measured figures.
 
+pub mod algo;
 pub mod buffer;
+pub mod callbacks;
 
 /// libtorch's random generator is one per process: unit tests that seed it and build
 /// networks take this lock, or another test's draws land between their seed and their

@@ -205,12 +205,39 @@ impl Sac {
         Some(d.update(expert_obs, expert_act, policy_obs, policy_act, smoothing))
     }
 
-    /// One SAC gradient step on `batch` with an optional imitation term.
+    /// One SAC gradient step on `batch` with an optional imitation term: the critics, then
+    /// (after `actor_warmup_steps`) the actor and the temperature, then the targets.
     pub fn update(&mut self, batch: &Batch, imitation: Imitation<'_>) -> UpdateInfo {
-        let gamma = self.params.gamma;
         let alpha = self.log_alpha.exp().detach();
-        // critic target (Eq. 17), with the adversarial reward recomputed now if enabled
-        let target = tch::no_grad(|| {
+        let critic_loss = self.critic_step(batch, &alpha);
+        self.updates += 1;
+        if self.updates <= self.params.actor_warmup_steps {
+            self.polyak_targets();
+            return UpdateInfo {
+                critic_loss: critic_loss.double_value(&[]),
+                actor_loss: 0.0,
+                alpha: self.alpha(),
+                imitation_loss: 0.0,
+            };
+        }
+        let (actor_loss, logp, il) = self.actor_loss(batch, &alpha, imitation);
+        self.opt_actor.backward_step(&actor_loss);
+        self.update_actor_ema();
+        self.temperature_step(&logp);
+        self.polyak_targets();
+        UpdateInfo {
+            critic_loss: critic_loss.double_value(&[]),
+            actor_loss: actor_loss.double_value(&[]),
+            alpha: self.alpha(),
+            imitation_loss: il,
+        }
+    }
+
+    /// The critic target of Eq. 17 (no gradient), with the adversarial reward recomputed
+    /// now if enabled.
+    fn critic_target(&self, batch: &Batch, alpha: &Tensor) -> Tensor {
+        let gamma = self.params.gamma;
+        tch::no_grad(|| {
             let (a2, logp2) = self.actor.sample(&batch.next_obs);
             let q_t = self
                 .q1_t
@@ -222,52 +249,40 @@ impl Sac {
                     r += d.logit(&batch.obs, &batch.act).softplus() * self.gail_reward_coef;
                 }
             }
-            r + (batch.done.ones_like() - &batch.done) * gamma * (q_t - &alpha * logp2)
-        });
+            r + (batch.done.ones_like() - &batch.done) * gamma * (q_t - alpha * logp2)
+        })
+    }
+
+    /// One step of both critics towards the target; returns their loss.
+    fn critic_step(&mut self, batch: &Batch, alpha: &Tensor) -> Tensor {
+        let target = self.critic_target(batch, alpha);
         let q1 = self.q1.q(&batch.obs, &batch.act);
         let q2 = self.q2.q(&batch.obs, &batch.act);
         let critic_loss =
             (&q1 - &target).square().mean(Kind::Float) + (&q2 - &target).square().mean(Kind::Float);
         self.opt_critic.backward_step(&critic_loss);
-        self.updates += 1;
-        if self.updates <= self.params.actor_warmup_steps {
-            self.polyak_targets();
-            return UpdateInfo {
-                critic_loss: critic_loss.double_value(&[]),
-                actor_loss: 0.0,
-                alpha: self.alpha(),
-                imitation_loss: 0.0,
-            };
-        }
+        critic_loss
+    }
 
-        // actor (Eq. 19, minimised as α·log π − Q) mixed with the imitation term (Eq. 26)
+    /// The actor loss (Eq. 19, minimised as α·log π − Q) mixed with the imitation term
+    /// (Eq. 26); with log π of the batch's sampled actions and the imitation loss's value.
+    fn actor_loss(
+        &self,
+        batch: &Batch,
+        alpha: &Tensor,
+        imitation: Imitation<'_>,
+    ) -> (Tensor, Tensor, f64) {
         let (a, logp) = self.actor.sample(&batch.obs);
         let q_pi = self
             .q1
             .q(&batch.obs, &a)
             .min_other(&self.q2.q(&batch.obs, &a));
-        let l_sac = (&alpha * &logp - q_pi).mean(Kind::Float);
+        let l_sac = (alpha * &logp - q_pi).mean(Kind::Float);
         let (actor_loss, il) = match imitation {
             Imitation::None => (l_sac, 0.0),
             Imitation::Gail { omega, states } => match &self.disc {
                 Some(d) => {
-                    let (l_gail, logp_g) = match states {
-                        None => (
-                            d.logit(&batch.obs, &a).neg().softplus().mean(Kind::Float),
-                            logp.shallow_clone(),
-                        ),
-                        Some(s_e) => {
-                            let (a_e, logp_e) = self.actor.sample(s_e);
-                            (
-                                d.logit(s_e, &a_e).neg().softplus().mean(Kind::Float),
-                                logp_e,
-                            )
-                        }
-                    };
-                    let v = l_gail.double_value(&[]);
-                    // GAIL's causal-entropy term −λH(π) with SAC's learned temperature as λ,
-                    // so the temperature keeps its meaning while ω ≈ 1 (docs/rl.md)
-                    let l_gail = l_gail + (&alpha * &logp_g).mean(Kind::Float);
+                    let (l_gail, v) = self.gail_term(d, batch, &a, &logp, alpha, states);
                     (l_sac * (1.0 - omega) + l_gail * omega, v)
                 }
                 None => (l_sac, 0.0),
@@ -278,32 +293,68 @@ impl Sac {
                 expert_obs,
                 expert_act,
             } => {
-                let l_bc = (self.actor.act(expert_obs) - expert_act)
-                    .square()
-                    .mean(Kind::Float)
-                    * weight;
-                let v = l_bc.double_value(&[]);
-                // the same entropy term: BC fits tanh μ only, the temperature keeps σ
-                let l_bc = l_bc + (&alpha * &logp).mean(Kind::Float);
+                let (l_bc, v) = self.bc_term(expert_obs, expert_act, weight, &logp, alpha);
                 (l_sac * (1.0 - omega) + l_bc * omega, v)
             }
         };
-        self.opt_actor.backward_step(&actor_loss);
-        self.update_actor_ema();
+        (actor_loss, logp, il)
+    }
 
-        // temperature (Eq. 20)
+    /// L_GAIL = −E_s[log D(s, ã)] on the batch's states (actions `a`, log π `logp`) or on
+    /// `states`, plus GAIL's causal-entropy term; with L_GAIL's value alone.
+    fn gail_term(
+        &self,
+        d: &GailDiscriminator,
+        batch: &Batch,
+        a: &Tensor,
+        logp: &Tensor,
+        alpha: &Tensor,
+        states: Option<&Tensor>,
+    ) -> (Tensor, f64) {
+        let (l_gail, logp_g) = match states {
+            None => (
+                d.logit(&batch.obs, a).neg().softplus().mean(Kind::Float),
+                logp.shallow_clone(),
+            ),
+            Some(s_e) => {
+                let (a_e, logp_e) = self.actor.sample(s_e);
+                (
+                    d.logit(s_e, &a_e).neg().softplus().mean(Kind::Float),
+                    logp_e,
+                )
+            }
+        };
+        let v = l_gail.double_value(&[]);
+        // GAIL's causal-entropy term −λH(π) with SAC's learned temperature as λ,
+        // so the temperature keeps its meaning while ω ≈ 1 (docs/rl.md)
+        (l_gail + (alpha * &logp_g).mean(Kind::Float), v)
+    }
+
+    /// L_BC = weight · E‖tanh μ(s) − a‖² on the expert pairs, plus the entropy term; with
+    /// L_BC's value alone.
+    fn bc_term(
+        &self,
+        expert_obs: &Tensor,
+        expert_act: &Tensor,
+        weight: f64,
+        logp: &Tensor,
+        alpha: &Tensor,
+    ) -> (Tensor, f64) {
+        let l_bc = (self.actor.act(expert_obs) - expert_act)
+            .square()
+            .mean(Kind::Float)
+            * weight;
+        let v = l_bc.double_value(&[]);
+        // the same entropy term: BC fits tanh μ only, the temperature keeps σ
+        (l_bc + (alpha * logp).mean(Kind::Float), v)
+    }
+
+    /// One temperature step (Eq. 20) on log π of the batch's sampled actions.
+    fn temperature_step(&mut self, logp: &Tensor) {
         let alpha_loss = (&self.log_alpha * (logp.detach() + self.target_entropy))
             .mean(Kind::Float)
             .neg();
         self.opt_alpha.backward_step(&alpha_loss);
-
-        self.polyak_targets();
-        UpdateInfo {
-            critic_loss: critic_loss.double_value(&[]),
-            actor_loss: actor_loss.double_value(&[]),
-            alpha: self.alpha(),
-            imitation_loss: il,
-        }
     }
 
     /// Polyak averaging of the targets (Eq. 18).
