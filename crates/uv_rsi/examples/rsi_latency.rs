@@ -43,8 +43,7 @@ fn run() -> anyhow::Result<()> {
     };
     let placed = uv_rsi::rt::apply_to_current_thread(&stream)?;
     let sim_cpu: i64 = common::arg("--sim-cpu", -1)?;
-    let mut session =
-        Session::new(SessionConfig::new(common::kr210()?, cycle_s))?;
+    let mut session = Session::new(SessionConfig::new(common::kr210()?, cycle_s))?;
     // Stream smooth waves for (almost) the whole run so every cycle does real work.
     let duration_s = (cycles as f64 * cycle_s - 1.0).max(1.0);
     let trajectory = common::waves(duration_s, duration_s.min(4.0), 20.0);
@@ -58,10 +57,7 @@ fn run() -> anyhow::Result<()> {
     let report = run_loopback(&mut session, Some(&trajectory), &lb)?;
     let latency = PcLatency::of(&report, cycle_s);
     let out = summary_json(&report, &latency, cycle_ms, started, &placed);
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&out)?
-    );
+    println!("{}", serde_json::to_string_pretty(&out)?);
     print_verdict(&report, &latency, cycle_ms);
     Ok(())
 }

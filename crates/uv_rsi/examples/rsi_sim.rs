@@ -39,12 +39,8 @@ fn run() -> anyhow::Result<()> {
         );
         let mut lb = LoopbackConfig::new(start_deg);
         lb.max_cycles = cycles;
-        let report =
-            run_loopback(&mut session, Some(&trajectory), &lb)?;
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report.summary)?
-        );
+        let report = run_loopback(&mut session, Some(&trajectory), &lb)?;
+        println!("{}", serde_json::to_string_pretty(&report.summary)?);
         return Ok(());
     }
     let pc: SocketAddr = common::arg("--pc", "127.0.0.1:49152".parse()?)?;
@@ -62,11 +58,7 @@ fn run() -> anyhow::Result<()> {
         "rsi_sim: {} → {pc}, {cycles} cycles of {cycle_ms} ms",
         socket.local_addr()?
     );
-    let stats =
-        run_simulator(&config, &socket, &AtomicBool::new(false))?;
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&stats)?
-    );
+    let stats = run_simulator(&config, &socket, &AtomicBool::new(false))?;
+    println!("{}", serde_json::to_string_pretty(&stats)?);
     Ok(())
 }

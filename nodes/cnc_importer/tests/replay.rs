@@ -98,7 +98,9 @@ fn the_parameters_are_checked_at_start_up() {
                     .flat_map(|(k, v)| ["-p".to_owned(), format!("{k}:={v}")]),
             )
             .collect();
-        uv_ros_common::NodeSpec::from_args("cnc_importer", args).unwrap().1
+        uv_ros_common::NodeSpec::from_args("cnc_importer", args)
+            .unwrap()
+            .1
     };
     let mut p: Params = params(&[("standoff_mm", "3.5"), ("format", "clsf")]);
     let s = Settings::from_params(&mut p).unwrap();

@@ -88,7 +88,11 @@ fn a_plan_of_the_published_path_is_answered_then_published_and_scored_with_its_m
     assert_eq!(info.method, "move");
     assert_eq!(info.message, reply.message);
     assert_eq!(trajectory.joint_names.len(), 6);
-    assert!(trajectory.points.len() >= poses, "{}", trajectory.points.len());
+    assert!(
+        trajectory.points.len() >= poses,
+        "{}",
+        trajectory.points.len()
+    );
 
     // the evaluator: the trajectory before its info (DDS keeps no order between topics)
     let mut evaluator =
@@ -104,10 +108,17 @@ fn a_plan_of_the_published_path_is_answered_then_published_and_scored_with_its_m
     let m = &metrics[0];
     assert_eq!(m.method, "move");
     assert_eq!(m.header.stamp, stamp(4));
-    assert!(m.compared_points as usize >= poses - 1, "{}", m.compared_points);
+    assert!(
+        m.compared_points as usize >= poses - 1,
+        "{}",
+        m.compared_points
+    );
     // the planner checked it against the same reference before answering
     assert!(m.max_position_error_mm.is_finite() && m.max_position_error_mm < 1.0);
-    assert!(evaluator.due(t0 + INFO_WAIT * 2, stamp(5)).is_empty(), "scored once");
+    assert!(
+        evaluator.due(t0 + INFO_WAIT * 2, stamp(5)).is_empty(),
+        "scored once"
+    );
 
     // evaluate_path with the same trajectory: the same figures, no method
     let reply = evaluator.on_evaluate_request(
@@ -119,10 +130,7 @@ fn a_plan_of_the_published_path_is_answered_then_published_and_scored_with_its_m
     );
     assert!(reply.success, "{}", reply.message);
     assert_eq!(reply.metrics.method, "");
-    assert_eq!(
-        reply.metrics.max_position_error_mm,
-        m.max_position_error_mm
-    );
+    assert_eq!(reply.metrics.max_position_error_mm, m.max_position_error_mm);
     assert_eq!(reply.metrics.joint_smoothness, m.joint_smoothness);
 
     // a trajectory whose info never comes is scored without a method after INFO_WAIT

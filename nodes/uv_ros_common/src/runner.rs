@@ -121,7 +121,10 @@ mod tests {
         let e = configure::<Probe, _>(args(&["--ros-args", "-p", "speed_mm_s:=-1.0"]))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("speed_mm_s") && e.contains("expected > 0"), "{e}");
+        assert!(
+            e.contains("speed_mm_s") && e.contains("expected > 0"),
+            "{e}"
+        );
         let e = configure::<Probe, _>(args(&["--ros-args", "-p", "service_mapping:=fast"]))
             .unwrap_err()
             .to_string();
