@@ -194,16 +194,7 @@ impl Demo<'_> {
                 .plan(m.name(), self.robot, self.tcp, self.reference, self.cfg)
                 .with_context(|| format!("planning with {}", m.name()))?;
             let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let (r, ev) = save_and_evaluate(
-                self.out,
-                *m,
-                m.name(),
-                &p,
-                plan_ms,
-                self.evaluator,
-                &mut results.notes,
-            )?;
-            results.rows.push(r);
+            let ev = self.record(*m, m.name(), &p, plan_ms, results)?;
             eprintln!(
                 "[demo]     {} in {:.0} ms: max error {:.3} mm, TCP speed CV {}",
                 m.name(),
@@ -216,6 +207,29 @@ impl Demo<'_> {
             results.evaluations.push((m.name().to_string(), ev));
         }
         Ok(())
+    }
+
+    /// Saves `m`'s plan as `OUT/traj_<method>.json`, evaluates it and adds its table row
+    /// (labelled `label`) and notes to `results`; returns the evaluation.
+    fn record(
+        &self,
+        m: MethodId,
+        label: &str,
+        p: &uv_methods::PlannedPath,
+        plan_ms: f64,
+        results: &mut Results,
+    ) -> anyhow::Result<Evaluation> {
+        let (row, ev) = save_and_evaluate(
+            self.out,
+            m,
+            label,
+            p,
+            plan_ms,
+            self.evaluator,
+            &mut results.notes,
+        )?;
+        results.rows.push(row);
+        Ok(ev)
     }
 
     /// Plans with each learned method that has a policy (see [`learned_policy`]), saves
@@ -237,16 +251,7 @@ impl Demo<'_> {
                 self.cfg,
             )?;
             let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let (r, ev) = save_and_evaluate(
-                self.out,
-                m,
-                &label,
-                &p,
-                plan_ms,
-                self.evaluator,
-                &mut results.notes,
-            )?;
-            results.rows.push(r);
+            let ev = self.record(m, &label, &p, plan_ms, results)?;
             eprintln!(
                 "[demo]     {label} in {plan_ms:.0} ms: max error {:.3} mm",
                 ev.metrics.max_position_error_mm

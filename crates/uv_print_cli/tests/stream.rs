@@ -27,9 +27,18 @@ fn write_traj(path: &std::path::Path, start_deg: [f64; 6]) {
     std::fs::write(path, json).unwrap();
 }
 
-/// `uv_print stream` on a free loopback port with `extra` arguments; returns the child and
-/// the address it listens on.
+/// `uv_print stream` on a free loopback port with `extra` arguments, waiting 10 s for the
+/// robot; returns the child and the address it listens on.
 fn spawn_stream(traj: &std::path::Path, extra: &[&str]) -> (std::process::Child, String) {
+    spawn_stream_waiting(traj, "10", extra)
+}
+
+/// [`spawn_stream`] with `--wait-s wait_s`.
+fn spawn_stream_waiting(
+    traj: &std::path::Path,
+    wait_s: &str,
+    extra: &[&str],
+) -> (std::process::Child, String) {
     let port = UdpSocket::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
@@ -44,7 +53,7 @@ fn spawn_stream(traj: &std::path::Path, extra: &[&str]) -> (std::process::Child,
             "--bind",
             &bind,
         ])
-        .args(["--wait-s", "10"])
+        .args(["--wait-s", wait_s])
         .args(extra)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -404,20 +413,8 @@ fn a_foreign_sender_alone_does_not_keep_the_first_wait_going() {
     let start = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
     let traj = dir.join("traj.json");
     write_traj(&traj, start);
-    let port = UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let bind = format!("127.0.0.1:{port}");
     let t0 = std::time::Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_uv_print"))
-        .args(["stream", "--trajectory", traj.to_str().unwrap()])
-        .args(["--bind", &bind, "--wait-s", "1", "--robot", "127.0.0.1"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let (mut child, bind) = spawn_stream_waiting(&traj, "1", &["--robot", "127.0.0.1"]);
     wait_until_listening(&bind);
     let intruder = UdpSocket::bind("127.0.0.2:0").unwrap();
     let target: std::net::SocketAddr = bind.parse().unwrap();

@@ -70,6 +70,29 @@ pub struct TrainState {
 }
 
 impl TrainState {
+    /// The state of a trainer of `algo` on `env_name` with `seed` at (episodes,
+    /// environment steps) `at`: the one place a checkpoint's `state.json` is made, for
+    /// the trainer and its callbacks.
+    pub(crate) fn now(
+        algo: Algo,
+        env_name: &str,
+        seed: u64,
+        at: (usize, usize),
+        clock: &Clock,
+        rng: &Rng,
+    ) -> TrainState {
+        TrainState {
+            algo,
+            env: env_name.into(),
+            seed,
+            episode: at.0,
+            env_steps: at.1,
+            wall_s: clock.wall_s(),
+            rng_state: rng.state(),
+            torch_threads: tch::get_num_threads(),
+        }
+    }
+
     /// The file of a checkpoint directory that holds its state.
     pub const FILE: &'static str = "state.json";
 
@@ -403,16 +426,8 @@ impl Trainer {
 
     /// The trainer's state now, as its checkpoints record it.
     pub fn train_state(&self, env_name: &str) -> TrainState {
-        TrainState {
-            algo: self.algo,
-            env: env_name.into(),
-            seed: self.seed,
-            episode: self.episode,
-            env_steps: self.env_steps,
-            wall_s: self.wall_s(),
-            rng_state: self.rng.state(),
-            torch_threads: tch::get_num_threads(),
-        }
+        let at = (self.episode, self.env_steps);
+        TrainState::now(self.algo, env_name, self.seed, at, &self.clock, &self.rng)
     }
 
     /// Write a checkpoint into `dir` (networks + `state.json` + `params.yaml`), atomically:

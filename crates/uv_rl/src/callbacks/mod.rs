@@ -72,16 +72,8 @@ impl StepContext<'_> {
 
     /// The trainer's state now, as its checkpoints record it.
     pub fn train_state(&self, env_name: &str) -> TrainState {
-        TrainState {
-            algo: self.algo,
-            env: env_name.into(),
-            seed: self.seed,
-            episode: self.episode,
-            env_steps: self.env_steps,
-            wall_s: self.wall_s(),
-            rng_state: self.rng.state(),
-            torch_threads: tch::get_num_threads(),
-        }
+        let at = (self.episode, self.env_steps);
+        TrainState::now(self.algo, env_name, self.seed, at, self.clock, self.rng)
     }
 
     /// Write the whole trainer's checkpoint into `dir`, as
