@@ -351,121 +351,38 @@ pub struct ExperimentArgs<'a> {
     pub robot: Robot,
 }
 
+/// `train --experiment DIR`: plan the experts, run (or resume) every stage of every seed,
+/// then ship ([`finish`]). An interrupt returns `Ok` after saying where it stopped.
 pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
     let exp = Experiment::load(a.dir)?;
     let algo = algo(&exp.algo)?;
-    if let Some(f) = &exp.from {
-        let file = crate::cmd_parts::repo().join(f);
-        ensure!(
-            file.is_file() && uv_rl::policy::meta_path(&file).is_file(),
-            "{}: from: {} is not a policy file with its .json (a checkpoint directory does not name the policy the report starts from)",
-            a.dir.join("experiment.yaml").display(),
-            file.display()
-        );
-    }
+    check_from(a.dir, &exp)?;
     let run_dir = a.out.clone().unwrap_or_else(|| a.dir.join("run"));
     std::fs::create_dir_all(&run_dir).with_context(|| format!("creating {}", run_dir.display()))?;
     let policies = a.policies.clone().unwrap_or_else(uv_methods::policies_dir);
     restore_shipped_seed(&exp, &run_dir, &policies.join(&exp.name));
     let tcp = a.robot.frame("tcp")?;
     let cfg = PlannerConfig::from_yaml_file(&PlannerConfig::default_path())?;
-    let mut jobs: BTreeMap<String, PrintJob> = BTreeMap::new();
-    for (name, _) in exp.roles() {
-        if stop.load(std::sync::atomic::Ordering::Relaxed) {
-            eprintln!(
-                "experiment {}: interrupted while planning the experts; the same command goes on",
-                exp.name
-            );
-            return Ok(());
-        }
-        let j = part_job(&a.robot, tcp, &run_dir, &name, &cfg)?;
-        jobs.insert(name, j);
-    }
-    let pick = |names: &[String]| -> Vec<PrintJob> {
-        names.iter().filter_map(|n| jobs.get(n).cloned()).collect()
+    let Some(jobs) = plan_experts(&exp, &a.robot, tcp, &run_dir, &cfg, stop)? else {
+        return Ok(());
     };
     let robot = Arc::new(a.robot.clone());
+    let stages = StageRunner {
+        dir: a.dir,
+        exp: &exp,
+        algo,
+        finish_now: a.finish_now,
+        jobs: &jobs,
+        robot: robot.clone(),
+        tcp,
+        stop,
+    };
     let mut records: Vec<StageRecord> = Vec::new();
-    'seeds: for &seed in &exp.seeds {
-        let seed_dir = run_dir.join(format!("seed{seed}"));
-        for (k, stage) in exp.stages.iter().enumerate() {
-            let sd = seed_dir.join(&stage.name);
-            let done = sd.join("done.json");
-            if done.is_file() {
-                records.push(read_json(&done)?);
-                continue;
-            }
-            if a.finish_now {
-                if let Some(r) = stopped_stage_record(&exp, seed, stage, &sd)? {
-                    records.push(r);
-                }
-                continue 'seeds;
-            }
-            let params = stage_params(a.dir, &exp, stage)?;
-            let own = sd.join("checkpoint");
-            let from_own = own.join("state.json").is_file();
-            let start: StageStart = if from_own {
-                read_json(&sd.join("stage.json"))?
-            } else {
-                start_stage_clean(&exp, k, &seed_dir, &sd)?
-            };
-            let resume = if from_own {
-                Some(own)
-            } else {
-                start.source.clone()
-            };
-            eprintln!(
-                "experiment {}: seed {seed}, stage {} ({}/{}), episodes {} → {}{}",
-                exp.name,
-                stage.name,
-                k + 1,
-                exp.stages.len(),
-                start.start_episode,
-                start.target_episodes,
-                resume
-                    .as_ref()
-                    .map(|r| format!(", from {}", r.display()))
-                    .unwrap_or_default()
-            );
-            let job = Job {
-                env: EnvKind::Print,
-                algo,
-                episodes: start.target_episodes,
-                seed,
-                params,
-                params_name: format!("{} stage {} (seed {seed})", a.dir.display(), stage.name),
-                out: sd.clone(),
-                resume,
-                init_actor: None,
-                print: pick(&exp.parts.train),
-                select: pick(&exp.parts.select),
-                progress: true,
-                // from another run's checkpoint, each seed samples its own stream
-                reseed: !from_own,
-            };
-            let s = uv_rl::job::run(&job, robot.clone(), tcp, stop)?;
-            if s.interrupted {
-                eprintln!(
-                    "experiment {}: interrupted in seed {seed}, stage {} at episode {}; the same command goes on from there",
-                    exp.name, stage.name, s.episodes
-                );
-                return Ok(());
-            }
-            let rec = StageRecord {
-                seed,
-                stage: stage.name.clone(),
-                overlay: stage.overlay.clone(),
-                source: start.source,
-                start_episode: start.start_episode,
-                end_episode: s.episodes,
-                env_steps: s.env_steps,
-                wall_s: s.wall_s,
-                steps_per_s: s.steps_per_s,
-                best: best_eval(&sd)?,
-                complete: true,
-            };
-            write_json(&done, &rec)?;
-            records.push(rec);
+    for &seed in &exp.seeds {
+        if stages.run_seed(seed, &run_dir.join(format!("seed{seed}")), &mut records)?
+            == SeedEnd::Interrupted
+        {
+            return Ok(());
         }
     }
     let last_stage = exp.stages.last().context("no stage")?;
@@ -482,6 +399,182 @@ pub fn run(a: ExperimentArgs<'_>, stop: &AtomicBool) -> anyhow::Result<()> {
         robot,
         tcp,
     )
+}
+
+/// The experiment's `from`, when it names one, must be a policy file with its `.json`.
+fn check_from(dir: &Path, exp: &Experiment) -> anyhow::Result<()> {
+    if let Some(f) = &exp.from {
+        let file = crate::cmd_parts::repo().join(f);
+        ensure!(
+            file.is_file() && uv_rl::policy::meta_path(&file).is_file(),
+            "{}: from: {} is not a policy file with its .json (a checkpoint directory does not name the policy the report starts from)",
+            dir.join("experiment.yaml").display(),
+            file.display()
+        );
+    }
+    Ok(())
+}
+
+/// Every part's job ([`part_job`]), in role order; None when a stop came first (said on
+/// stderr).
+fn plan_experts(
+    exp: &Experiment,
+    robot: &Robot,
+    tcp: FrameId,
+    run_dir: &Path,
+    cfg: &PlannerConfig,
+    stop: &AtomicBool,
+) -> anyhow::Result<Option<BTreeMap<String, PrintJob>>> {
+    let mut jobs: BTreeMap<String, PrintJob> = BTreeMap::new();
+    for (name, _) in exp.roles() {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            eprintln!(
+                "experiment {}: interrupted while planning the experts; the same command goes on",
+                exp.name
+            );
+            return Ok(None);
+        }
+        let j = part_job(robot, tcp, run_dir, &name, cfg)?;
+        jobs.insert(name, j);
+    }
+    Ok(Some(jobs))
+}
+
+/// How a seed's stages ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SeedEnd {
+    /// Every stage done, or the seed's last stage reached under `--finish-now`.
+    Done,
+    /// A stop came mid-stage (said on stderr); the experiment stops.
+    Interrupted,
+}
+
+/// What every stage of every seed shares.
+struct StageRunner<'a> {
+    /// The experiment directory.
+    dir: &'a Path,
+    exp: &'a Experiment,
+    algo: Algo,
+    finish_now: bool,
+    jobs: &'a BTreeMap<String, PrintJob>,
+    robot: Arc<Robot>,
+    tcp: FrameId,
+    stop: &'a AtomicBool,
+}
+
+impl StageRunner<'_> {
+    /// The stages of `seed` (in `seed_dir`) in order: a done one's record is read, an
+    /// unfinished one runs (or, with `--finish-now`, ends the seed, [`stopped_stage_record`]).
+    /// Every stage record reached is pushed onto `records`.
+    fn run_seed(
+        &self,
+        seed: u64,
+        seed_dir: &Path,
+        records: &mut Vec<StageRecord>,
+    ) -> anyhow::Result<SeedEnd> {
+        for (k, stage) in self.exp.stages.iter().enumerate() {
+            let sd = seed_dir.join(&stage.name);
+            let done = sd.join("done.json");
+            if done.is_file() {
+                records.push(read_json(&done)?);
+                continue;
+            }
+            if self.finish_now {
+                if let Some(r) = stopped_stage_record(self.exp, seed, stage, &sd)? {
+                    records.push(r);
+                }
+                return Ok(SeedEnd::Done);
+            }
+            let Some(rec) = self.run_stage(seed, k, seed_dir, &sd)? else {
+                return Ok(SeedEnd::Interrupted);
+            };
+            write_json(&done, &rec)?;
+            records.push(rec);
+        }
+        Ok(SeedEnd::Done)
+    }
+
+    /// Train stage `k` of `seed` in `sd`: from its own checkpoint when it has one, else from
+    /// where [`start_stage_clean`] says. Its record, or None when a stop interrupted it (said
+    /// on stderr).
+    fn run_stage(
+        &self,
+        seed: u64,
+        k: usize,
+        seed_dir: &Path,
+        sd: &Path,
+    ) -> anyhow::Result<Option<StageRecord>> {
+        let (exp, stage) = (self.exp, &self.exp.stages[k]);
+        let params = stage_params(self.dir, exp, stage)?;
+        let own = sd.join("checkpoint");
+        let from_own = own.join("state.json").is_file();
+        let start: StageStart = if from_own {
+            read_json(&sd.join("stage.json"))?
+        } else {
+            start_stage_clean(exp, k, seed_dir, sd)?
+        };
+        let resume = if from_own {
+            Some(own)
+        } else {
+            start.source.clone()
+        };
+        eprintln!(
+            "experiment {}: seed {seed}, stage {} ({}/{}), episodes {} → {}{}",
+            exp.name,
+            stage.name,
+            k + 1,
+            exp.stages.len(),
+            start.start_episode,
+            start.target_episodes,
+            resume
+                .as_ref()
+                .map(|r| format!(", from {}", r.display()))
+                .unwrap_or_default()
+        );
+        let pick = |names: &[String]| -> Vec<PrintJob> {
+            names
+                .iter()
+                .filter_map(|n| self.jobs.get(n).cloned())
+                .collect()
+        };
+        let job = Job {
+            env: EnvKind::Print,
+            algo: self.algo,
+            episodes: start.target_episodes,
+            seed,
+            params,
+            params_name: format!("{} stage {} (seed {seed})", self.dir.display(), stage.name),
+            out: sd.to_path_buf(),
+            resume,
+            init_actor: None,
+            print: pick(&exp.parts.train),
+            select: pick(&exp.parts.select),
+            progress: true,
+            // from another run's checkpoint, each seed samples its own stream
+            reseed: !from_own,
+        };
+        let s = uv_rl::job::run(&job, self.robot.clone(), self.tcp, self.stop)?;
+        if s.interrupted {
+            eprintln!(
+                "experiment {}: interrupted in seed {seed}, stage {} at episode {}; the same command goes on from there",
+                exp.name, stage.name, s.episodes
+            );
+            return Ok(None);
+        }
+        Ok(Some(StageRecord {
+            seed,
+            stage: stage.name.clone(),
+            overlay: stage.overlay.clone(),
+            source: start.source,
+            start_episode: start.start_episode,
+            end_episode: s.episodes,
+            env_steps: s.env_steps,
+            wall_s: s.wall_s,
+            steps_per_s: s.steps_per_s,
+            best: best_eval(sd)?,
+            complete: true,
+        }))
+    }
 }
 
 /// With `--finish-now`: the stage in progress counts as the seed's last, marked incomplete,
@@ -620,6 +713,39 @@ fn try_restore_shipped_seed(
         exp.algo
     );
     let records: Vec<StageRecord> = read_json(&lineage)?;
+    let mine = restorable_stages(exp, seed, &records)?;
+    let building = run_dir.join(format!("seed{seed}.restoring"));
+    if building.exists() {
+        std::fs::remove_dir_all(&building)
+            .with_context(|| format!("clearing {}", building.display()))?;
+    }
+    for (k, r) in mine.iter().enumerate() {
+        let sd = building.join(&r.stage);
+        std::fs::create_dir_all(&sd).with_context(|| format!("creating {}", sd.display()))?;
+        for f in STAGE_LOGS {
+            let shipped = ship_dir.join("logs").join(shipped_log_name(r, f));
+            if shipped.is_file() {
+                std::fs::copy(&shipped, sd.join(f))
+                    .with_context(|| format!("copying {}", shipped.display()))?;
+            }
+        }
+        if k + 1 == mine.len() {
+            restore_best(ship_dir, &sd.join("best"), r)?;
+        }
+        write_json(&sd.join("done.json"), r)?;
+    }
+    std::fs::rename(&building, &seed_dir)
+        .with_context(|| format!("moving {} into place", building.display()))?;
+    Ok(Some((seed, mine.len())))
+}
+
+/// [`try_restore_shipped_seed`]: the shipped lineage's stages of `seed`, checked to be the
+/// experiment's first stages (same names and overlays, complete, same episode counts).
+fn restorable_stages<'r>(
+    exp: &Experiment,
+    seed: u64,
+    records: &'r [StageRecord],
+) -> anyhow::Result<Vec<&'r StageRecord>> {
     let mine: Vec<&StageRecord> = records.iter().filter(|r| r.seed == seed).collect();
     ensure!(
         !mine.is_empty() && mine.len() <= exp.stages.len(),
@@ -645,45 +771,31 @@ fn try_restore_shipped_seed(
             stage.episodes
         );
     }
-    let building = run_dir.join(format!("seed{seed}.restoring"));
-    if building.exists() {
-        std::fs::remove_dir_all(&building)
-            .with_context(|| format!("clearing {}", building.display()))?;
+    Ok(mine)
+}
+
+/// [`try_restore_shipped_seed`]: the last restored stage's `best/` (`best`) from the ship in
+/// `ship_dir`: its policy with its `.json`, its whole agent (`checkpoint/`) and, when the
+/// lineage record `r` has one, its evaluation.
+fn restore_best(ship_dir: &Path, best: &Path, r: &StageRecord) -> anyhow::Result<()> {
+    let policy = ship_dir.join("policy.safetensors");
+    let meta_file = uv_rl::policy::meta_path(&policy);
+    std::fs::create_dir_all(best)?;
+    let dest = best.join("policy.safetensors");
+    std::fs::copy(&policy, &dest).with_context(|| format!("copying {}", policy.display()))?;
+    std::fs::copy(&meta_file, uv_rl::policy::meta_path(&dest))
+        .with_context(|| format!("copying {}", meta_file.display()))?;
+    let ck = ship_dir.join("checkpoint");
+    ensure!(
+        ck.join("state.json").is_file(),
+        "{} has no checkpoint to hand on",
+        ship_dir.display()
+    );
+    copy_dir(&ck, &best.join("checkpoint"))?;
+    if let Some(b) = &r.best {
+        write_json(&best.join("eval.json"), b)?;
     }
-    for (k, r) in mine.iter().enumerate() {
-        let sd = building.join(&r.stage);
-        std::fs::create_dir_all(&sd).with_context(|| format!("creating {}", sd.display()))?;
-        for f in STAGE_LOGS {
-            let shipped = ship_dir.join("logs").join(shipped_log_name(r, f));
-            if shipped.is_file() {
-                std::fs::copy(&shipped, sd.join(f))
-                    .with_context(|| format!("copying {}", shipped.display()))?;
-            }
-        }
-        if k + 1 == mine.len() {
-            let best = sd.join("best");
-            std::fs::create_dir_all(&best)?;
-            let dest = best.join("policy.safetensors");
-            std::fs::copy(&policy, &dest)
-                .with_context(|| format!("copying {}", policy.display()))?;
-            std::fs::copy(&meta_file, uv_rl::policy::meta_path(&dest))
-                .with_context(|| format!("copying {}", meta_file.display()))?;
-            let ck = ship_dir.join("checkpoint");
-            ensure!(
-                ck.join("state.json").is_file(),
-                "{} has no checkpoint to hand on",
-                ship_dir.display()
-            );
-            copy_dir(&ck, &best.join("checkpoint"))?;
-            if let Some(b) = &r.best {
-                write_json(&best.join("eval.json"), b)?;
-            }
-        }
-        write_json(&sd.join("done.json"), r)?;
-    }
-    std::fs::rename(&building, &seed_dir)
-        .with_context(|| format!("moving {} into place", building.display()))?;
-    Ok(Some((seed, mine.len())))
+    Ok(())
 }
 
 /// The logs a stage writes, shipped under `logs/` ([`shipped_log_name`]).
@@ -720,6 +832,9 @@ struct Ship {
     rule: uv_rl::params::EvalSelection,
 }
 
+/// Ship: every seed's last-stage best (and `from`) planned over every part (the report),
+/// the shipped seed chosen by `ship.rule`, and `ship.dir` written beside and renamed into
+/// place (policy, agent, lineage, logs, report); the report is printed on stdout.
 fn finish(
     exp: &Experiment,
     run_dir: &Path,
@@ -739,25 +854,69 @@ fn finish(
         "experiment {}: no stage has run yet",
         exp.name
     );
-    let policy_of = |r: &StageRecord| {
-        let sd = run_dir.join(format!("seed{}", r.seed)).join(&r.stage);
-        let best = sd.join("best").join("policy.safetensors");
-        if best.is_file() {
-            best
-        } else {
-            sd.join("policy.safetensors")
-        }
-    };
     // every seed's policy, and the one the experiment started from (`from`) as the baseline
     let mut policies: Vec<(String, PathBuf)> = last
         .values()
-        .map(|r| (format!("seed {}", r.seed), policy_of(r)))
+        .map(|r| (format!("seed {}", r.seed), stage_policy(run_dir, r)))
         .collect();
     if let Some(f) = &exp.from {
         policies.push(("start (from)".into(), crate::cmd_parts::repo().join(f)));
     }
+    let rows = report_rows(exp, &policies, jobs, &robot, tcp)?;
+    let chosen = choose_seed(&last, ship.rule).context("no seed")?;
+    let final_dir = ship.dir.as_path();
+    ensure!(
+        !final_dir.exists() || final_dir.join("lineage.json").is_file(),
+        "{} exists and is not a shipped experiment (no lineage.json): not replacing it",
+        final_dir.display()
+    );
+    // everything is written beside and renamed into place at the end, so a failure leaves
+    // the previous ship as it was
+    let building = PathBuf::from(format!("{}.tmp", final_dir.display()));
+    if building.exists() {
+        std::fs::remove_dir_all(&building)
+            .with_context(|| format!("clearing {}", building.display()))?;
+    }
+    let ship = building.as_path();
+    std::fs::create_dir_all(ship.join("logs"))?;
+    ship_policy(exp, run_dir, chosen, ship)?;
+    ship_lineage_and_logs(run_dir, records, ship)?;
+    write_json(&ship.join("report.json"), &rows)?;
+    let md = report_markdown(exp, records, &rows, chosen);
+    std::fs::write(ship.join("report.md"), &md)?;
+    if final_dir.exists() {
+        std::fs::remove_dir_all(final_dir)
+            .with_context(|| format!("replacing {}", final_dir.display()))?;
+    }
+    std::fs::rename(ship, final_dir)
+        .with_context(|| format!("moving {} into place", ship.display()))?;
+    println!("{md}");
+    eprintln!("experiment {}: wrote {}", exp.name, final_dir.display());
+    Ok(())
+}
+
+/// The policy of the stage `r` records: its best, else its last.
+fn stage_policy(run_dir: &Path, r: &StageRecord) -> PathBuf {
+    let sd = run_dir.join(format!("seed{}", r.seed)).join(&r.stage);
+    let best = sd.join("best").join("policy.safetensors");
+    if best.is_file() {
+        best
+    } else {
+        sd.join("policy.safetensors")
+    }
+}
+
+/// The report's rows: each `(label, policy file)` planned (pure, from the expert's first
+/// joints) over every part with a job, in role order.
+fn report_rows(
+    exp: &Experiment,
+    policies: &[(String, PathBuf)],
+    jobs: &BTreeMap<String, PrintJob>,
+    robot: &Arc<Robot>,
+    tcp: FrameId,
+) -> anyhow::Result<Vec<ReportRow>> {
     let mut rows = Vec::new();
-    for (label, pf) in &policies {
+    for (label, pf) in policies {
         let policy = PrintPolicy::load(pf).with_context(|| format!("loading {}", pf.display()))?;
         for (name, role) in exp.roles() {
             let Some(job) = jobs.get(&name) else { continue };
@@ -782,36 +941,39 @@ fn finish(
             });
         }
     }
-    // the shipped seed: the best last-stage evaluation on the selection parts by the
-    // recipe's own rule (the test parts play no part); a seed without one ranks last
+    Ok(rows)
+}
+
+/// The shipped seed's last stage: the best last-stage evaluation on the selection parts by
+/// the recipe's own `rule` (the test parts play no part); a seed without one ranks last, the
+/// first of equals wins. None only when `last` is empty.
+fn choose_seed<'r>(
+    last: &BTreeMap<u64, &'r StageRecord>,
+    rule: uv_rl::params::EvalSelection,
+) -> Option<&'r StageRecord> {
     let mut chosen: Option<&StageRecord> = None;
-    for r in last.values() {
+    for r in last.values().copied() {
         let better = match (chosen.and_then(|c| c.best), r.best) {
             (_, None) => chosen.is_none(),
             (None, Some(_)) => true,
-            (Some(c), Some(b)) => b.better_than(&c, ship.rule),
+            (Some(c), Some(b)) => b.better_than(&c, rule),
         };
         if better {
             chosen = Some(r);
         }
     }
-    let chosen = chosen.context("no seed")?;
-    let final_dir = ship.dir.as_path();
-    ensure!(
-        !final_dir.exists() || final_dir.join("lineage.json").is_file(),
-        "{} exists and is not a shipped experiment (no lineage.json): not replacing it",
-        final_dir.display()
-    );
-    // everything is written beside and renamed into place at the end, so a failure leaves
-    // the previous ship as it was
-    let building = PathBuf::from(format!("{}.tmp", final_dir.display()));
-    if building.exists() {
-        std::fs::remove_dir_all(&building)
-            .with_context(|| format!("clearing {}", building.display()))?;
-    }
-    let ship = building.as_path();
-    std::fs::create_dir_all(ship.join("logs"))?;
-    let pf = policy_of(chosen);
+    chosen
+}
+
+/// Into the ship being built (`ship`): the chosen stage's policy, its whole agent
+/// (`checkpoint/`, when it has one) and its metadata naming both and the experiment.
+fn ship_policy(
+    exp: &Experiment,
+    run_dir: &Path,
+    chosen: &StageRecord,
+    ship: &Path,
+) -> anyhow::Result<()> {
+    let pf = stage_policy(run_dir, chosen);
     let dest = ship.join("policy.safetensors");
     std::fs::copy(&pf, &dest).with_context(|| format!("copying {}", pf.display()))?;
     let mut meta = PrintPolicy::load(&pf)?.meta;
@@ -834,6 +996,16 @@ fn finish(
         }
     );
     uv_rl::policy::write_meta(&meta, &dest)?;
+    Ok(())
+}
+
+/// Into the ship being built (`ship`): `lineage.json` (sources inside the repository
+/// relative to it) and every stage's logs under `logs/`.
+fn ship_lineage_and_logs(
+    run_dir: &Path,
+    records: &[StageRecord],
+    ship: &Path,
+) -> anyhow::Result<()> {
     // sources inside the repository are written relative to it (the file ships)
     let repo = crate::cmd_parts::repo();
     let shipped_records: Vec<StageRecord> = records
@@ -855,17 +1027,6 @@ fn finish(
             }
         }
     }
-    write_json(&ship.join("report.json"), &rows)?;
-    let md = report_markdown(exp, records, &rows, chosen);
-    std::fs::write(ship.join("report.md"), &md)?;
-    if final_dir.exists() {
-        std::fs::remove_dir_all(final_dir)
-            .with_context(|| format!("replacing {}", final_dir.display()))?;
-    }
-    std::fs::rename(ship, final_dir)
-        .with_context(|| format!("moving {} into place", ship.display()))?;
-    println!("{md}");
-    eprintln!("experiment {}: wrote {}", exp.name, final_dir.display());
     Ok(())
 }
 

@@ -178,6 +178,7 @@ fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(stop)
 }
 
+/// `uv_print train`: `--plot`, `--experiment`, or one training run.
 pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     if !a.plot.is_empty() {
         uv_rl::job::overlay(&a.plot, &a.plot_out, a.smooth)?;
@@ -198,22 +199,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         );
     }
     let from = a.from.as_deref().map(from_checkpoint).transpose()?;
-    // clap enforces these unless --plot or --from
-    let env = a.env.or(from.as_ref().map(|f| f.env));
-    let algo = a.algo.or(from.as_ref().map(|f| f.algo));
-    let (Some(env), Some(algo), Some(out)) = (env, algo, a.out.clone()) else {
-        anyhow::bail!("train: --env, --algo and --out are required");
-    };
-    let env = match env {
-        EnvArg::Print => EnvKind::Print,
-        EnvArg::Reacher => EnvKind::Reacher,
-    };
-    let algo = match algo {
-        AlgoArg::Sac => Algo::Sac,
-        AlgoArg::GailSac => Algo::GailSac,
-        AlgoArg::BcSac => Algo::BcSac,
-        AlgoArg::HerSac => Algo::HerSac,
-    };
+    let (env, algo, out) = env_algo_out(a, from.as_ref())?;
     let params_path = a
         .params
         .clone()
@@ -223,36 +209,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     let robot = a.robot.load()?;
     let tcp = robot.frame("tcp")?;
     let print = if env == EnvKind::Print {
-        let ref_path = a
-            .reference
-            .clone()
-            .context("train --env print needs --reference ref.json")?;
-        let reference = ReferencePath::load(&ref_path)?;
-        let expert = match &a.expert {
-            Some(p) => uv_metrics::JointTrajectory::load(p)?,
-            None => {
-                let cfg_path = a
-                    .planner_params
-                    .clone()
-                    .unwrap_or_else(PlannerConfig::default_path);
-                let cfg = PlannerConfig::from_yaml_file(&cfg_path)?;
-                let method: Method = a.expert_method.into();
-                eprintln!(
-                    "expert: planning {} with {}",
-                    ref_path.display(),
-                    method.name()
-                );
-                plan(&robot, tcp, &reference, method, &cfg)
-                    .context("planning the expert demonstrations")?
-                    .trajectory
-            }
-        };
-        vec![PrintJob {
-            reference,
-            reference_name: ref_path.display().to_string(),
-            expert,
-            window: a.window.as_deref().map(parse_window).transpose()?,
-        }]
+        vec![print_job(a, &robot, tcp)?]
     } else {
         Vec::new()
     };
@@ -279,6 +236,73 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     };
     let stop = stop_flag()?;
     let s = uv_rl::job::run(&job, Arc::new(robot), tcp, &stop)?;
+    report_run(env, algo, &out, &s);
+    Ok(())
+}
+
+/// The environment, algorithm and output directory of a training run: the flags, else
+/// (env, algo) what `--from`'s checkpoint recorded.
+fn env_algo_out(a: &TrainArgs, from: Option<&From>) -> anyhow::Result<(EnvKind, Algo, PathBuf)> {
+    // clap enforces these unless --plot or --from
+    let env = a.env.or(from.map(|f| f.env));
+    let algo = a.algo.or(from.map(|f| f.algo));
+    let (Some(env), Some(algo), Some(out)) = (env, algo, a.out.clone()) else {
+        anyhow::bail!("train: --env, --algo and --out are required");
+    };
+    let env = match env {
+        EnvArg::Print => EnvKind::Print,
+        EnvArg::Reacher => EnvKind::Reacher,
+    };
+    let algo = match algo {
+        AlgoArg::Sac => Algo::Sac,
+        AlgoArg::GailSac => Algo::GailSac,
+        AlgoArg::BcSac => Algo::BcSac,
+        AlgoArg::HerSac => Algo::HerSac,
+    };
+    Ok((env, algo, out))
+}
+
+/// `--env print`'s job: `--reference`, with `--expert` or, without it, the expert planned
+/// with `--expert-method` (and `--planner-params`), and `--window`.
+fn print_job(
+    a: &TrainArgs,
+    robot: &uv_kinematics::Robot,
+    tcp: uv_kinematics::FrameId,
+) -> anyhow::Result<PrintJob> {
+    let ref_path = a
+        .reference
+        .clone()
+        .context("train --env print needs --reference ref.json")?;
+    let reference = ReferencePath::load(&ref_path)?;
+    let expert = match &a.expert {
+        Some(p) => uv_metrics::JointTrajectory::load(p)?,
+        None => {
+            let cfg_path = a
+                .planner_params
+                .clone()
+                .unwrap_or_else(PlannerConfig::default_path);
+            let cfg = PlannerConfig::from_yaml_file(&cfg_path)?;
+            let method: Method = a.expert_method.into();
+            eprintln!(
+                "expert: planning {} with {}",
+                ref_path.display(),
+                method.name()
+            );
+            plan(robot, tcp, &reference, method, &cfg)
+                .context("planning the expert demonstrations")?
+                .trajectory
+        }
+    };
+    Ok(PrintJob {
+        reference,
+        reference_name: ref_path.display().to_string(),
+        expert,
+        window: a.window.as_deref().map(parse_window).transpose()?,
+    })
+}
+
+/// The summary a finished (or interrupted) training run prints on stderr.
+fn report_run(env: EnvKind, algo: Algo, out: &Path, s: &uv_rl::job::JobSummary) {
     eprintln!(
         "train: {} on {}: {} episodes, {} env steps in {:.1} s ({:.0} steps/s, {}); last-100 reward {:.3}, success {:.1}%{}",
         algo.name(),
@@ -301,7 +325,6 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
             ""
         }
     );
-    Ok(())
 }
 
 #[cfg(test)]

@@ -438,28 +438,39 @@ impl RlParams {
         Ok(p)
     }
 
-    /// Range checks; the message names the key and the limit.
+    /// Range checks; the message names the key and the limit. The first failing check is
+    /// reported, in the order: learners (`sac`, `gail`, `train`), `reacher` scalars, `print`,
+    /// `dagger`, `reacher.max_step_rad`.
     pub fn validate(&self) -> std::result::Result<(), OutOfRange> {
+        self.validate_learners()?;
+        at_least_1("reacher.episode_steps", self.reacher.episode_steps)?;
+        positive("reacher.tolerance_m", self.reacher.tolerance_m)?;
+        self.validate_print()?;
+        if self.dagger.every_env_steps > 0 {
+            if self.dagger.rollouts == 0 {
+                return Err(OutOfRange::new(
+                    "dagger.rollouts",
+                    0,
+                    "≥ 1 when dagger.every_env_steps > 0",
+                ));
+            }
+            positive("dagger.stop_error_mm", self.dagger.stop_error_mm)?;
+        }
+        for (j, v) in self.reacher.max_step_rad.iter().enumerate() {
+            positive(&format!("reacher.max_step_rad[{j}]"), *v)?;
+        }
+        Ok(())
+    }
+
+    /// [`Self::validate`]'s checks of the learners: `sac` (rates, discount, target rate,
+    /// batch, EMA, network), `gail.lr_disc` and `train.n_envs`.
+    fn validate_learners(&self) -> std::result::Result<(), OutOfRange> {
         let s = &self.sac;
-        let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(OutOfRange::new(name, v, "a positive number"))
-            }
-        };
-        let at_least_1 = |name: &str, n: usize| {
-            if n >= 1 {
-                Ok(())
-            } else {
-                Err(OutOfRange::new(name, n, "≥ 1"))
-            }
-        };
-        pos("sac.lr_actor", s.lr_actor)?;
-        pos("sac.lr_critic", s.lr_critic)?;
-        pos("sac.lr_alpha", s.lr_alpha)?;
-        pos("sac.init_alpha", s.init_alpha)?;
-        pos("gail.lr_disc", self.gail.lr_disc)?;
+        positive("sac.lr_actor", s.lr_actor)?;
+        positive("sac.lr_critic", s.lr_critic)?;
+        positive("sac.lr_alpha", s.lr_alpha)?;
+        positive("sac.init_alpha", s.init_alpha)?;
+        positive("gail.lr_disc", self.gail.lr_disc)?;
         if !(0.0..1.0).contains(&s.gamma) {
             return Err(OutOfRange::new("sac.gamma", s.gamma, "in [0, 1)"));
         }
@@ -484,50 +495,54 @@ impl RlParams {
                 "positive layer sizes",
             ));
         }
-        at_least_1("train.n_envs", self.train.n_envs)?;
-        at_least_1("reacher.episode_steps", self.reacher.episode_steps)?;
-        pos("reacher.tolerance_m", self.reacher.tolerance_m)?;
-        pos("print.max_error_mm", self.print.max_error_mm)?;
-        pos("print.max_error_deg", self.print.max_error_deg)?;
-        pos("print.min_step_m", self.print.min_step_m)?;
-        if !(0.0..=1.0).contains(&self.print.p_start_in_turns) {
+        at_least_1("train.n_envs", self.train.n_envs)
+    }
+
+    /// [`Self::validate`]'s checks of the printing MDP's `print` section.
+    fn validate_print(&self) -> std::result::Result<(), OutOfRange> {
+        let p = &self.print;
+        positive("print.max_error_mm", p.max_error_mm)?;
+        positive("print.max_error_deg", p.max_error_deg)?;
+        positive("print.min_step_m", p.min_step_m)?;
+        if !(0.0..=1.0).contains(&p.p_start_in_turns) {
             return Err(OutOfRange::new(
                 "print.p_start_in_turns",
-                self.print.p_start_in_turns,
+                p.p_start_in_turns,
                 "in [0, 1]",
             ));
         }
-        if !(0.0..=1.0).contains(&self.print.turn_min_correction) {
+        if !(0.0..=1.0).contains(&p.turn_min_correction) {
             return Err(OutOfRange::new(
                 "print.turn_min_correction",
-                self.print.turn_min_correction,
+                p.turn_min_correction,
                 "in [0, 1] (a fraction of the correction range)",
             ));
         }
-        if !(self.print.rot_length_m.is_finite() && self.print.rot_length_m >= 0.0) {
-            return Err(OutOfRange::new(
-                "print.rot_length_m",
-                self.print.rot_length_m,
-                "≥ 0",
-            ));
+        if !(p.rot_length_m.is_finite() && p.rot_length_m >= 0.0) {
+            return Err(OutOfRange::new("print.rot_length_m", p.rot_length_m, "≥ 0"));
         }
-        for (j, v) in self.print.corr_rad_per_m.iter().enumerate() {
-            pos(&format!("print.corr_rad_per_m[{j}]"), *v)?;
-        }
-        if self.dagger.every_env_steps > 0 {
-            if self.dagger.rollouts == 0 {
-                return Err(OutOfRange::new(
-                    "dagger.rollouts",
-                    0,
-                    "≥ 1 when dagger.every_env_steps > 0",
-                ));
-            }
-            pos("dagger.stop_error_mm", self.dagger.stop_error_mm)?;
-        }
-        for (j, v) in self.reacher.max_step_rad.iter().enumerate() {
-            pos(&format!("reacher.max_step_rad[{j}]"), *v)?;
+        for (j, v) in p.corr_rad_per_m.iter().enumerate() {
+            positive(&format!("print.corr_rad_per_m[{j}]"), *v)?;
         }
         Ok(())
+    }
+}
+
+/// `Ok` when `v` is finite and > 0, else `key` out of range ("a positive number").
+fn positive(key: &str, v: f64) -> std::result::Result<(), OutOfRange> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(OutOfRange::new(key, v, "a positive number"))
+    }
+}
+
+/// `Ok` when the count `n` is ≥ 1, else `key` out of range.
+fn at_least_1(key: &str, n: usize) -> std::result::Result<(), OutOfRange> {
+    if n >= 1 {
+        Ok(())
+    } else {
+        Err(OutOfRange::new(key, n, "≥ 1"))
     }
 }
 
