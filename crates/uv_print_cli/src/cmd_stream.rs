@@ -133,7 +133,7 @@ pub fn run(a: &StreamArgs) -> anyhow::Result<()> {
     Bridge::prepare_socket(&sock)?;
     let first_wait = Duration::from_secs_f64(a.wait_s.max(0.01));
     sock.set_read_timeout(Some(first_wait))?;
-    Serve::new(a, &config).until_settled(&mut bridge, &sock, &rsi_traj)?;
+    Serve::new(a, &config, first_wait).until_settled(&mut bridge, &sock, &rsi_traj)?;
     let summary = summary(&bridge, &last_deg);
     println!("{}", serde_json::to_string(&summary)?);
     Ok(())
@@ -161,8 +161,9 @@ struct Serve<'a> {
 }
 
 impl<'a> Serve<'a> {
-    /// Nothing seen yet, nothing loaded.
-    fn new(args: &'a StreamArgs, config: &'a StreamConfig) -> Self {
+    /// Nothing seen yet, nothing loaded; the robot's first packet is awaited for
+    /// `first_wait` from now.
+    fn new(args: &'a StreamArgs, config: &'a StreamConfig, first_wait: Duration) -> Self {
         Serve {
             args,
             config,
@@ -170,7 +171,7 @@ impl<'a> Serve<'a> {
             checking: None,
             settled: 0,
             seen_robot: false,
-            first_packet_by: Instant::now() + Duration::from_secs_f64(args.wait_s.max(0.01)),
+            first_packet_by: Instant::now() + first_wait,
             warned_foreign: false,
         }
     }

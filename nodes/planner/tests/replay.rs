@@ -55,7 +55,10 @@ fn request(method: &str) -> PlanPathRequest {
 fn planner_node() -> PlannerNode {
     let mut p = params("planner", &[]);
     let planner = Planner::from_params(&mut p).unwrap();
-    planner::settable(p.finish().unwrap());
+    // every parameter was read; the two run-time ones are declared settable
+    let declared = planner::settable(p.finish().unwrap());
+    assert!(declared.settable.contains_key("default_method"));
+    assert!(declared.settable.contains_key("timing"));
     PlannerNode::new(planner)
 }
 
