@@ -31,20 +31,77 @@ pub enum FrameId {
     BaseLink,
 }
 
-/// A rigid transform in the JSON layout.
+/// A rigid transform: `base_from_workpiece`, m. In JSON `{"position_m": [x, y, z],
+/// "rotation": [[..],[..],[..]]}` (row-major), through [`PlacementJson`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "PlacementJson", into = "PlacementJson")]
+pub struct Placement {
+    /// Translation, m.
+    pub position_m: Vector3<f64>,
+    /// Rotation.
+    pub rotation: Matrix3<f64>,
+}
+
+/// [`Placement`]'s JSON layout: arrays, the rotation row-major.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Placement {
+pub struct PlacementJson {
     /// Translation, m.
     pub position_m: [f64; 3],
     /// Rotation, row-major.
     pub rotation: [[f64; 3]; 3],
 }
 
-/// One TCP frame of the reference path.
+impl From<PlacementJson> for Placement {
+    fn from(j: PlacementJson) -> Self {
+        Self {
+            position_m: Vector3::from(j.position_m),
+            rotation: matrix(&j.rotation),
+        }
+    }
+}
+
+impl From<Placement> for PlacementJson {
+    fn from(p: Placement) -> Self {
+        Self {
+            position_m: p.position_m.into(),
+            rotation: rows(&p.rotation),
+        }
+    }
+}
+
+impl Placement {
+    /// The identity transform.
+    pub fn identity() -> Self {
+        Self {
+            position_m: Vector3::zeros(),
+            rotation: Matrix3::identity(),
+        }
+    }
+}
+
+/// One TCP frame of the reference path. In JSON through [`ReferencePointJson`] (the layout
+/// in the module docs): the typed fields here convert bit for bit from and to its arrays.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "ReferencePointJson", into = "ReferencePointJson")]
+pub struct ReferencePoint {
+    /// TCP origin in `frame_id`, m.
+    pub position_m: Vector3<f64>,
+    /// The TCP frame's rotation in `frame_id`: its columns are the TCP's X, Y, Z axes.
+    /// JSON's row-major `rotation`.
+    pub frame_from_tcp: Matrix3<f64>,
+    /// Arc length from the first point, m.
+    pub s_m: f64,
+    /// The move arriving here prints.
+    pub print: bool,
+    /// Line of the source file this point comes from.
+    pub source_line: u32,
+}
+
+/// [`ReferencePoint`]'s JSON layout.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ReferencePoint {
+pub struct ReferencePointJson {
     /// TCP origin in `frame_id`, m.
     pub position_m: [f64; 3],
     /// `frame_from_tcp`, row-major; columns are the TCP axes.
@@ -55,6 +112,30 @@ pub struct ReferencePoint {
     pub print: bool,
     /// Line of the source file this point comes from.
     pub source_line: u32,
+}
+
+impl From<ReferencePointJson> for ReferencePoint {
+    fn from(j: ReferencePointJson) -> Self {
+        Self {
+            position_m: Vector3::from(j.position_m),
+            frame_from_tcp: matrix(&j.rotation),
+            s_m: j.s_m,
+            print: j.print,
+            source_line: j.source_line,
+        }
+    }
+}
+
+impl From<ReferencePoint> for ReferencePointJson {
+    fn from(p: ReferencePoint) -> Self {
+        Self {
+            position_m: p.position_m.into(),
+            rotation: rows(&p.frame_from_tcp),
+            s_m: p.s_m,
+            print: p.print,
+            source_line: p.source_line,
+        }
+    }
 }
 
 /// The whole `ref.json`.
@@ -85,21 +166,10 @@ pub fn matrix(r: &[[f64; 3]; 3]) -> Matrix3<f64> {
     )
 }
 
-impl ReferencePoint {
-    /// Position as a vector, m.
-    pub fn position(&self) -> Vector3<f64> {
-        Vector3::from(self.position_m)
-    }
-    /// `frame_from_tcp` as a matrix.
-    pub fn frame_from_tcp(&self) -> Matrix3<f64> {
-        matrix(&self.rotation)
-    }
-}
-
-/// A pose from a row-major rotation and a translation (m), the rotation re-orthonormalised
+/// A pose from a rotation and a translation (m), the rotation re-orthonormalised
 /// ([`ReferencePath::check`] has verified it is one; this takes the rounding away).
-fn isometry(r: &[[f64; 3]; 3], t: &[f64; 3]) -> nalgebra::Isometry3<f64> {
-    let m = matrix(r);
+fn isometry(m: &Matrix3<f64>, t: &Vector3<f64>) -> nalgebra::Isometry3<f64> {
+    let m = *m;
     // the iteration starts from the matrix itself, which is a rotation to the check's
     // tolerance, so it stops after a step or two (from the identity it took up to 50)
     let rot = nalgebra::Rotation3::from_matrix_eps(
@@ -109,7 +179,7 @@ fn isometry(r: &[[f64; 3]; 3], t: &[f64; 3]) -> nalgebra::Isometry3<f64> {
         nalgebra::Rotation3::from_matrix_unchecked(m),
     );
     nalgebra::Isometry3::from_parts(
-        nalgebra::Translation3::from(Vector3::from(*t)),
+        nalgebra::Translation3::from(*t),
         nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
     )
 }
@@ -126,7 +196,7 @@ impl ReferencePath {
         };
         self.points
             .iter()
-            .map(|p| base_from_frame * isometry(&p.rotation, &p.position_m))
+            .map(|p| base_from_frame * isometry(&p.frame_from_tcp, &p.position_m))
             .collect()
     }
 
@@ -179,8 +249,7 @@ impl ReferencePath {
             field,
             why,
         };
-        let rot_ok = |r: &[[f64; 3]; 3]| {
-            let m = matrix(r);
+        let rot_ok = |m: &Matrix3<f64>| {
             m.iter().all(|v| v.is_finite())
                 && (m.transpose() * m - Matrix3::identity()).norm() < 1e-6
                 && (m.determinant() - 1.0).abs() < 1e-6
@@ -199,7 +268,7 @@ impl ReferencePath {
         }
         let mut last_s = f64::NEG_INFINITY;
         for (k, p) in self.points.iter().enumerate() {
-            if !rot_ok(&p.rotation) {
+            if !rot_ok(&p.frame_from_tcp) {
                 return Err(bad(
                     format!("points[{k}].rotation"),
                     "must be orthonormal and right-handed".into(),
@@ -231,12 +300,12 @@ mod tests {
         ReferencePath {
             frame_id: FrameId::BaseLink,
             base_from_workpiece: Placement {
-                position_m: [1.7, 0.0, 0.2],
-                rotation: rows(&Matrix3::identity()),
+                position_m: Vector3::new(1.7, 0.0, 0.2),
+                rotation: Matrix3::identity(),
             },
             points: vec![ReferencePoint {
-                position_m: [0.1, 0.2, 0.3],
-                rotation: [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]],
+                position_m: Vector3::new(0.1, 0.2, 0.3),
+                frame_from_tcp: Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0),
                 s_m: 0.0,
                 print: false,
                 source_line: 7,
@@ -254,6 +323,32 @@ mod tests {
                         "s_m": 0.0, "print": false, "source_line": 7}]
         });
         assert_eq!(v, want);
+    }
+
+    #[test]
+    fn json_rotation_rows_are_the_matrix_rows_and_round_trip_bit_for_bit() {
+        // a turn of 90 degrees about Z: the TCP's X axis is the frame's Y axis
+        let text = r#"{"frame_id": "workpiece",
+            "base_from_workpiece": {"position_m": [0.1, 0.2, 0.3],
+                                    "rotation": [[0.0,-1.0,0.0],[1.0,0.0,0.0],[0.0,0.0,1.0]]},
+            "points": [{"position_m": [0.1, 0.30000000000000004, 1e-300],
+                        "rotation": [[0.0,-1.0,0.0],[1.0,0.0,0.0],[0.0,0.0,1.0]],
+                        "s_m": 0.0, "print": true, "source_line": 3}]}"#;
+        let path = ReferencePath::from_json_slice("t.json", text.as_bytes()).unwrap();
+        let p = &path.points[0];
+        assert_eq!(p.frame_from_tcp.column(0), Vector3::new(0.0, 1.0, 0.0));
+        assert_eq!(path.base_from_workpiece.rotation[(0, 1)], -1.0);
+        assert_eq!(p.position_m[1].to_bits(), 0.30000000000000004f64.to_bits());
+        let back = serde_json::to_string(&path).unwrap();
+        assert_eq!(
+            ReferencePath::from_json_slice("t.json", back.as_bytes()).unwrap(),
+            path
+        );
+        let unknown = text.replace("\"s_m\"", "\"bogus\": 1, \"s_m\"");
+        let msg = ReferencePath::from_json_slice("t.json", unknown.as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("bogus"), "{msg}");
     }
 
     #[test]

@@ -597,10 +597,7 @@ pub fn rotation_from_rows(
             }
         }
     }
-    let m = Matrix3::from_row_slice(&[
-        rows[0][0], rows[0][1], rows[0][2], rows[1][0], rows[1][1], rows[1][2], rows[2][0],
-        rows[2][1], rows[2][2],
-    ]);
+    let m = uv_core::reference::matrix(&rows);
     let deviation = (m.transpose() * m - Matrix3::identity()).abs().max();
     let determinant = m.determinant();
     if deviation > tol || (determinant - 1.0).abs() > tol {
@@ -620,11 +617,5 @@ pub fn rotation_from_rows(
 
 /// Row-major rows of a rotation.
 pub fn rotation_rows(r: &UnitQuaternion<f64>) -> [[f64; 3]; 3] {
-    let m = r.to_rotation_matrix();
-    let m = m.matrix();
-    [
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ]
+    uv_core::reference::rows(r.to_rotation_matrix().matrix())
 }

@@ -5,10 +5,9 @@
 //! the trajectory is the joint raster itself, 4 ms per sample.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use nalgebra::Matrix3;
 use uv_kinematics::{default_robot_params_path, load_robot, Robot, N_JOINTS};
 use uv_metrics::{Evaluator, JointTrajectory, TrajectoryPoint};
-use uv_toolpath::reference::{rows, FrameId, Placement, ReferencePath, ReferencePoint};
+use uv_toolpath::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
 
 const N: usize = 10_000;
 
@@ -51,8 +50,8 @@ fn setup(robot: &Robot) -> (ReferencePath, JointTrajectory) {
             }
             prev = Some(p);
             ReferencePoint {
-                position_m: p.into(),
-                rotation: rows(x.rotation.to_rotation_matrix().matrix()),
+                position_m: p,
+                frame_from_tcp: x.rotation.to_rotation_matrix().into_inner(),
                 s_m,
                 print: k % 500 != 0,
                 source_line: k as u32 + 1,
@@ -61,10 +60,7 @@ fn setup(robot: &Robot) -> (ReferencePath, JointTrajectory) {
         .collect();
     let reference = ReferencePath {
         frame_id: FrameId::BaseLink,
-        base_from_workpiece: Placement {
-            position_m: [0.0; 3],
-            rotation: rows(&Matrix3::identity()),
-        },
+        base_from_workpiece: Placement::identity(),
         points,
     };
     let traj = JointTrajectory {

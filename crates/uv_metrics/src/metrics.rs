@@ -233,12 +233,6 @@ pub struct Evaluator<'a> {
     ref_s_mm: Vec<f64>,
 }
 
-fn matrix3(r: &[[f64; 3]; 3]) -> Matrix3<f64> {
-    Matrix3::new(
-        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
-    )
-}
-
 /// Population mean and standard deviation (0, 0 for no values).
 pub fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     let (n, sum) = values
@@ -266,15 +260,15 @@ impl<'a> Evaluator<'a> {
         let (r_bw, t_bw) = match reference.frame_id {
             RefFrame::BaseLink => (Matrix3::identity(), Vector3::zeros()),
             RefFrame::Workpiece => (
-                matrix3(&reference.base_from_workpiece.rotation),
-                Vector3::from(reference.base_from_workpiece.position_m),
+                reference.base_from_workpiece.rotation,
+                reference.base_from_workpiece.position_m,
             ),
         };
         let mut positions = Vec::with_capacity(reference.points.len());
         let mut rotations = Vec::with_capacity(reference.points.len());
         for p in &reference.points {
-            positions.push(r_bw * Vector3::from(p.position_m) + t_bw);
-            let r = Rotation3::from_matrix_unchecked(r_bw * matrix3(&p.rotation));
+            positions.push(r_bw * p.position_m + t_bw);
+            let r = Rotation3::from_matrix_unchecked(r_bw * p.frame_from_tcp);
             rotations.push(UnitQuaternion::from_rotation_matrix(&r));
         }
         let mut ref_s_mm = Vec::with_capacity(positions.len());

@@ -2,10 +2,10 @@
 //! Hand-computed cases: each test builds a trajectory whose metrics are known on paper.
 
 use approx::assert_relative_eq;
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use uv_kinematics::{default_robot_params_path, load_robot, IkOptions, Robot, N_JOINTS};
 use uv_metrics::{Evaluator, JointTrajectory, MetricsError, TrajectoryPoint};
-use uv_toolpath::reference::{rows, FrameId, Placement, ReferencePath, ReferencePoint};
+use uv_toolpath::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
 
 const Q0: [f64; N_JOINTS] = [0.0, -1.2, 1.6, 0.0, 1.0, 0.0];
 
@@ -44,8 +44,8 @@ fn reference_from(robot: &Robot, qs: &[[f64; N_JOINTS]], offset_m: Vector3<f64>)
             }
             prev = Some(p);
             ReferencePoint {
-                position_m: p.into(),
-                rotation: rows(x.rotation.to_rotation_matrix().matrix()),
+                position_m: p,
+                frame_from_tcp: x.rotation.to_rotation_matrix().into_inner(),
                 s_m,
                 print: true,
                 source_line: 1,
@@ -54,10 +54,7 @@ fn reference_from(robot: &Robot, qs: &[[f64; N_JOINTS]], offset_m: Vector3<f64>)
         .collect();
     ReferencePath {
         frame_id: FrameId::BaseLink,
-        base_from_workpiece: Placement {
-            position_m: [0.0; 3],
-            rotation: rows(&Matrix3::identity()),
-        },
+        base_from_workpiece: Placement::identity(),
         points,
     }
 }
@@ -163,16 +160,13 @@ fn known_offset_gives_known_mse_per_plane_in_both_frames() {
     let wp_from_base = base_from_wp.inverse();
     let r_wb = wp_from_base.rotation.to_rotation_matrix();
     for p in &mut reference.points {
-        let v = wp_from_base * nalgebra::Point3::from(p.position_m);
-        p.position_m = v.coords.into();
-        let r =
-            r_wb * Rotation3::from_matrix_unchecked(uv_toolpath::reference::matrix(&p.rotation));
-        p.rotation = rows(r.matrix());
+        p.position_m = (wp_from_base * nalgebra::Point3::from(p.position_m)).coords;
+        p.frame_from_tcp = (r_wb * Rotation3::from_matrix_unchecked(p.frame_from_tcp)).into_inner();
     }
     reference.frame_id = FrameId::Workpiece;
     reference.base_from_workpiece = Placement {
-        position_m: base_from_wp.translation.vector.into(),
-        rotation: rows(base_from_wp.rotation.to_rotation_matrix().matrix()),
+        position_m: base_from_wp.translation.vector,
+        rotation: base_from_wp.rotation.to_rotation_matrix().into_inner(),
     };
     check(&reference);
 }

@@ -2,7 +2,7 @@
 //! nearest the previous one, no optimisation; with the nominal timing every method without
 //! its own shares (`arc_length_times`, `timed_trajectory`).
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Matrix3};
 use uv_core::reference::ReferencePath;
 use uv_core::trajectory::{JointTrajectory, TrajectoryPoint};
 use uv_kinematics::{
@@ -158,18 +158,18 @@ pub fn step_time_s(reference: &ReferencePath, i: usize, params: &PlannerParams) 
     if p.print && prev.print {
         return (ds_mm / params.print_speed_mm_s).max(1e-3);
     }
-    let turn_rad = rotation_between(&prev.rotation, &p.rotation);
+    let turn_rad = rotation_between(&prev.frame_from_tcp, &p.frame_from_tcp);
     (ds_mm / params.link_speed_mm_s)
         .max(turn_rad.to_degrees() / params.link_rotation_speed_deg_s)
         .max(1e-3)
 }
 
-/// Angle between two rotation matrices (row-major), rad.
-pub(crate) fn rotation_between(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> f64 {
-    // trace(Aᵀ·B) = Σ a_ij·b_ij = 1 + 2·cos θ
+/// Angle between two rotation matrices, rad.
+pub(crate) fn rotation_between(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+    // trace(Aᵀ·B) = Σ a_ij·b_ij = 1 + 2·cos θ, summed row by row
     let tr: f64 = (0..3)
         .flat_map(|r| (0..3).map(move |c| (r, c)))
-        .map(|(r, c)| a[r][c] * b[r][c])
+        .map(|(r, c)| a[(r, c)] * b[(r, c)])
         .sum();
     ((tr - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
 }

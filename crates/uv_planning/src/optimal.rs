@@ -1412,7 +1412,7 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use nalgebra::Matrix3;
-    use uv_core::reference::{rows, FrameId as RefFrame, Placement, ReferencePoint};
+    use uv_core::reference::{FrameId as RefFrame, Placement, ReferencePoint};
     use uv_kinematics::{default_robot_params_path, load_robot};
 
     /// The DP's edge totals (vector code, AVX2 where the CPU has it) are the plain
@@ -1531,8 +1531,8 @@ mod tests {
                 }
                 prev = Some(*p);
                 ReferencePoint {
-                    position_m: [p.x, p.y, p.z],
-                    rotation: rows(tilt(*tilt_deg).to_rotation_matrix().matrix()),
+                    position_m: *p,
+                    frame_from_tcp: tilt(*tilt_deg).to_rotation_matrix().into_inner(),
                     s_m: s,
                     print: *print,
                     source_line: i as u32 + 1,
@@ -1541,10 +1541,7 @@ mod tests {
             .collect();
         ReferencePath {
             frame_id: RefFrame::BaseLink,
-            base_from_workpiece: Placement {
-                position_m: [0.0; 3],
-                rotation: rows(&Matrix3::identity()),
-            },
+            base_from_workpiece: Placement::identity(),
             points,
         }
     }

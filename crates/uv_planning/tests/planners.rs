@@ -7,14 +7,6 @@ use uv_kinematics::{default_robot_params_path, load_robot, Robot};
 use uv_planning::{plan, reference_in_base, Method, PlannerConfig};
 use uv_toolpath::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
 
-fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    [
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ]
-}
-
 /// TCP z pointing down, x along +y (the feed), 1 mm steps.
 fn synthetic_reference() -> ReferencePath {
     let rot = Matrix3::from_columns(&[Vector3::y(), Vector3::x(), -Vector3::z()]);
@@ -52,8 +44,8 @@ fn synthetic_reference() -> ReferencePath {
             }
             prev = Some(*p);
             ReferencePoint {
-                position_m: [p.x, p.y, p.z],
-                rotation: rows(&rot),
+                position_m: *p,
+                frame_from_tcp: rot,
                 s_m: s,
                 print: *print,
                 source_line: i as u32 + 1,
@@ -62,10 +54,7 @@ fn synthetic_reference() -> ReferencePath {
         .collect();
     ReferencePath {
         frame_id: FrameId::BaseLink,
-        base_from_workpiece: Placement {
-            position_m: [0.0; 3],
-            rotation: rows(&Matrix3::identity()),
-        },
+        base_from_workpiece: Placement::identity(),
         points,
     }
 }
@@ -166,7 +155,7 @@ fn metaheuristics_are_deterministic_and_improve_on_their_seed() {
 #[test]
 fn unreachable_points_are_reported_not_fatal() {
     let (robot, mut reference, cfg) = setup();
-    reference.points[100].position_m = [4.5, 0.0, 0.9]; // far out of reach
+    reference.points[100].position_m = Vector3::new(4.5, 0.0, 0.9); // far out of reach
     let tcp = robot.frame("tcp").unwrap();
     for method in [Method::Move, Method::Optimal] {
         let p = plan(&robot, tcp, &reference, method, &cfg).unwrap();
@@ -361,7 +350,7 @@ fn every_plan_is_checked_against_its_reference_by_forward_kinematics() {
     );
     // an out-of-reach point (held at the previous joints) is off the path too
     let mut far = reference.clone();
-    far.points[100].position_m = [4.5, 0.0, 0.9];
+    far.points[100].position_m = Vector3::new(4.5, 0.0, 0.9);
     let p = plan(&robot, tcp, &far, Method::Optimal, &cfg).unwrap();
     let d = p.diagnostics.iter().find(|d| d.ref_index == 100).unwrap();
     assert!(d

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use uv_core::reference::{rows, FrameId as RefFrame, Placement, ReferencePath, ReferencePoint};
+use uv_core::reference::{FrameId as RefFrame, Placement, ReferencePath, ReferencePoint};
 use uv_core::{JointTrajectory, TrajectoryPoint};
 use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
 
@@ -51,8 +51,8 @@ pub fn synthetic_path(robot: &Robot, tcp: FrameId, n: usize) -> (ReferencePath, 
         }
         prev = Some(p);
         points.push(ReferencePoint {
-            position_m: [p.x, p.y, p.z],
-            rotation: rows(pose.rotation.to_rotation_matrix().matrix()),
+            position_m: p,
+            frame_from_tcp: pose.rotation.to_rotation_matrix().into_inner(),
             s_m: s,
             print: true,
             source_line: k as u32 + 1,
@@ -60,10 +60,7 @@ pub fn synthetic_path(robot: &Robot, tcp: FrameId, n: usize) -> (ReferencePath, 
     }
     let reference = ReferencePath {
         frame_id: RefFrame::BaseLink,
-        base_from_workpiece: Placement {
-            position_m: [0.0; 3],
-            rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        },
+        base_from_workpiece: Placement::identity(),
         points,
     };
     let traj = JointTrajectory {

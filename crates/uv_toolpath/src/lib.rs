@@ -232,8 +232,8 @@ pub fn convert(cl: &ClPath, params: &ImportParams, frame: FrameId) -> Result<Imp
         }
         previous = Some(position_m);
         out.push(ReferencePoint {
-            position_m: [position_m.x, position_m.y, position_m.z],
-            rotation: reference::rows(&rotation),
+            position_m,
+            frame_from_tcp: rotation,
             s_m,
             print: p.print,
             source_line: p.source_line,
@@ -242,8 +242,8 @@ pub fn convert(cl: &ClPath, params: &ImportParams, frame: FrameId) -> Result<Imp
     let reference = ReferencePath {
         frame_id: frame,
         base_from_workpiece: Placement {
-            position_m: t_bw_m.into(),
-            rotation: reference::rows(&r_bw),
+            position_m: t_bw_m,
+            rotation: r_bw,
         },
         points: out,
     };

@@ -74,8 +74,8 @@ fn every_program_imports_to_the_generated_path() {
         assert_eq!(points.len(), cl.len(), "{}", part.name);
         let mut worst_mm: f64 = 0.0;
         for (k, (r, c)) in points.iter().zip(&cl).enumerate() {
-            worst_mm = worst_mm.max((r.position() * 1e3 - c.tip_in_workpiece_mm).norm());
-            let z = r.frame_from_tcp().column(2).into_owned();
+            worst_mm = worst_mm.max((r.position_m * 1e3 - c.tip_in_workpiece_mm).norm());
+            let z = r.frame_from_tcp.column(2).into_owned();
             assert!(
                 (z + c.axis_in_workpiece).norm() < 1e-6,
                 "{} point {k}: tool axis",
@@ -109,8 +109,8 @@ fn check_frames(name: &str, reference: &ReferencePath, max_step_deg: f64) {
     let mut max_link_turn: f64 = 0.0;
     for k in 1..pts.len() {
         let (a, b) = (&pts[k - 1], &pts[k]);
-        let d = (b.position() - a.position()) * 1e3;
-        let turn = angle(&a.frame_from_tcp(), &b.frame_from_tcp());
+        let d = (b.position_m - a.position_m) * 1e3;
+        let turn = angle(&a.frame_from_tcp, &b.frame_from_tcp);
         assert!(
             turn <= max_step_deg.to_radians() + 1e-9,
             "{name} point {k}: turns {:.3}° in one step",
@@ -124,7 +124,7 @@ fn check_frames(name: &str, reference: &ReferencePath, max_step_deg: f64) {
             d.norm() > 1e-6,
             "{name} point {k}: a print step that does not move"
         );
-        let r = b.frame_from_tcp();
+        let r = b.frame_from_tcp;
         let (x, z) = (r.column(0).into_owned(), r.column(2).into_owned());
         // X along ± the feed (the nozzle row, Y, across it)
         let feed = (d - z * z.dot(&d)).normalize();
@@ -155,13 +155,13 @@ fn link_turns(reference: &ReferencePath) -> Vec<(f64, f64)> {
         let start = k - 1;
         let mut total = 0.0;
         while k < pts.len() && !pts[k].print {
-            total += angle(&pts[k - 1].frame_from_tcp(), &pts[k].frame_from_tcp());
+            total += angle(&pts[k - 1].frame_from_tcp, &pts[k].frame_from_tcp);
             k += 1;
         }
         if k < pts.len() {
             // k is the first print point: its move starts at k - 1
             let end = k - 1;
-            let direct = angle(&pts[start].frame_from_tcp(), &pts[end].frame_from_tcp());
+            let direct = angle(&pts[start].frame_from_tcp, &pts[end].frame_from_tcp);
             out.push((total, direct));
         }
     }

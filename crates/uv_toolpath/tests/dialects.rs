@@ -10,8 +10,8 @@ fn max_difference(a: &ReferencePath, b: &ReferencePath) -> (f64, f64) {
     assert_eq!(a.points.len(), b.points.len());
     let mut worst = (0.0f64, 0.0f64);
     for (p, q) in a.points.iter().zip(&b.points) {
-        let d_mm = (p.position() - q.position()).norm() * 1e3;
-        let r = p.frame_from_tcp() - q.frame_from_tcp();
+        let d_mm = (p.position_m - q.position_m).norm() * 1e3;
+        let r = p.frame_from_tcp - q.frame_from_tcp;
         worst = (worst.0.max(d_mm), worst.1.max(r.norm()));
     }
     worst

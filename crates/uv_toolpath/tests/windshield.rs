@@ -26,8 +26,8 @@ fn max_difference(a: &ReferencePath, b: &ReferencePath) -> (f64, f64) {
     let mut worst = (0.0f64, 0.0f64);
     for (p, q) in a.points.iter().zip(&b.points) {
         assert_eq!(p.print, q.print);
-        let d_mm = (p.position() - q.position()).norm() * 1e3;
-        let r = p.frame_from_tcp().transpose() * q.frame_from_tcp();
+        let d_mm = (p.position_m - q.position_m).norm() * 1e3;
+        let r = p.frame_from_tcp.transpose() * q.frame_from_tcp;
         let angle = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
         // acos loses precision near 0: use the skew part instead.
         let skew = nalgebra::Vector3::new(
@@ -122,7 +122,7 @@ fn swath_structure_is_kept() {
     assert_eq!(s.print_points, 9 * 240);
     // every print run goes +x (one-way) and every frame is orthonormal with Z into the part
     for w in g.reference.points.windows(2) {
-        let r = w[1].frame_from_tcp();
+        let r = w[1].frame_from_tcp;
         assert!((r.transpose() * r - nalgebra::Matrix3::identity()).norm() < 1e-9);
         assert!(r[(2, 2)] < -0.7, "TCP Z must point down into the part");
         if w[1].print {
@@ -167,8 +167,8 @@ fn part_is_placed_in_front_of_the_robot() {
     // TCP print points: wrist centre (0.15 + 0.215 m back along TCP Z) within 2.3 m of axis 2
     let shoulder = nalgebra::Vector3::new(0.33, 0.0, 0.645);
     for p in g.reference.points.iter().filter(|p| p.print) {
-        let z = p.frame_from_tcp().column(2).into_owned();
-        let wrist = p.position() - z * (0.152 + 0.215);
+        let z = p.frame_from_tcp.column(2).into_owned();
+        let wrist = p.position_m - z * (0.152 + 0.215);
         let reach = (wrist - shoulder).norm();
         assert!((0.3..2.3).contains(&reach), "wrist {reach} m from axis 2");
     }

@@ -5,7 +5,7 @@
 //! [`ConvertError`] naming the field (`reference.poses[12].pose.orientation`) and the reason.
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
-use uv_core::reference::{self, FrameId, Placement, ReferencePath, ReferencePoint};
+use uv_core::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
 use uv_core::{CoreError, JointTrajectory, TrajectoryPoint};
 use uv_metrics::Metrics;
 use uv_print_msgs::builtin_interfaces::{Duration, Time};
@@ -70,7 +70,7 @@ pub const BASE_FRAME: &str = "base_link";
 
 /// `geometry_msgs/Pose` of a reference point (which must be in `base_link`).
 pub fn pose_of(p: &ReferencePoint) -> Pose {
-    let rot = Rotation3::from_matrix_unchecked(reference::matrix(&p.rotation));
+    let rot = Rotation3::from_matrix_unchecked(p.frame_from_tcp);
     let q = UnitQuaternion::from_rotation_matrix(&rot);
     Pose {
         position: Point {
@@ -174,8 +174,8 @@ pub fn reference_from_msg(
         }
         previous = Some(position);
         points.push(ReferencePoint {
-            position_m: [p.x, p.y, p.z],
-            rotation: reference::rows(&rot),
+            position_m: position,
+            frame_from_tcp: rot,
             s_m,
             print: print.get(k).copied().unwrap_or(true),
             source_line: source_line
@@ -186,10 +186,7 @@ pub fn reference_from_msg(
     }
     let reference = ReferencePath {
         frame_id: FrameId::BaseLink,
-        base_from_workpiece: Placement {
-            position_m: [0.0; 3],
-            rotation: reference::rows(&Matrix3::identity()),
-        },
+        base_from_workpiece: Placement::identity(),
         points,
     };
     reference.check("reference")?;
@@ -319,21 +316,18 @@ mod tests {
         let r = Rotation3::from_euler_angles(0.3, -2.0, 1.0).into_inner();
         ReferencePath {
             frame_id: FrameId::BaseLink,
-            base_from_workpiece: Placement {
-                position_m: [0.0; 3],
-                rotation: reference::rows(&Matrix3::identity()),
-            },
+            base_from_workpiece: Placement::identity(),
             points: vec![
                 ReferencePoint {
-                    position_m: [1.0, 0.0, 0.5],
-                    rotation: reference::rows(&r),
+                    position_m: Vector3::new(1.0, 0.0, 0.5),
+                    frame_from_tcp: r,
                     s_m: 0.0,
                     print: false,
                     source_line: 3,
                 },
                 ReferencePoint {
-                    position_m: [1.0, 0.1, 0.5],
-                    rotation: reference::rows(&r),
+                    position_m: Vector3::new(1.0, 0.1, 0.5),
+                    frame_from_tcp: r,
                     s_m: 0.1,
                     print: true,
                     source_line: 4,
@@ -351,11 +345,7 @@ mod tests {
             assert_eq!(a.position_m, b.position_m);
             assert_eq!((a.print, a.source_line), (b.print, b.source_line));
             assert!((a.s_m - b.s_m).abs() < 1e-12);
-            for i in 0..3 {
-                for j in 0..3 {
-                    assert!((a.rotation[i][j] - b.rotation[i][j]).abs() < 1e-12);
-                }
-            }
+            assert!((a.frame_from_tcp - b.frame_from_tcp).amax() < 1e-12);
         }
     }
 

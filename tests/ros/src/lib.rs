@@ -109,8 +109,7 @@ pub fn assert_reference_is(reference: &Value, expected: &ReferencePath) {
         }
         let q = UnitQuaternion::from_quaternion(Quaternion::new(v[6], v[3], v[4], v[5]));
         let r = q.to_rotation_matrix().into_inner();
-        let re = uv_toolpath::reference::matrix(&e.rotation);
-        assert!((r - re).norm() < 1e-9, "pose {k} orientation");
+        assert!((r - e.frame_from_tcp).norm() < 1e-9, "pose {k} orientation");
     }
 }
 

@@ -1,7 +1,7 @@
 //! Shared by the uv_metrics examples (`#[path]`-included, not an example of its own).
 
 use uv_kinematics::{FrameId, IkOptions, Robot, N_JOINTS};
-use uv_toolpath::reference::ReferencePath;
+use uv_toolpath::reference::{rows, ReferencePath};
 
 /// A joint path through `reference` (poses in `base_link`): at each point the closed-form
 /// IK solution nearest (squared distance) to the previous point's, starting from `start`; a
@@ -16,9 +16,9 @@ pub fn nearest_ik_path(
     let mut prev = start;
     let mut qs: Vec<[f64; N_JOINTS]> = Vec::with_capacity(reference.points.len());
     for p in &reference.points {
-        let r = uv_kinematics::rotation_from_rows(p.rotation, 1e-6)?;
+        let r = uv_kinematics::rotation_from_rows(rows(&p.frame_from_tcp), 1e-6)?;
         let target = nalgebra::Isometry3::from_parts(
-            nalgebra::Translation3::from(nalgebra::Vector3::from(p.position_m)),
+            nalgebra::Translation3::from(p.position_m),
             nalgebra::UnitQuaternion::from_rotation_matrix(&r),
         );
         let sols = kin.solve(tcp, &target, &IkOptions::default())?;
