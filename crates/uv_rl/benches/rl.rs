@@ -19,7 +19,7 @@ fn bench(c: &mut Criterion) {
         act_dim: 6,
         hidden: vec![256, 256],
     };
-    let mut agent = Sac::new(spec.clone(), SacParams::default(), None).expect("networks build");
+    let mut agent = Sac::new(spec.clone(), SacParams::default()).expect("networks build");
     let mut buf = ReplayBuffer::new(34, 6, 10_000);
     let mut rng = Rng::new(0);
     for _ in 0..10_000 {
@@ -30,7 +30,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("sac_gradient_step_256x256_batch256", |b| {
         b.iter(|| {
             let batch = buf.sample(256, &mut rng);
-            agent.update(&batch, Imitation::None)
+            agent.update(&batch, Imitation::None, None)
         })
     });
     let dir = std::env::temp_dir().join("uv_rl_bench_policy.safetensors");

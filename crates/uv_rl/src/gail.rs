@@ -1,5 +1,5 @@
 //! GAIL's discriminator (paper Table 1, Eq. 22) as a component of its own: the network,
-//! its optimiser and its checkpoint file. The SAC agent ([`crate::sac::Sac`]) holds one
+//! its optimiser and its checkpoint file. GAIL-SAC ([`crate::algo::GailSac`]) holds one
 //! when the recipe trains GAIL-SAC and uses it for the actor's imitation term and the
 //! optional adversarial reward.
 

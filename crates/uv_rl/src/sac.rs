@@ -1,16 +1,17 @@
-//! Soft Actor–Critic (paper §3.4, Eq. 17–20) with the imitation terms of GAIL-SAC
-//! (Table 1, Eq. 26–27) and BC-SAC.
+//! Soft Actor–Critic (paper §3.4, Eq. 17–20), with room for a method's own terms: the
+//! imitation term of the actor loss ([`ImitationTerm`]) and a reward added to each sampled
+//! batch ([`RewardTerm`]). GAIL-SAC's (its discriminator) and BC-SAC's (the expert pairs)
+//! live in their algorithm types, [`crate::algo::GailSac`] and [`crate::algo::BcSac`].
 //!
 //! * Actor: tanh-squashed Gaussian ([`Actor`]); twin critics Q1, Q2 with target copies
 //!   updated by Polyak averaging (τ, Eq. 18); automatic temperature with target entropy
 //!   −dim(A) (Eq. 20).
-//! * Imitation ([`Imitation`]): the actor loss becomes (1 − ω)·L_SAC + ω·L_IL, with
-//!   L_GAIL = −E_s[log D(s, ã)], ã ~ π(·|s) reparameterised, so its gradient reaches the
-//!   actor *through the current discriminator* (a GAN generator loss; nothing adversarial is
-//!   stored), or L_BC = weight · E_{(s,a)~D^E} ‖tanh μ(s) − a‖².
-//! * Optional adversarial reward (`gail.reward_coef`): c · (−log(1 − D(s, a))) is added to
-//!   the environment reward of each *sampled* batch, recomputed from the current D at
-//!   every gradient step, never written into the replay buffer, so it cannot go stale.
+//! * Imitation ([`Imitation`]): the actor loss becomes (1 − ω)·L_SAC + ω·L_IL, L_IL the
+//!   method's [`ImitationTerm`] (GAIL's L_GAIL through the current discriminator, BC's
+//!   squared error on expert pairs).
+//! * A [`RewardTerm`] (GAIL-SAC's optional adversarial reward) is added to the environment
+//!   reward of each *sampled* batch in the critic target, recomputed at every gradient step,
+//!   never written into the replay buffer, so it cannot go stale.
 
 use std::path::Path;
 
@@ -19,28 +20,49 @@ use tch::{Device, Kind, Tensor};
 
 use crate::buffer::Batch;
 use crate::error::{io_err, Result, RlError};
-use crate::gail::{DiscInfo, GailDiscriminator};
 use crate::nets::{Actor, Critic, NetSpec};
 use crate::params::SacParams;
 use crate::policy::Policy;
 
+/// A method's imitation term L_IL of the actor loss (GAIL's, BC's: [`crate::algo`]).
+pub trait ImitationTerm {
+    /// L_IL with its gradient into `actor`, given the replay batch, the actions `a` sampled
+    /// on its states, their log π `logp` and the temperature `alpha`; with L_IL's value
+    /// alone (for logs).
+    fn loss(
+        &self,
+        actor: &Actor,
+        batch: &Batch,
+        a: &Tensor,
+        logp: &Tensor,
+        alpha: &Tensor,
+    ) -> (Tensor, f64);
+}
+
+/// A reward a method adds to each sampled batch's environment reward in the critic target
+/// (GAIL-SAC's adversarial reward), computed without gradient.
+pub trait RewardTerm {
+    /// The reward of each pair of `batch`, shaped like `batch.rew`.
+    fn reward(&self, batch: &Batch) -> Tensor;
+}
+
 /// The imitation term of one actor update.
-#[derive(Debug)]
 pub enum Imitation<'a> {
     None,
-    /// GAIL-SAC: weight ω of L_GAIL (needs the discriminator).
-    Gail {
+    /// (1 − ω)·L_SAC + ω·L_IL.
+    Mixed {
         omega: f64,
-        /// States L_GAIL is taken on (`None`: the replay batch's).
-        states: Option<&'a Tensor>,
+        term: &'a dyn ImitationTerm,
     },
-    /// BC-SAC: weight ω and scale of the BC term, expert obs/act batch.
-    Bc {
-        omega: f64,
-        weight: f64,
-        expert_obs: &'a Tensor,
-        expert_act: &'a Tensor,
-    },
+}
+
+impl std::fmt::Debug for Imitation<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Imitation::None => f.write_str("None"),
+            Imitation::Mixed { omega, .. } => write!(f, "Mixed {{ omega: {omega} }}"),
+        }
+    }
 }
 
 /// Losses and temperatures of one update (for logs).
@@ -52,7 +74,8 @@ pub struct UpdateInfo {
     pub imitation_loss: f64,
 }
 
-/// The SAC agent (with an optional GAIL discriminator).
+/// The SAC agent: actor, twin critics and their targets, temperature, the optional moving
+/// average of the actor, and their checkpoint files.
 pub struct Sac {
     pub spec: NetSpec,
     pub params: SacParams,
@@ -69,15 +92,11 @@ pub struct Sac {
     opt_actor: nn::Optimizer,
     opt_critic: nn::Optimizer,
     opt_alpha: nn::Optimizer,
-    disc: Option<GailDiscriminator>,
     /// Moving average of the actor's weights (`actor_ema` > 0): the deployed policy.
     actor_ema_vs: Option<nn::VarStore>,
     /// Gradient steps taken by this process (for `actor_warmup_steps`).
     updates: usize,
     target_entropy: f64,
-    /// Adversarial reward coefficient (0 = off).
-    pub gail_reward_coef: f64,
-    pub label_smoothing: f64,
 }
 
 impl std::fmt::Debug for Sac {
@@ -85,7 +104,7 @@ impl std::fmt::Debug for Sac {
         f.debug_struct("Sac")
             .field("spec", &self.spec)
             .field("alpha", &self.alpha())
-            .field("disc", &self.disc.is_some())
+            .field("actor_ema", &self.actor_ema_vs.is_some())
             .finish()
     }
 }
@@ -95,9 +114,16 @@ fn adam(vs: &nn::VarStore, lr: f64) -> Result<nn::Optimizer> {
 }
 
 impl Sac {
-    /// Build every network (seeded by the caller's `tch::manual_seed`). `disc_lr`: build the
-    /// GAIL discriminator with this learning rate.
-    pub fn new(spec: NetSpec, params: SacParams, disc_lr: Option<f64>) -> Result<Self> {
+    /// Build every network (seeded by the caller's `tch::manual_seed`).
+    pub fn new(spec: NetSpec, params: SacParams) -> Result<Self> {
+        Self::without_average(spec, params)?.with_average()
+    }
+
+    /// The networks but the actor's moving average, which [`Sac::with_average`] adds. The
+    /// two are apart so that a method that builds networks of its own (GAIL-SAC's
+    /// discriminator) builds them in between: a seeded run then draws the initial weights
+    /// in the order it always has (actor, critics, targets, discriminator, average).
+    pub fn without_average(spec: NetSpec, params: SacParams) -> Result<Self> {
         let dev = Device::Cpu;
         let actor_vs = nn::VarStore::new(dev);
         let actor = Actor::new(&actor_vs.root(), &spec)?;
@@ -117,20 +143,7 @@ impl Sac {
         let opt_actor = adam(&actor_vs, params.lr_actor)?;
         let opt_critic = adam(&critic_vs, params.lr_critic)?;
         let opt_alpha = adam(&alpha_vs, params.lr_alpha)?;
-        let disc = match disc_lr {
-            None => None,
-            Some(lr) => Some(GailDiscriminator::new(&spec, lr)?),
-        };
         let target_entropy = params.target_entropy.unwrap_or(-(spec.act_dim as f64));
-        let actor_ema_vs = if params.actor_ema > 0.0 {
-            let mut vs = nn::VarStore::new(dev);
-            Actor::new(&vs.root(), &spec)?;
-            vs.copy(&actor_vs)?;
-            vs.freeze();
-            Some(vs)
-        } else {
-            None
-        };
         Ok(Sac {
             spec,
             params,
@@ -147,21 +160,26 @@ impl Sac {
             opt_actor,
             opt_critic,
             opt_alpha,
-            disc,
-            actor_ema_vs,
+            actor_ema_vs: None,
             updates: 0,
             target_entropy,
-            gail_reward_coef: 0.0,
-            label_smoothing: 0.0,
         })
+    }
+
+    /// Adds the actor's moving average when `actor_ema` > 0 (it starts at the actor).
+    pub fn with_average(mut self) -> Result<Self> {
+        if self.params.actor_ema > 0.0 {
+            let mut vs = nn::VarStore::new(Device::Cpu);
+            Actor::new(&vs.root(), &self.spec)?;
+            vs.copy(&self.actor_vs)?;
+            vs.freeze();
+            self.actor_ema_vs = Some(vs);
+        }
+        Ok(self)
     }
 
     pub fn alpha(&self) -> f64 {
         self.log_alpha.exp().double_value(&[0])
-    }
-
-    pub fn has_discriminator(&self) -> bool {
-        self.disc.is_some()
     }
 
     /// Actions for a batch of observations (stochastic for exploration, or tanh μ).
@@ -187,29 +205,17 @@ impl Sac {
         tch::no_grad(|| self.actor.sample(obs).0)
     }
 
-    /// Mean D(s, a) (probability "expert") of a batch.
-    pub fn discriminate(&self, obs: &Tensor, act: &Tensor) -> Option<Tensor> {
-        self.disc.as_ref().map(|d| d.probability(obs, act))
-    }
-
-    /// One discriminator step: expert pairs labelled 1, policy pairs 0 (Eq. 22).
-    pub fn update_discriminator(
+    /// One SAC gradient step on `batch` with an optional imitation term and an optional
+    /// reward term: the critics, then (after `actor_warmup_steps`) the actor and the
+    /// temperature, then the targets.
+    pub fn update(
         &mut self,
-        expert_obs: &Tensor,
-        expert_act: &Tensor,
-        policy_obs: &Tensor,
-        policy_act: &Tensor,
-    ) -> Option<DiscInfo> {
-        let smoothing = self.label_smoothing;
-        let d = self.disc.as_mut()?;
-        Some(d.update(expert_obs, expert_act, policy_obs, policy_act, smoothing))
-    }
-
-    /// One SAC gradient step on `batch` with an optional imitation term: the critics, then
-    /// (after `actor_warmup_steps`) the actor and the temperature, then the targets.
-    pub fn update(&mut self, batch: &Batch, imitation: Imitation<'_>) -> UpdateInfo {
+        batch: &Batch,
+        imitation: Imitation<'_>,
+        reward: Option<&dyn RewardTerm>,
+    ) -> UpdateInfo {
         let alpha = self.log_alpha.exp().detach();
-        let critic_loss = self.critic_step(batch, &alpha);
+        let critic_loss = self.critic_step(batch, &alpha, reward);
         self.updates += 1;
         if self.updates <= self.params.actor_warmup_steps {
             self.polyak_targets();
@@ -233,9 +239,14 @@ impl Sac {
         }
     }
 
-    /// The critic target of Eq. 17 (no gradient), with the adversarial reward recomputed
-    /// now if enabled.
-    fn critic_target(&self, batch: &Batch, alpha: &Tensor) -> Tensor {
+    /// The critic target of Eq. 17 (no gradient), with the reward term recomputed now if
+    /// there is one.
+    fn critic_target(
+        &self,
+        batch: &Batch,
+        alpha: &Tensor,
+        reward: Option<&dyn RewardTerm>,
+    ) -> Tensor {
         let gamma = self.params.gamma;
         tch::no_grad(|| {
             let (a2, logp2) = self.actor.sample(&batch.next_obs);
@@ -244,18 +255,21 @@ impl Sac {
                 .q(&batch.next_obs, &a2)
                 .min_other(&self.q2_t.q(&batch.next_obs, &a2));
             let mut r = batch.rew.shallow_clone();
-            if self.gail_reward_coef > 0.0 {
-                if let Some(d) = &self.disc {
-                    r += d.logit(&batch.obs, &batch.act).softplus() * self.gail_reward_coef;
-                }
+            if let Some(term) = reward {
+                r += term.reward(batch);
             }
             r + (batch.done.ones_like() - &batch.done) * gamma * (q_t - alpha * logp2)
         })
     }
 
     /// One step of both critics towards the target; returns their loss.
-    fn critic_step(&mut self, batch: &Batch, alpha: &Tensor) -> Tensor {
-        let target = self.critic_target(batch, alpha);
+    fn critic_step(
+        &mut self,
+        batch: &Batch,
+        alpha: &Tensor,
+        reward: Option<&dyn RewardTerm>,
+    ) -> Tensor {
+        let target = self.critic_target(batch, alpha, reward);
         let q1 = self.q1.q(&batch.obs, &batch.act);
         let q2 = self.q2.q(&batch.obs, &batch.act);
         let critic_loss =
@@ -280,73 +294,12 @@ impl Sac {
         let l_sac = (alpha * &logp - q_pi).mean(Kind::Float);
         let (actor_loss, il) = match imitation {
             Imitation::None => (l_sac, 0.0),
-            Imitation::Gail { omega, states } => match &self.disc {
-                Some(d) => {
-                    let (l_gail, v) = self.gail_term(d, batch, &a, &logp, alpha, states);
-                    (l_sac * (1.0 - omega) + l_gail * omega, v)
-                }
-                None => (l_sac, 0.0),
-            },
-            Imitation::Bc {
-                omega,
-                weight,
-                expert_obs,
-                expert_act,
-            } => {
-                let (l_bc, v) = self.bc_term(expert_obs, expert_act, weight, &logp, alpha);
-                (l_sac * (1.0 - omega) + l_bc * omega, v)
+            Imitation::Mixed { omega, term } => {
+                let (l_il, v) = term.loss(&self.actor, batch, &a, &logp, alpha);
+                (l_sac * (1.0 - omega) + l_il * omega, v)
             }
         };
         (actor_loss, logp, il)
-    }
-
-    /// L_GAIL = −E_s[log D(s, ã)] on the batch's states (actions `a`, log π `logp`) or on
-    /// `states`, plus GAIL's causal-entropy term; with L_GAIL's value alone.
-    fn gail_term(
-        &self,
-        d: &GailDiscriminator,
-        batch: &Batch,
-        a: &Tensor,
-        logp: &Tensor,
-        alpha: &Tensor,
-        states: Option<&Tensor>,
-    ) -> (Tensor, f64) {
-        let (l_gail, logp_g) = match states {
-            None => (
-                d.logit(&batch.obs, a).neg().softplus().mean(Kind::Float),
-                logp.shallow_clone(),
-            ),
-            Some(s_e) => {
-                let (a_e, logp_e) = self.actor.sample(s_e);
-                (
-                    d.logit(s_e, &a_e).neg().softplus().mean(Kind::Float),
-                    logp_e,
-                )
-            }
-        };
-        let v = l_gail.double_value(&[]);
-        // GAIL's causal-entropy term −λH(π) with SAC's learned temperature as λ,
-        // so the temperature keeps its meaning while ω ≈ 1 (docs/rl.md)
-        (l_gail + (alpha * &logp_g).mean(Kind::Float), v)
-    }
-
-    /// L_BC = weight · E‖tanh μ(s) − a‖² on the expert pairs, plus the entropy term; with
-    /// L_BC's value alone.
-    fn bc_term(
-        &self,
-        expert_obs: &Tensor,
-        expert_act: &Tensor,
-        weight: f64,
-        logp: &Tensor,
-        alpha: &Tensor,
-    ) -> (Tensor, f64) {
-        let l_bc = (self.actor.act(expert_obs) - expert_act)
-            .square()
-            .mean(Kind::Float)
-            * weight;
-        let v = l_bc.double_value(&[]);
-        // the same entropy term: BC fits tanh μ only, the temperature keeps σ
-        (l_bc + (alpha * logp).mean(Kind::Float), v)
     }
 
     /// One temperature step (Eq. 20) on log π of the batch's sampled actions.
@@ -409,8 +362,9 @@ impl Sac {
         )
     }
 
-    /// Write a checkpoint: actor, critics, targets, temperature and discriminator as
-    /// safetensors files in `dir`, plus `spec.json`.
+    /// Write a checkpoint: actor, critics, targets, temperature and the moving average as
+    /// safetensors files in `dir`, plus `spec.json` (a method's own networks beside them:
+    /// [`crate::algo::Algorithm::save`]).
     pub fn save(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir)
             .map_err(|e| io_err(dir, "create the checkpoint directory", e))?;
@@ -418,9 +372,6 @@ impl Sac {
         self.critic_vs.save(dir.join("critic.safetensors"))?;
         self.target_vs.save(dir.join("critic_target.safetensors"))?;
         self.alpha_vs.save(dir.join("alpha.safetensors"))?;
-        if let Some(d) = &self.disc {
-            d.save(dir)?;
-        }
         if let Some(ema) = &self.actor_ema_vs {
             ema.save(dir.join("actor_ema.safetensors"))?;
         }
@@ -444,9 +395,6 @@ impl Sac {
         self.critic_vs.load(dir.join("critic.safetensors"))?;
         self.target_vs.load(dir.join("critic_target.safetensors"))?;
         self.alpha_vs.load(dir.join("alpha.safetensors"))?;
-        if let Some(d) = &mut self.disc {
-            d.load(dir)?;
-        }
         // a checkpoint from a run without the average starts it at the actor
         let f = dir.join("actor_ema.safetensors");
         match &mut self.actor_ema_vs {
@@ -529,11 +477,11 @@ mod tests {
             actor_ema: 0.75,
             ..SacParams::default()
         };
-        let mut sac = Sac::new(spec(), params, None).unwrap();
+        let mut sac = Sac::new(spec(), params).unwrap();
         let ema0 = weights(sac.actor_ema_vs.as_ref().unwrap());
         let actor0 = weights(&sac.actor_vs);
         assert_eq!(max_diff(&ema0, &actor0), 0.0, "starts at the actor");
-        sac.update(&batch(), Imitation::None);
+        sac.update(&batch(), Imitation::None, None);
         let actor1 = weights(&sac.actor_vs);
         let ema1 = weights(sac.actor_ema_vs.as_ref().unwrap());
         assert!(max_diff(&actor1, &actor0) > 1e-6, "the actor learned");
@@ -556,6 +504,68 @@ mod tests {
         std::fs::remove_file(&f).ok();
     }
 
+    /// An imitation term pulling tanh μ to 0, and a reward of 1 per pair.
+    struct TowardsZero;
+
+    impl ImitationTerm for TowardsZero {
+        fn loss(
+            &self,
+            actor: &Actor,
+            batch: &Batch,
+            _a: &Tensor,
+            logp: &Tensor,
+            alpha: &Tensor,
+        ) -> (Tensor, f64) {
+            let l = actor.act(&batch.obs).square().mean(Kind::Float);
+            let v = l.double_value(&[]);
+            (l + (alpha * logp).mean(Kind::Float), v)
+        }
+    }
+
+    impl RewardTerm for TowardsZero {
+        fn reward(&self, batch: &Batch) -> Tensor {
+            batch.rew.ones_like()
+        }
+    }
+
+    #[test]
+    fn the_imitation_and_reward_terms_reach_the_update() {
+        let _rng = crate::TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
+        let b = batch();
+        let run = |imitation: bool, reward: bool| {
+            tch::manual_seed(3);
+            let mut sac = Sac::new(spec(), SacParams::default()).unwrap();
+            let term = TowardsZero;
+            let im = if imitation {
+                Imitation::Mixed {
+                    omega: 1.0,
+                    term: &term,
+                }
+            } else {
+                Imitation::None
+            };
+            let info = sac.update(&b, im, reward.then_some(&term as &dyn RewardTerm));
+            (info, weights(&sac.actor_vs), weights(&sac.critic_vs))
+        };
+        let (plain, actor_plain, critic_plain) = run(false, false);
+        let (again, actor_again, critic_again) = run(false, false);
+        assert_eq!(plain, again, "seeded updates repeat");
+        assert_eq!(max_diff(&actor_plain, &actor_again), 0.0);
+        assert_eq!(max_diff(&critic_plain, &critic_again), 0.0);
+        let (mixed, actor_mixed, critic_mixed) = run(true, false);
+        assert!(mixed.imitation_loss > 0.0 && plain.imitation_loss == 0.0);
+        assert!(
+            max_diff(&actor_mixed, &actor_plain) > 1e-7,
+            "the term moves the actor"
+        );
+        assert_eq!(max_diff(&critic_mixed, &critic_plain), 0.0);
+        let (_, _, critic_reward) = run(false, true);
+        assert!(
+            max_diff(&critic_reward, &critic_plain) > 1e-7,
+            "the reward moves the critics"
+        );
+    }
+
     #[test]
     fn during_the_warm_up_only_the_critics_learn() {
         let _rng = crate::TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
@@ -563,29 +573,22 @@ mod tests {
             actor_warmup_steps: 2,
             ..SacParams::default()
         };
-        let mut sac = Sac::new(spec(), params, Some(1e-3)).unwrap();
+        let mut sac = Sac::new(spec(), params).unwrap();
         let (actor0, critic0, alpha0) =
             (weights(&sac.actor_vs), weights(&sac.critic_vs), sac.alpha());
         let b = batch();
+        let term = TowardsZero;
+        let mixed = || Imitation::Mixed {
+            omega: 1.0,
+            term: &term,
+        };
         for _ in 0..2 {
-            sac.update(
-                &b,
-                Imitation::Gail {
-                    omega: 1.0,
-                    states: None,
-                },
-            );
+            sac.update(&b, mixed(), Some(&term));
         }
         assert_eq!(max_diff(&weights(&sac.actor_vs), &actor0), 0.0);
         assert_eq!(sac.alpha(), alpha0);
         assert!(max_diff(&weights(&sac.critic_vs), &critic0) > 1e-6);
-        sac.update(
-            &b,
-            Imitation::Gail {
-                omega: 1.0,
-                states: None,
-            },
-        );
+        sac.update(&b, mixed(), Some(&term));
         assert!(
             max_diff(&weights(&sac.actor_vs), &actor0) > 1e-6,
             "step 3 moves the actor"
@@ -600,16 +603,16 @@ mod tests {
             actor_ema: 0.5,
             ..SacParams::default()
         };
-        let mut sac = Sac::new(spec(), params.clone(), None).unwrap();
+        let mut sac = Sac::new(spec(), params.clone()).unwrap();
         let b = batch();
         for _ in 0..3 {
-            sac.update(&b, Imitation::None);
+            sac.update(&b, Imitation::None, None);
         }
         let dir = std::env::temp_dir().join(format!("uv_rl_ema_ckpt_{}", std::process::id()));
         sac.save(&dir).unwrap();
         let o = [0.3f32, 0.2, -0.1, 0.4, 0.0];
         let deployed = sac.deployed_policy().unwrap().act(&o);
-        let mut fresh = Sac::new(spec(), params, None).unwrap();
+        let mut fresh = Sac::new(spec(), params).unwrap();
         fresh.load(&dir).unwrap();
         assert_eq!(fresh.deployed_policy().unwrap().act(&o), deployed);
         // a checkpoint written without the average starts it at the actor

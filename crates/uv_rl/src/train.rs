@@ -136,6 +136,7 @@ impl Clock {
 pub(crate) fn save_checkpoint(
     dir: &Path,
     agent: &Sac,
+    algorithm: &dyn Algorithm,
     state: &TrainState,
     params: &RlParams,
 ) -> Result<()> {
@@ -144,6 +145,7 @@ pub(crate) fn save_checkpoint(
         std::fs::remove_dir_all(&tmp).map_err(|e| io_err(&tmp, "remove", e))?;
     }
     agent.save(&tmp)?;
+    algorithm.save(&tmp)?;
     let text =
         serde_json::to_string_pretty(state).map_err(|e| io_err(&tmp, "write state.json", e))?;
     std::fs::write(tmp.join(TrainState::FILE), text)
@@ -228,7 +230,7 @@ impl Trainer {
             act_dim: ad as i64,
             hidden: params.sac.hidden.clone(),
         };
-        let algorithm = algo.build(&params, envs.len());
+        let mut algorithm = algo.build(&params, envs.len());
         let agent = algorithm.new_agent(spec, &params.sac)?;
         let mut venv = VecEnv::new(envs, params.train.env_threads);
         let obs = venv.reset_all(seed);
@@ -372,6 +374,7 @@ impl Trainer {
     fn run_callbacks(&mut self, n: usize) -> Result<()> {
         let mut ctx = StepContext {
             agent: &self.agent,
+            algorithm: self.algorithm.as_ref(),
             expert: self.expert.as_mut(),
             rng: &mut self.rng,
             params: &self.params,
@@ -433,7 +436,13 @@ impl Trainer {
     /// Write a checkpoint into `dir` (networks + `state.json` + `params.yaml`), atomically:
     /// written to `dir.tmp` first, then renamed, so an interrupted save leaves the previous one.
     pub fn save_checkpoint(&self, dir: &Path, env_name: &str) -> Result<()> {
-        save_checkpoint(dir, &self.agent, &self.train_state(env_name), &self.params)
+        save_checkpoint(
+            dir,
+            &self.agent,
+            self.algorithm.as_ref(),
+            &self.train_state(env_name),
+            &self.params,
+        )
     }
 
     /// A new sampling stream for `seed` (replay, expert and DAgger draws), mixed with the
@@ -462,6 +471,7 @@ impl Trainer {
             });
         }
         self.agent.load(dir)?;
+        self.algorithm.load(dir)?;
         self.episode = state.episode;
         self.env_steps = state.env_steps;
         self.clock = Clock::starting_at(state.wall_s);

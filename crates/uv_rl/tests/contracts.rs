@@ -152,7 +152,7 @@ fn checkpoint_and_policy_round_trip() {
         act_dim: 6,
         hidden: vec![64, 64],
     };
-    let mut fresh = Sac::new(spec.clone(), p.sac.clone(), Some(p.gail.lr_disc)).unwrap();
+    let mut fresh = Sac::new(spec.clone(), p.sac.clone()).unwrap();
     assert_ne!(fresh.act_batch(&obs, true), before);
     fresh.load(&dir).unwrap();
     assert_eq!(fresh.act_batch(&obs, true), before);
@@ -191,13 +191,12 @@ fn discriminator_separates_expert_from_random_samples() {
     let mut env = ReacherEnv::new(robot, tcp, Default::default(), 0);
     let demos = uv_rl::expert::reacher_demos(&mut env, 20, 0);
     tch::manual_seed(0);
-    let p = RlParams::default();
     let spec = NetSpec {
         obs_dim: 15,
         act_dim: 6,
         hidden: vec![64, 64],
     };
-    let mut agent = Sac::new(spec, p.sac, Some(1e-3)).unwrap();
+    let mut disc = uv_rl::gail::GailDiscriminator::new(&spec, 1e-3).unwrap();
     let mut rng = uv_rl::rng::Rng::new(1);
     let random_like = |obs: &tch::Tensor| obs.size()[0];
     for _ in 0..400 {
@@ -206,18 +205,16 @@ fn discriminator_separates_expert_from_random_samples() {
         let pa = tch::Tensor::rand([random_like(&po), 6], (tch::Kind::Float, tch::Device::Cpu))
             * 2.0
             - 1.0;
-        agent.update_discriminator(&eo, &ea, &po, &pa);
+        disc.update(&eo, &ea, &po, &pa, 0.0);
     }
     let (eo, ea) = demos.sample(512, &mut rng);
     let pa = tch::Tensor::rand([512, 6], (tch::Kind::Float, tch::Device::Cpu)) * 2.0 - 1.0;
-    let de = agent
-        .discriminate(&eo, &ea)
-        .unwrap()
+    let de = disc
+        .probability(&eo, &ea)
         .mean(tch::Kind::Float)
         .double_value(&[]);
-    let dp = agent
-        .discriminate(&eo, &pa)
-        .unwrap()
+    let dp = disc
+        .probability(&eo, &pa)
         .mean(tch::Kind::Float)
         .double_value(&[]);
     assert!(de > 0.8 && dp < 0.2, "D(expert) {de}, D(random) {dp}");

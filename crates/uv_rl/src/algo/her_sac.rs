@@ -48,7 +48,7 @@ impl Algorithm for HerSac {
     }
 
     fn gradient_step(&mut self, step: GradientStep<'_>) {
-        step.agent.update(step.batch, Imitation::None);
+        step.agent.update(step.batch, Imitation::None, None);
     }
 
     fn on_transition(&mut self, env_index: usize, obs: &[f32], act: &[f32], step: &Step) {

@@ -2,10 +2,13 @@
 //! class per algorithm over a shared SAC core): [`SacAlgo`], [`GailSac`], [`BcSac`] and
 //! [`HerSac`], each implementing [`Algorithm`], what differs between the methods:
 //!
-//! * the agent it trains ([`Algorithm::new_agent`]: GAIL-SAC's holds a discriminator);
+//! * the agent it trains and the networks of its own ([`Algorithm::new_agent`]: GAIL-SAC's
+//!   discriminator, which it holds, uses and checkpoints: [`Algorithm::save`]);
 //! * the imitation weight ω at an episode ([`Algorithm::omega`], Eq. 27);
 //! * what one gradient step does with the replay batch and the expert buffer
-//!   ([`Algorithm::gradient_step`]: discriminator steps and L_GAIL, the BC term, plain SAC);
+//!   ([`Algorithm::gradient_step`]: discriminator steps, L_GAIL and the adversarial reward,
+//!   the BC term, plain SAC; the terms are [`crate::sac::ImitationTerm`] and
+//!   [`crate::sac::RewardTerm`] handed to the shared [`Sac::update`]);
 //! * whether transitions are kept for relabelling, and the relabelling at an episode's end
 //!   ([`Algorithm::on_transition`], [`Algorithm::on_episode_end`]: HER's "future").
 //!
@@ -22,6 +25,8 @@ pub use bc_sac::BcSac;
 pub use gail_sac::GailSac;
 pub use her_sac::{HerSac, HerStep};
 pub use sac::SacAlgo;
+
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
@@ -133,10 +138,21 @@ pub trait Algorithm: std::fmt::Debug {
     /// The method's public name.
     fn algo(&self) -> Algo;
 
-    /// The agent this method trains (its networks seeded by the caller's
-    /// `tch::manual_seed`). Default: SAC without a discriminator.
-    fn new_agent(&self, spec: NetSpec, params: &SacParams) -> Result<Sac> {
-        Sac::new(spec, params.clone(), None)
+    /// The agent this method trains, and the method's own networks (all seeded by the
+    /// caller's `tch::manual_seed`). Default: SAC alone.
+    fn new_agent(&mut self, spec: NetSpec, params: &SacParams) -> Result<Sac> {
+        Sac::new(spec, params.clone())
+    }
+
+    /// Write the method's own networks into the checkpoint directory `dir`, beside the
+    /// agent's ([`Sac::save`]). Default: none.
+    fn save(&self, _dir: &Path) -> Result<()> {
+        Ok(())
+    }
+
+    /// Load what [`Algorithm::save`] wrote. Default: nothing.
+    fn load(&mut self, _dir: &Path) -> Result<()> {
+        Ok(())
     }
 
     /// The imitation weight ω at `episode` (0: none).

@@ -13,6 +13,6 @@ impl Algorithm for SacAlgo {
     }
 
     fn gradient_step(&mut self, step: GradientStep<'_>) {
-        step.agent.update(step.batch, Imitation::None);
+        step.agent.update(step.batch, Imitation::None, None);
     }
 }

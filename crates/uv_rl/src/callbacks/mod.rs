@@ -20,7 +20,7 @@ pub use eval::{BestPolicyEval, EvalRecord, PathEval};
 
 use std::path::Path;
 
-use crate::algo::Algo;
+use crate::algo::{Algo, Algorithm};
 use crate::error::Result;
 use crate::expert::ExpertBuffer;
 use crate::params::RlParams;
@@ -35,6 +35,8 @@ use crate::train::{save_checkpoint, Clock, EpisodeLog, TrainState, Trainer};
 pub struct StepContext<'a> {
     /// The agent being trained.
     pub agent: &'a Sac,
+    /// The method's algorithm type (its own networks go into checkpoints too).
+    pub algorithm: &'a dyn Algorithm,
     /// Expert demonstrations (plus DAgger pairs), when the job has them.
     pub expert: Option<&'a mut ExpertBuffer>,
     /// The trainer's sampling generator.
@@ -79,7 +81,13 @@ impl StepContext<'_> {
     /// Write the whole trainer's checkpoint into `dir`, as
     /// [`crate::train::Trainer::save_checkpoint`] does.
     pub fn save_checkpoint(&self, dir: &Path, env_name: &str) -> Result<()> {
-        save_checkpoint(dir, self.agent, &self.train_state(env_name), self.params)
+        save_checkpoint(
+            dir,
+            self.agent,
+            self.algorithm,
+            &self.train_state(env_name),
+            self.params,
+        )
     }
 }
 
