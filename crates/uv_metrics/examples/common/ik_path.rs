@@ -1,9 +1,9 @@
 //! Shared by the uv_metrics examples (`#[path]`-included, not an example of its own).
 
 use uv_kinematics::{FrameId, IkOptions, Robot, N_JOINTS};
-use uv_toolpath::reference::{rows, ReferencePath};
+use uv_toolpath::reference::ReferencePath;
 
-/// A joint path through `reference` (poses in `base_link`): at each point the closed-form
+/// A joint path through `reference` (its poses in `base_link`): at each point the closed-form
 /// IK solution nearest (squared distance) to the previous point's, starting from `start`; a
 /// point without a solution keeps the previous joints.
 pub fn nearest_ik_path(
@@ -15,12 +15,7 @@ pub fn nearest_ik_path(
     let kin = uv_kinematics::Kinematics::new(robot)?;
     let mut prev = start;
     let mut qs: Vec<[f64; N_JOINTS]> = Vec::with_capacity(reference.points.len());
-    for p in &reference.points {
-        let r = uv_kinematics::rotation_from_rows(rows(&p.frame_from_tcp), 1e-6)?;
-        let target = nalgebra::Isometry3::from_parts(
-            nalgebra::Translation3::from(p.position_m),
-            nalgebra::UnitQuaternion::from_rotation_matrix(&r),
-        );
+    for target in reference.poses_in_base() {
         let sols = kin.solve(tcp, &target, &IkOptions::default())?;
         let dist = |q: &[f64; N_JOINTS]| {
             q.iter()
