@@ -8,15 +8,15 @@
 #[non_exhaustive]
 pub enum CoreError {
     /// `ref.json` could not be read or written.
-    #[error("{file}:0:0: cannot {action}: {source}")]
+    #[error("{file}:0:0: cannot {action}: {os_error}")]
     ReferenceIo {
         /// File name.
         file: String,
         /// "read the reference path", …
         action: &'static str,
-        /// The operating system's error.
-        #[source]
-        source: std::io::Error,
+        /// The operating system's error (in the message, not a `source()`, so that `{:#}`
+        /// chains do not print it twice).
+        os_error: std::io::Error,
     },
     /// `ref.json` does not decode, or a value in it breaks a rule.
     #[error("{file}:{line}:{col}: `{field}`: {why}")]

@@ -203,10 +203,10 @@ impl ReferencePath {
     /// Writes `ref.json` (compact), naming the file in errors.
     pub fn save(&self, path: &Path) -> Result<()> {
         let file = path.display().to_string();
-        let io = |source| CoreError::ReferenceIo {
+        let io = |os_error| CoreError::ReferenceIo {
             file: file.clone(),
             action: "write the reference path",
-            source,
+            os_error,
         };
         let f = std::fs::File::create(path).map_err(io)?;
         let mut w = std::io::BufWriter::new(f);
@@ -218,10 +218,10 @@ impl ReferencePath {
     /// Reads and checks `ref.json`, naming the file, line and column in errors.
     pub fn load(path: &Path) -> Result<Self> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| CoreError::ReferenceIo {
+        let bytes = std::fs::read(path).map_err(|os_error| CoreError::ReferenceIo {
             file: file.clone(),
             action: "read the reference path",
-            source,
+            os_error,
         })?;
         Self::from_json_slice(&file, &bytes)
     }

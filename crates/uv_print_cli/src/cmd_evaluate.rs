@@ -4,7 +4,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{bail, Context};
+use anyhow::{anyhow, bail, Context};
 use uv_metrics::{report, Evaluation, Evaluator, JointTrajectory};
 use uv_toolpath::ReferencePath;
 
@@ -71,9 +71,6 @@ fn emit(text: &str) -> anyhow::Result<()> {
 pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     let robot = args.robot.load()?;
     let tcp = robot.frame("tcp")?;
-    let reference = ReferencePath::load(&args.reference)?;
-    let evaluator = Evaluator::new(&robot, tcp, &reference)
-        .with_context(|| format!("preparing the reference {}", args.reference.display()))?;
     let paths: Vec<PathBuf> = match &args.trajectory {
         Some(p) => vec![p.clone()],
         None => args.compare.clone(),
@@ -82,10 +79,26 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         bail!("give --trajectory FILE or --compare FILE…");
     }
     let names = names(&paths);
+    // the first trajectory is read while the reference is (on a large program each is a
+    // fair part of the run); the others one at a time after, so that no more than two
+    // trajectories are held at once
+    let (reference, first) = std::thread::scope(|scope| {
+        let first = scope.spawn(|| JointTrajectory::load(&paths[0]));
+        let reference = ReferencePath::load(&args.reference);
+        (reference, first.join())
+    });
+    let reference = reference?;
+    let first = first.map_err(|_| anyhow!("reading {} failed", paths[0].display()))??;
+    let evaluator = Evaluator::new(&robot, tcp, &reference)
+        .with_context(|| format!("preparing the reference {}", args.reference.display()))?;
+    let mut first = Some(first);
     let mut evaluations: Vec<Evaluation> = Vec::with_capacity(paths.len());
     for path in &paths {
         let file = path.display().to_string();
-        let traj = JointTrajectory::load(path)?;
+        let traj = match first.take() {
+            Some(traj) => traj,
+            None => JointTrajectory::load(path)?,
+        };
         evaluations.push(evaluator.evaluate(&traj, &file)?);
     }
 

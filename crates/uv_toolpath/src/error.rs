@@ -199,15 +199,15 @@ pub enum ToolpathError {
         available: String,
     },
     /// A file that cannot be read or written.
-    #[error("{file}:0:0: cannot {action}: {source}")]
+    #[error("{file}:0:0: cannot {action}: {os_error}")]
     Io {
         /// File name.
         file: String,
         /// "read", "write", ...
         action: &'static str,
-        /// The operating system's error.
-        #[source]
-        source: std::io::Error,
+        /// The operating system's error (in the message, not a `source()`, so that `{:#}`
+        /// chains do not print it twice).
+        os_error: std::io::Error,
     },
 }
 

@@ -271,10 +271,10 @@ pub fn import_file(
     frame: FrameId,
 ) -> Result<Imported> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| ToolpathError::Io {
+    let bytes = std::fs::read(path).map_err(|os_error| ToolpathError::Io {
         file: file.clone(),
         action: "read the tool path",
-        source,
+        os_error,
     })?;
     import_bytes(&file, &bytes, format, params, frame)
 }

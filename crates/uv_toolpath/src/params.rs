@@ -189,10 +189,10 @@ impl ImportParams {
     /// Reads and validates a YAML parameter file.
     pub fn load(path: &Path) -> Result<Self> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ToolpathError::Io {
+        let text = std::fs::read_to_string(path).map_err(|os_error| ToolpathError::Io {
             file: file.clone(),
             action: "read the parameter file",
-            source,
+            os_error,
         })?;
         Self::from_yaml_str(&file, &text)
     }
@@ -295,10 +295,10 @@ const MAX_MACHINE_NAME: usize = 64;
 impl MachineConfig {
     /// The machine names in `dir`: the stems of its `*.yaml` files, sorted.
     pub fn available(dir: &Path) -> Result<Vec<String>> {
-        let entries = std::fs::read_dir(dir).map_err(|source| ToolpathError::Io {
+        let entries = std::fs::read_dir(dir).map_err(|os_error| ToolpathError::Io {
             file: dir.display().to_string(),
             action: "list the machine directory",
-            source,
+            os_error,
         })?;
         let mut names: Vec<String> = entries
             .flatten()
@@ -333,10 +333,10 @@ impl MachineConfig {
         }
         let path = dir.join(format!("{name}.yaml"));
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(&path).map_err(|source| ToolpathError::Io {
+        let text = std::fs::read_to_string(&path).map_err(|os_error| ToolpathError::Io {
             file: file.clone(),
             action: "read the machine file",
-            source,
+            os_error,
         })?;
         Self::from_yaml_str(&file, &text)
     }

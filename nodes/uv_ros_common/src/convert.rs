@@ -61,7 +61,7 @@ pub enum ConvertError {
         expected: &'static str,
     },
     /// The converted path or trajectory breaks its file contract (`uv_core`'s checks).
-    #[error("{0}")]
+    #[error(transparent)]
     Contract(#[from] CoreError),
 }
 

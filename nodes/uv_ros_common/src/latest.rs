@@ -21,7 +21,7 @@ pub enum ReferenceError {
     #[error("latest reference_path: {0}")]
     Latest(Arc<ConvertError>),
     /// The request's own path cannot be used.
-    #[error("{0}")]
+    #[error(transparent)]
     Request(#[from] ConvertError),
 }
 
