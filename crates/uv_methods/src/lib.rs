@@ -154,7 +154,8 @@ pub struct PlannedPath {
     /// One-line facts about the run.
     pub notes: Vec<String>,
     /// Learned methods: the pure policy's largest position (mm) and orientation (degrees,
-    /// the RMS of the rotation vector's components) errors over the reference.
+    /// the geodesic angle of the error rotation, as `max_orientation_error_deg` everywhere)
+    /// errors over the reference.
     pub policy_errors: Option<(f64, f64)>,
     /// Learned methods with `refine`: the bounded correction's trajectory, reported apart.
     pub refined: Option<JointTrajectory>,

@@ -2,7 +2,7 @@
 //! trajectories against a reference path (definitions in `uv_metrics::metrics`).
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context};
 use uv_metrics::{report, Evaluation, Evaluator, JointTrajectory};
@@ -79,16 +79,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         bail!("give --trajectory FILE or --compare FILE…");
     }
     let names = names(&paths);
-    // the first trajectory is read while the reference is (on a large program each is a
-    // fair part of the run); the others one at a time after, so that no more than two
-    // trajectories are held at once
-    let (reference, first) = std::thread::scope(|scope| {
-        let first = scope.spawn(|| JointTrajectory::load(&paths[0]));
-        let reference = ReferencePath::load(&args.reference);
-        (reference, first.join())
-    });
-    let reference = reference?;
-    let first = first.map_err(|_| anyhow!("reading {} failed", paths[0].display()))??;
+    let (reference, first) = read_reference_and_first(&args.reference, &paths[0])?;
     let evaluator = Evaluator::new(&robot, tcp, &reference)
         .with_context(|| format!("preparing the reference {}", args.reference.display()))?;
     let mut first = Some(first);
@@ -101,16 +92,44 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         };
         evaluations.push(evaluator.evaluate(&traj, &file)?);
     }
+    print_results(args, &reference, &paths, &names, &evaluations)?;
+    if let Some(dir) = &args.plot {
+        write_plots(dir, &evaluator, &names, &evaluations)?;
+    }
+    Ok(())
+}
 
-    let single = args.trajectory.is_some();
+/// The reference and the first trajectory, the trajectory read on a thread of its own while
+/// the reference is read (on a large program each is a fair part of the run); the others
+/// are read one at a time after, so that no more than two trajectories are held at once.
+fn read_reference_and_first(
+    reference: &Path,
+    first: &Path,
+) -> anyhow::Result<(ReferencePath, JointTrajectory)> {
+    let (reference, first_traj) = std::thread::scope(|scope| {
+        let first_traj = scope.spawn(|| JointTrajectory::load(first));
+        (ReferencePath::load(reference), first_traj.join())
+    });
+    let first_traj = first_traj.map_err(|_| anyhow!("reading {} failed", first.display()))??;
+    Ok((reference?, first_traj))
+}
+
+/// The metrics on stdout: one JSON object (`--json`) or the side-by-side table.
+fn print_results(
+    args: &EvaluateArgs,
+    reference: &ReferencePath,
+    paths: &[PathBuf],
+    names: &[String],
+    evaluations: &[Evaluation],
+) -> anyhow::Result<()> {
     if args.json {
-        let text = if single {
+        let text = if args.trajectory.is_some() {
             serde_json::to_string_pretty(&evaluations[0].metrics)?
         } else {
             let items: Vec<serde_json::Value> = paths
                 .iter()
-                .zip(&names)
-                .zip(&evaluations)
+                .zip(names)
+                .zip(evaluations)
                 .map(|((p, n), e)| {
                     serde_json::json!({"name": n, "trajectory": p.display().to_string(), "metrics": e.metrics})
                 })
@@ -120,35 +139,38 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
                 "trajectories": items,
             }))?
         };
-        emit(&format!("{text}\n"))?;
-    } else {
-        let columns: Vec<(&str, &uv_metrics::Metrics)> = names
-            .iter()
-            .map(String::as_str)
-            .zip(evaluations.iter().map(|e| &e.metrics))
-            .collect();
-        emit(&format!(
-            "reference: {} ({} points)\n{}",
-            args.reference.display(),
-            reference.points.len(),
-            report::comparison_table(&columns)
-        ))?;
+        return emit(&format!("{text}\n"));
     }
+    let columns: Vec<(&str, &uv_metrics::Metrics)> = names
+        .iter()
+        .map(String::as_str)
+        .zip(evaluations.iter().map(|e| &e.metrics))
+        .collect();
+    emit(&format!(
+        "reference: {} ({} points)\n{}",
+        args.reference.display(),
+        reference.points.len(),
+        report::comparison_table(&columns)
+    ))
+}
 
-    if let Some(dir) = &args.plot {
-        let runs: Vec<uv_metrics::plot::Run<'_>> = names
-            .iter()
-            .zip(&evaluations)
-            .map(|(n, e)| uv_metrics::plot::Run {
-                name: n,
-                evaluation: e,
-            })
-            .collect();
-        let written = uv_metrics::plot::write_figures(dir, evaluator.reference_in_base_m(), &runs)?;
-        for f in written {
-            // figures are reported on stderr so that --json output stays one object
-            eprintln!("wrote {}", f.display());
-        }
+/// The figures of `--plot DIR`, each named on stderr (so that `--json` stays one object).
+fn write_plots(
+    dir: &Path,
+    evaluator: &Evaluator<'_>,
+    names: &[String],
+    evaluations: &[Evaluation],
+) -> anyhow::Result<()> {
+    let runs: Vec<uv_metrics::plot::Run<'_>> = names
+        .iter()
+        .zip(evaluations)
+        .map(|(n, e)| uv_metrics::plot::Run {
+            name: n,
+            evaluation: e,
+        })
+        .collect();
+    for f in uv_metrics::plot::write_figures(dir, evaluator.reference_in_base_m(), &runs)? {
+        eprintln!("wrote {}", f.display());
     }
     Ok(())
 }

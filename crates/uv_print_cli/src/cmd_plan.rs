@@ -41,6 +41,8 @@ pub enum PlanMethodArg {
     Optimal,
     Sac,
     GailSac,
+    /// BC-SAC (`bc-sac` is accepted too, as in `train` and over ROS).
+    #[value(alias = "bc-sac")]
     Bc,
 }
 
@@ -205,4 +207,27 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
         eprintln!("warning: {msg}");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use clap::ValueEnum;
+
+    #[test]
+    fn bc_sac_is_the_bc_method_as_in_train_and_over_ros() {
+        let arg = PlanMethodArg::from_str("bc-sac", false).unwrap();
+        assert_eq!(arg, PlanMethodArg::Bc);
+        assert_eq!(arg.id().unwrap(), MethodId::parse("bc-sac").unwrap());
+        assert_eq!(PlanMethodArg::from_str("bc", false).unwrap(), arg);
+        assert!(PlanMethodArg::from_str("bcsac", false).is_err());
+    }
+
+    #[test]
+    fn every_method_of_the_command_line_is_in_the_registry() {
+        for m in PlanMethodArg::value_variants() {
+            assert!(m.id().is_ok(), "{}", m.name());
+        }
+    }
 }

@@ -20,7 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tcp = robot.frame("tcp")?;
     let reference = uv_toolpath::ReferencePath::load(Path::new(&args[1]))?;
     let traj = uv_metrics::JointTrajectory::load(Path::new(&args[2]))?;
-    let targets = uv_rl::env::print::reference_in_base(&reference);
+    let targets = reference.poses_in_base();
     let corrections: Option<Vec<f64>> = if args.len() == 5 {
         let expert = uv_metrics::JointTrajectory::load(Path::new(&args[3]))?;
         let meta = uv_rl::policy::PrintPolicy::load(Path::new(&args[4]))?.meta;

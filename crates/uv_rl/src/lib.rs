@@ -14,8 +14,9 @@
 //! * buffers: [`buffer`] (the replay buffer) and [`expert`] (the expert buffer, the
 //!   demonstrations and DAgger's relabelling rounds); HER's relabelling is HER-SAC's
 //!   ([`algo::HerSac`]);
-//! * [`sac`]: the SAC core (critics, actor with the GAIL (Eq. 26–27) and BC terms,
-//!   temperature, weight average); [`gail`]: the GAIL discriminator it holds for GAIL-SAC;
+//! * [`sac`]: the SAC core (actor, critics, temperature, weight average, their checkpoint
+//!   files) and the hooks a method's terms plug into ([`sac::ImitationTerm`],
+//!   [`sac::RewardTerm`]); [`gail`]: the GAIL discriminator, which [`algo::GailSac`] holds;
 //! * [`algo`]: one algorithm type per method behind [`algo::Algorithm`] (ω, what a gradient
 //!   step does with the replay batch and the expert buffer, HER relabelling):
 //!   [`algo::SacAlgo`], [`algo::GailSac`], [`algo::BcSac`], [`algo::HerSac`], built from

@@ -122,7 +122,7 @@ pub enum RsiError {
         range_deg: f64,
         t_s: f64,
     },
-    /// The resampled trajectory moves a joint faster than allowed.
+    /// The interpolated trajectory moves a joint faster than allowed.
     #[error("joint {joint} speed {speed_deg_s:.2}°/s at t = {t_s:.3} s exceeds {limit_deg_s:.2}°/s (limit × speed factor)")]
     SpeedLimit {
         joint: &'static str,
@@ -130,7 +130,7 @@ pub enum RsiError {
         limit_deg_s: f64,
         t_s: f64,
     },
-    /// The resampled trajectory accelerates a joint harder than allowed.
+    /// The interpolated trajectory accelerates a joint harder than allowed.
     #[error("joint {joint} acceleration {accel_deg_s2:.1}°/s² at t = {t_s:.3} s exceeds {limit_deg_s2:.1}°/s² (limit × accel factor)")]
     AccelLimit {
         joint: &'static str,

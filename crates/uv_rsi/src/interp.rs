@@ -3,7 +3,7 @@
 //! trajectory gives there (as ROS 2's joint_trajectory_controller does with positions and
 //! velocities), else the slope of the parabola through it and its two neighbours.
 //!
-//! The session resamples every loaded trajectory with [`hermite`]; a planner that wants its
+//! The session evaluates [`hermite`] at every cycle (its points are [`Samples`]); a planner that wants its
 //! trajectory streamed as it is checks the accelerations and speeds of the same cubic with
 //! [`segment_end_accels`] and [`segment_max_speed`]. One definition for both, so the
 //! planner's check cannot drift away from what the bridge executes.
@@ -54,21 +54,6 @@ impl Samples for Split<'_> {
     }
     fn v_rad_s(&self, i: usize) -> Option<[f64; 6]> {
         self.v_rad_s.and_then(|v| v.get(i).copied())
-    }
-}
-
-impl Samples for [crate::TrajectoryPoint] {
-    fn len(&self) -> usize {
-        <[crate::TrajectoryPoint]>::len(self)
-    }
-    fn t_s(&self, i: usize) -> f64 {
-        self[i].t_s
-    }
-    fn q_rad(&self, i: usize) -> [f64; 6] {
-        self[i].q_rad
-    }
-    fn v_rad_s(&self, i: usize) -> Option<[f64; 6]> {
-        self[i].qd_rad_s
     }
 }
 

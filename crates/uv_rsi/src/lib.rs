@@ -84,7 +84,7 @@
 //! What this crate does **not** do: it does not check the robot's actual pose against the
 //! command during streaming (no following-error monitor), does not know the robot's
 //! kinematics (no Cartesian or collision checks), does not limit jerk, and the acceleration
-//! limit is checked on the resampled trajectory and used in the stop ramp but not enforced
+//! limit is checked on the interpolated trajectory (at the cycle times) and used in the stop ramp but not enforced
 //! cycle by cycle. The controller's own RSI limits (`AXISCORR` range) and the robot's
 //! safety controller remain the last line of defence and must be configured.
 //!

@@ -1,7 +1,7 @@
 //! The cyclic streaming session: one `update` per robot packet, no allocation, no I/O, no
 //! locks. See the crate docs for the safety model.
 
-use crate::interp::per_axis;
+use crate::interp::{per_axis, Samples};
 use crate::limits::JointLimits;
 use crate::protocol::{salvage_ipoc, Reply, ReplyConfig, ReplyTemplate, RobotFrame};
 use crate::{RsiError, JOINT_NAMES};
@@ -20,9 +20,25 @@ pub struct TrajectoryPoint {
     pub qd_rad_s: Option<[f64; 6]>,
 }
 
-/// A joint trajectory with strictly increasing times. Any sampling; it is resampled at the
-/// session's cycle period by cubic Hermite interpolation (C¹, zero velocity at both ends;
-/// tangents: the points' velocities where given, see [`crate::interp`]) when loaded.
+/// The points as the interpolation reads them.
+impl Samples for [TrajectoryPoint] {
+    fn len(&self) -> usize {
+        <[TrajectoryPoint]>::len(self)
+    }
+    fn t_s(&self, i: usize) -> f64 {
+        self[i].t_s
+    }
+    fn q_rad(&self, i: usize) -> [f64; 6] {
+        self[i].q_rad
+    }
+    fn v_rad_s(&self, i: usize) -> Option<[f64; 6]> {
+        self[i].qd_rad_s
+    }
+}
+
+/// A joint trajectory with strictly increasing times. Any sampling; the session follows its
+/// cubic Hermite interpolation (C¹, zero velocity at both ends; tangents: the points'
+/// velocities where given, see [`crate::interp`]), evaluated at each cycle.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Trajectory {
@@ -94,7 +110,7 @@ pub struct SessionConfig {
     /// Allow a slow explicit move to a far first point; `None` refuses such trajectories.
     #[serde(default)]
     pub approach: Option<ApproachConfig>,
-    /// Refuse trajectories whose resampled acceleration exceeds the limits × `accel_factor`.
+    /// Refuse trajectories whose interpolated acceleration (at the cycle times) exceeds the limits × `accel_factor`.
     #[serde(default = "default_true")]
     pub check_accel: bool,
     /// After this many malformed frames in a row a moving session ramps down and stops.

@@ -102,7 +102,7 @@ impl PrintTask {
                 reason: format!("needs at least 2 points, has {}", reference.points.len()),
             });
         }
-        let targets = reference_in_base(reference);
+        let targets = reference.poses_in_base();
         let s_m: Vec<f64> = reference.points.iter().map(|p| p.s_m).collect();
         let centroid_m = targets
             .iter()
@@ -193,12 +193,6 @@ impl PrintTask {
             (self.s_m[i] - self.s_m[i - 1]).max(0.0)
         }
     }
-}
-
-/// Reference TCP poses in `base_link` ([`ReferencePath::poses_in_base`], the one
-/// definition).
-pub fn reference_in_base(reference: &ReferencePath) -> Vec<Isometry3<f64>> {
-    reference.poses_in_base()
 }
 
 /// Where the tracker is: at reference point `i` with joints `q`, having moved by `dq_last`
