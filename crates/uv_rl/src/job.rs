@@ -13,14 +13,13 @@ use uv_core::JointTrajectory;
 use uv_core::ReferencePath;
 use uv_kinematics::{FrameId, Robot};
 
-use crate::callbacks::{CheckpointEvery, EpisodeCallback};
 use crate::env::print::{PrintEnv, PrintMdp, PrintTask};
 use crate::env::reacher::ReacherEnv;
 use crate::env::Env;
 use crate::error::{io_err, Result, RlError};
 use crate::params::RlParams;
 use crate::policy::{write_meta, PolicyMeta};
-use crate::train::{append_csv, Algo, EpisodeLog, Trainer};
+use crate::train::{append_csv, Algo, CheckpointEvery, EpisodeCallback, EpisodeLog, Trainer};
 
 /// Which environment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -23,10 +23,11 @@
 //!   their public name [`algo::Algo`];
 //! * [`callbacks`]: what runs beside learning, [`callbacks::Callback`] after each vectorised
 //!   step ([`callbacks::DaggerRelabel`], [`callbacks::BestPolicyEval`]: `eval.csv`,
-//!   `eval_parts.csv`, `best/`) and [`callbacks::EpisodeCallback`] after each episode
-//!   ([`callbacks::CheckpointEvery`]);
-//! * [`train`]: the one training loop ([`train::Trainer`]), checkpoints, logs; [`job`]: a
-//!   whole `uv_print train` run;
+//!   `eval_parts.csv`, `best/`);
+//! * [`train`]: the one training loop ([`train::Trainer`]), its [`train::EpisodeCallback`]s
+//!   after each episode ([`train::CheckpointEvery`]), checkpoints, logs; [`record`]: what
+//!   the trainer and the callbacks both write (`state.json`, the atomic checkpoint, CSV
+//!   rows); [`job`]: a whole `uv_print train` run;
 //! * [`plan`]: rolling a trained policy out over a reference path into `traj.json`.
 //!
 //! See `docs/rl.md` for the design choices and measured figures.
@@ -51,6 +52,7 @@ pub mod plan;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod policy;
+pub mod record;
 pub mod rng;
 pub mod sac;
 pub mod testing;

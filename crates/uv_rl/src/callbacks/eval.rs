@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::{Callback, StepContext};
 use crate::error::{io_err, Result};
 use crate::params::EvalSelection;
-use crate::train::append_row;
+use crate::record::append_row;
 
 /// Whole-path evaluation of the deployed policy during training
 /// (`train.eval_every_env_steps`, printing MDP): the rollout `uv_print plan` makes, from the

@@ -7,14 +7,14 @@
 //!   evaluation, `eval.csv` / `eval_parts.csv`, the best policy kept in `OUT/best/`). The
 //!   trainer runs these two from its `dagger` / `eval` settings, then its own list
 //!   ([`crate::train::Trainer::callbacks`]).
-//! * [`EpisodeCallback`]: after each finished episode, with the trainer after the step's
-//!   gradient steps: [`CheckpointEvery`] (the periodic `OUT/checkpoint`).
+//!
+//! The callbacks after each finished episode, which see the trainer whole, live with it
+//! ([`crate::train::EpisodeCallback`], [`crate::train::CheckpointEvery`]): this module
+//! depends on the trainer's records ([`crate::record`]), never on the trainer.
 
-mod checkpoint;
 mod dagger;
 mod eval;
 
-pub use checkpoint::CheckpointEvery;
 pub use dagger::DaggerRelabel;
 pub use eval::{BestPolicyEval, EvalRecord, PathEval};
 
@@ -24,9 +24,9 @@ use crate::algo::{Algo, Algorithm};
 use crate::error::Result;
 use crate::expert::ExpertBuffer;
 use crate::params::RlParams;
+use crate::record::{save_checkpoint, Clock, TrainState};
 use crate::rng::Rng;
 use crate::sac::Sac;
-use crate::train::{save_checkpoint, Clock, EpisodeLog, TrainState, Trainer};
 
 /// What a [`Callback`] sees after a vectorised step: the agent, the expert buffer and the
 /// sampling generator (the trainer's own: draws made here come in the trainer's order), and
@@ -95,11 +95,4 @@ impl StepContext<'_> {
 pub trait Callback: std::fmt::Debug {
     /// One vectorised step was taken.
     fn on_step(&mut self, ctx: &mut StepContext<'_>) -> Result<()>;
-}
-
-/// A task run after each finished episode, with the trainer after the step's gradient
-/// steps (what `Trainer::run` hands its `on_episode`).
-pub trait EpisodeCallback {
-    /// Episode `log` ended.
-    fn on_episode(&mut self, log: &EpisodeLog, trainer: &Trainer) -> Result<()>;
 }
