@@ -1076,7 +1076,7 @@ fn report_markdown(
         ));
     }
     s.push_str(
-        "\n## Per part\n\nOrientation error: the RMS of the rotation vector's components, as the MDP and the planner's reply state it.\n\n| policy | part | role | points | max error mm | max error, print points mm | RMS mm | max orientation error ° |\n|---|---|---|---:|---:|---:|---:|---:|\n",
+        "\n## Per part\n\nOrientation error: the geodesic angle of the error rotation, as the evaluator, the planner's reply and the training logs give it.\n\n| policy | part | role | points | max error mm | max error, print points mm | RMS mm | max orientation error ° |\n|---|---|---|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         s.push_str(&format!(
