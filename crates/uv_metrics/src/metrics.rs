@@ -68,9 +68,9 @@
 //!   the velocity samples) and `a_max` from params/robot.yaml; `null` when no joint has an
 //!   acceleration limit, 0 with fewer than two velocity samples.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
-use uv_core::reference::{FrameId as RefFrame, ReferencePath};
+use uv_core::reference::ReferencePath;
 use uv_kinematics::{FrameId, Robot, N_JOINTS};
 
 use crate::error::{MetricsError, Result};
@@ -257,20 +257,12 @@ impl<'a> Evaluator<'a> {
         reference
             .check("reference")
             .map_err(|e| MetricsError::Reference { why: e.to_string() })?;
-        let (r_bw, t_bw) = match reference.frame_id {
-            RefFrame::BaseLink => (Matrix3::identity(), Vector3::zeros()),
-            RefFrame::Workpiece => (
-                reference.base_from_workpiece.rotation,
-                reference.base_from_workpiece.position_m,
-            ),
-        };
-        let mut positions = Vec::with_capacity(reference.points.len());
-        let mut rotations = Vec::with_capacity(reference.points.len());
-        for p in &reference.points {
-            positions.push(r_bw * p.position_m + t_bw);
-            let r = Rotation3::from_matrix_unchecked(r_bw * p.frame_from_tcp);
-            rotations.push(UnitQuaternion::from_rotation_matrix(&r));
-        }
+        // the one reference → pose conversion (uv_core): the same poses as the planners'
+        let (positions, rotations): (Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>) = reference
+            .poses_in_base()
+            .into_iter()
+            .map(|x| (x.translation.vector, x.rotation))
+            .unzip();
         let mut ref_s_mm = Vec::with_capacity(positions.len());
         let mut s = 0.0;
         for (i, p) in positions.iter().enumerate() {
