@@ -184,6 +184,14 @@ fn isometry(m: &Matrix3<f64>, t: &Vector3<f64>) -> nalgebra::Isometry3<f64> {
     )
 }
 
+impl ReferencePoint {
+    /// The TCP pose in the path's `frame_id` (the rotation re-orthonormalised, as
+    /// [`ReferencePath::poses_in_base`] takes it).
+    pub fn pose(&self) -> nalgebra::Isometry3<f64> {
+        isometry(&self.frame_from_tcp, &self.position_m)
+    }
+}
+
 impl ReferencePath {
     /// The TCP pose of every point in `base_link` (`base_from_workpiece` applied when the
     /// points are in the workpiece frame): the one conversion of the reference into poses,
@@ -196,7 +204,7 @@ impl ReferencePath {
         };
         self.points
             .iter()
-            .map(|p| base_from_frame * isometry(&p.frame_from_tcp, &p.position_m))
+            .map(|p| base_from_frame * p.pose())
             .collect()
     }
 

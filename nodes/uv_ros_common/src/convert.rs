@@ -4,7 +4,7 @@
 //! module where ROS messages meet the libraries' types. Every rejection is a
 //! [`ConvertError`] naming the field (`reference.poses[12].pose.orientation`) and the reason.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use uv_core::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
 use uv_core::{CoreError, JointTrajectory, TrajectoryPoint};
 use uv_metrics::Metrics;
@@ -70,13 +70,13 @@ pub const BASE_FRAME: &str = "base_link";
 
 /// `geometry_msgs/Pose` of a reference point (which must be in `base_link`).
 pub fn pose_of(p: &ReferencePoint) -> Pose {
-    let rot = Rotation3::from_matrix_unchecked(p.frame_from_tcp);
-    let q = UnitQuaternion::from_rotation_matrix(&rot);
+    let x = p.pose();
+    let (t, q) = (x.translation.vector, x.rotation);
     Pose {
         position: Point {
-            x: p.position_m[0],
-            y: p.position_m[1],
-            z: p.position_m[2],
+            x: t[0],
+            y: t[1],
+            z: t[2],
         },
         orientation: Quaternion {
             x: q.i,
@@ -311,6 +311,7 @@ pub fn metrics_to_msg(m: &Metrics, header: Header, method: &str) -> PathMetrics 
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+    use nalgebra::Rotation3;
 
     fn sample() -> ReferencePath {
         let r = Rotation3::from_euler_angles(0.3, -2.0, 1.0).into_inner();
