@@ -76,10 +76,6 @@ impl PrintPolicy {
         let policy = Policy::load(path, meta.spec.clone())?;
         Ok(PrintPolicy { policy, meta })
     }
-
-    pub fn save_meta(&self, path: &Path) -> Result<()> {
-        write_meta(&self.meta, path)
-    }
 }
 
 pub fn write_meta(meta: &PolicyMeta, policy_path: &Path) -> Result<()> {

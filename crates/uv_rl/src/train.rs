@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::{Deserialize, Serialize};
-use tch::Tensor;
 
 pub use crate::algo::{omega, Algo, UnknownAlgo};
 pub use crate::callbacks::{EvalRecord, PathEval};
@@ -484,11 +483,6 @@ pub fn evaluate(agent: &Sac, env: &mut dyn Env, episodes: usize, seed: u64) -> (
         total / episodes.max(1) as f64,
         wins as f64 / episodes.max(1) as f64,
     )
-}
-
-/// Tensor helper for tests: the number of elements of a tensor.
-pub fn numel(t: &Tensor) -> usize {
-    t.size().iter().product::<i64>() as usize
 }
 
 #[cfg(test)]

@@ -501,11 +501,6 @@ impl RosNode {
         self.shutdown.load(Ordering::Relaxed)
     }
 
-    /// The shutdown flag (for threads of the node).
-    pub fn shutdown_handle(&self) -> Arc<AtomicBool> {
-        Arc::clone(&self.shutdown)
-    }
-
     /// The type hash of message `M` on this node's endpoints of it ([`announce_type_hash`]).
     fn announce_message<M: RosMessage>(&self) -> Result<(), RosError> {
         let hash = uv_print_msgs::type_hash::message_type_hash::<M>();
