@@ -2,34 +2,12 @@
 //! reference pose (`check_plan`, `off_path`), and the speed each swath is held at
 //! (`swath_speeds`).
 
-use serde::{Deserialize, Serialize};
 use uv_core::reference::ReferencePath;
 use uv_core::trajectory::JointTrajectory;
 use uv_kinematics::{FrameId, Robot};
 
+pub use crate::params::PlanCheckParams;
 use crate::{merge_diagnostics, reference_in_base, timing, PointDiagnostic, PointIssue};
-
-/// Checks of every plan (`plan:` in `params/planner.yaml`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PlanCheckParams {
-    /// A planned point whose TCP (forward kinematics) is farther than this from its
-    /// reference point is an issue ([`PointIssue::OffPath`]), mm.
-    pub max_error_mm: f64,
-    /// A swath that can only be printed slower than this is an issue
-    /// ([`PointIssue::TooSlow`]), mm/s: at 20 mm/s a 300 mm swath takes 15 s; a part
-    /// that needs less is better placed otherwise (the plan names what limits it).
-    pub min_print_speed_mm_s: f64,
-}
-
-impl Default for PlanCheckParams {
-    fn default() -> Self {
-        Self {
-            max_error_mm: 1.0,
-            min_print_speed_mm_s: 20.0,
-        }
-    }
-}
 
 /// A print run and the speed it is held at.
 #[derive(Debug, Clone, Copy, PartialEq)]

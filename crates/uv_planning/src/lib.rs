@@ -22,6 +22,7 @@
 pub mod check;
 pub mod conventional;
 pub mod diagnostics;
+mod error;
 pub mod metaheuristic;
 pub mod optimal;
 pub mod params;
@@ -30,30 +31,12 @@ pub mod timing;
 pub use check::*;
 pub use conventional::*;
 pub use diagnostics::*;
+pub use error::PlanError;
 pub use params::*;
 
 use uv_core::reference::ReferencePath;
 use uv_core::trajectory::JointTrajectory;
-use uv_kinematics::{FrameId, Joints, KinematicsError, Robot};
-
-/// Errors of the planners.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum PlanError {
-    #[error("{path}: {reason}")]
-    Params { path: String, reason: String },
-    /// A YAML file that cannot be read or decoded (file, line, column, field).
-    #[error(transparent)]
-    Yaml(#[from] uv_core::YamlError),
-    #[error("reference path has no points")]
-    EmptyReference,
-    #[error("joint {joint} has no acceleration limit in the robot model; the print-grade planner needs one (set it in the robot parameter file)")]
-    MissingAccelLimit { joint: String },
-    #[error("no reference point is reachable inside the joint limits (first problem at point {index}: {reason})")]
-    NothingReachable { index: usize, reason: String },
-    #[error(transparent)]
-    Kinematics(#[from] KinematicsError),
-}
+use uv_kinematics::{FrameId, Joints, Robot};
 
 /// Time `q_path` (one joint vector per reference point) as `cfg.common.timing` says.
 pub fn time_joint_path(

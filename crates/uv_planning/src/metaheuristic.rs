@@ -16,91 +16,11 @@
 //! interpolated along the path and bounded by ±`max_correction_deg`. Seeded, deterministic.
 
 use nalgebra::Isometry3;
-use serde::{Deserialize, Serialize};
 use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
 
 use uv_core::SplitMix64;
 
-/// Weights of Eq. 28 and the decision-vector layout.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FitnessParams {
-    pub w_cartesian: f64,
-    pub w_joint_smooth: f64,
-    pub w_cartesian_smooth: f64,
-    /// λ of Eq. 29 (weight of the orientation term, mm²/rad²).
-    pub lambda: f64,
-    pub control_points: usize,
-    pub max_correction_deg: f64,
-}
-
-impl Default for FitnessParams {
-    fn default() -> Self {
-        FitnessParams {
-            w_cartesian: 1.0,
-            w_joint_smooth: 1e5,
-            w_cartesian_smooth: 1.0,
-            lambda: 100.0,
-            control_points: 12,
-            max_correction_deg: 1.0,
-        }
-    }
-}
-
-/// GA budget and operators.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GaParams {
-    pub seed: u64,
-    pub population: usize,
-    pub generations: usize,
-    pub tournament: usize,
-    pub crossover_rate: f64,
-    pub mutation_rate: f64,
-    /// Mutation step as a fraction of the bound.
-    pub mutation_sigma: f64,
-    pub elites: usize,
-}
-
-impl Default for GaParams {
-    fn default() -> Self {
-        GaParams {
-            seed: 1,
-            population: 32,
-            generations: 60,
-            tournament: 3,
-            crossover_rate: 0.9,
-            mutation_rate: 0.05,
-            mutation_sigma: 0.1,
-            elites: 2,
-        }
-    }
-}
-
-/// PSO budget and coefficients.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PsoParams {
-    pub seed: u64,
-    pub particles: usize,
-    pub iterations: usize,
-    pub inertia: f64,
-    pub cognitive: f64,
-    pub social: f64,
-}
-
-impl Default for PsoParams {
-    fn default() -> Self {
-        PsoParams {
-            seed: 1,
-            particles: 32,
-            iterations: 60,
-            inertia: 0.72,
-            cognitive: 1.49,
-            social: 1.49,
-        }
-    }
-}
+pub use crate::params::{FitnessParams, GaParams, PsoParams};
 
 /// The Eq. 28 objective over a seed joint path.
 #[derive(Debug)]
