@@ -632,7 +632,7 @@ fn start_stage_clean(
         exp.from
             .as_ref()
             .map(|f| -> anyhow::Result<PathBuf> {
-                Ok(crate::cmd_train::from_checkpoint(&crate::cmd_parts::repo().join(f))?.dir)
+                Ok(crate::train_common::from_checkpoint(&crate::cmd_parts::repo().join(f))?.dir)
             })
             .transpose()?
     } else {

@@ -6,7 +6,6 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use anyhow::Context;
-use clap::ValueEnum as _;
 use uv_planning::{plan, Method, PlannerConfig};
 use uv_rl::job::{EnvKind, Job, PrintJob};
 use uv_rl::train::Algo;
@@ -15,20 +14,7 @@ use uv_toolpath::reference::ReferencePath;
 
 use crate::cmd_plan::MethodArg;
 use crate::robot_args::RobotArgs;
-
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EnvArg {
-    Print,
-    Reacher,
-}
-
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum AlgoArg {
-    Sac,
-    GailSac,
-    BcSac,
-    HerSac,
-}
+use crate::train_common::{from_checkpoint, AlgoArg, EnvArg, From};
 
 #[derive(clap::Args, Debug)]
 pub struct TrainArgs {
@@ -126,45 +112,6 @@ fn parse_window(s: &str) -> anyhow::Result<std::ops::Range<usize>> {
     );
     anyhow::ensure!(b > a + 1, "--window {s}: END must exceed START + 1");
     Ok(a..b)
-}
-
-/// What `--from` resumes: the checkpoint directory and what it was trained as.
-pub(crate) struct From {
-    pub(crate) dir: PathBuf,
-    env: EnvArg,
-    algo: AlgoArg,
-    episode: usize,
-}
-
-/// `--from POLICY`: a checkpoint directory, or a policy file whose metadata names one
-/// (relative to the policy's folder).
-pub(crate) fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
-    let dir = if policy.is_dir() {
-        policy.to_path_buf()
-    } else {
-        let meta = uv_rl::policy::read_meta(policy)
-            .with_context(|| format!("--from {}", policy.display()))?;
-        let rel = meta.checkpoint.with_context(|| {
-            format!(
-                "--from {}: its metadata names no checkpoint (an actor alone does not fine-tune; give a run's OUT/best/checkpoint)",
-                policy.display()
-            )
-        })?;
-        policy.parent().unwrap_or(Path::new(".")).join(rel)
-    };
-    let state_file = dir.join(uv_rl::train::TrainState::FILE);
-    let state = uv_rl::train::TrainState::read(&dir).context("--from")?;
-    let env = EnvArg::from_str(&state.env, true)
-        .map_err(|e| anyhow::anyhow!("--from: {}: env: {e}", state_file.display()))?;
-    let algo = AlgoArg::from_str(state.algo.name(), true)
-        .map_err(|e| anyhow::anyhow!("--from: {}: algo: {e}", state_file.display()))?;
-    let episode = state.episode;
-    Ok(From {
-        dir,
-        env,
-        algo,
-        episode,
-    })
 }
 
 /// Ctrl-C and SIGTERM set the flag; the trainer stops after the current step and
@@ -325,46 +272,4 @@ fn report_run(env: EnvKind, algo: Algo, out: &Path, s: &uv_rl::job::JobSummary) 
             ""
         }
     );
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn from_finds_the_shipped_policys_checkpoint_and_refuses_an_actor_alone() {
-        let shipped = repo_path("policies/windshield_gail_sac.safetensors");
-        let f = from_checkpoint(&shipped).unwrap();
-        assert_eq!((f.env, f.algo), (EnvArg::Print, AlgoArg::GailSac));
-        assert!(
-            f.dir.join("actor.safetensors").is_file(),
-            "{}",
-            f.dir.display()
-        );
-        assert!(f.episode > 0);
-        // the same directory given directly
-        assert_eq!(from_checkpoint(&f.dir).unwrap().episode, f.episode);
-        // a policy whose metadata names no checkpoint
-        let e = format!(
-            "{:#}",
-            from_checkpoint(&repo_path("policies/windshield_bc_sac.safetensors"))
-                .err()
-                .unwrap()
-        );
-        assert!(e.contains("names no checkpoint"), "{e}");
-        // a checkpoint whose state.json lacks a field: the file and the field are named
-        let dir = std::env::temp_dir().join(format!("uvp_from_{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(
-            dir.join("state.json"),
-            r#"{"algo": "gail-sac", "env": "print"}"#,
-        )
-        .unwrap();
-        let e = format!("{:#}", from_checkpoint(&dir).err().unwrap());
-        std::fs::remove_dir_all(&dir).ok();
-        assert!(
-            e.contains("state.json") && e.contains("missing field"),
-            "{e}"
-        );
-    }
 }

@@ -19,6 +19,7 @@ mod cmd_stream;
 mod cmd_train;
 mod plan_rl;
 mod robot_args;
+mod train_common;
 
 #[derive(Parser, Debug)]
 #[command(
