@@ -7,7 +7,7 @@ use uv_core::trajectory::JointTrajectory;
 use uv_kinematics::{FrameId, Robot};
 
 pub use crate::params::PlanCheckParams;
-use crate::{merge_diagnostics, reference_in_base, timing, PointDiagnostic, PointIssue};
+use crate::{merge_diagnostics, timing, PointDiagnostic, PointIssue};
 
 /// A print run and the speed it is held at.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -85,7 +85,7 @@ pub fn position_errors_mm(
     reference: &ReferencePath,
     trajectory: &JointTrajectory,
 ) -> Vec<f64> {
-    let targets = reference_in_base(reference);
+    let targets = reference.poses_in_base();
     trajectory
         .points
         .iter()

@@ -2,7 +2,7 @@
 //! nearest the previous one, no optimisation; with the nominal timing every method without
 //! its own shares (`arc_length_times`, `timed_trajectory`).
 
-use nalgebra::{Isometry3, Matrix3};
+use nalgebra::Matrix3;
 use uv_core::reference::ReferencePath;
 use uv_core::trajectory::{JointTrajectory, TrajectoryPoint};
 use uv_kinematics::{
@@ -10,12 +10,6 @@ use uv_kinematics::{
 };
 
 use crate::{Plan, PlanError, PlannerParams, PointDiagnostic, PointIssue, NEAR_SINGULAR_WARNING};
-
-/// Reference poses of the TCP in the robot base frame
-/// ([`ReferencePath::poses_in_base`], the one definition).
-pub fn reference_in_base(reference: &ReferencePath) -> Vec<Isometry3<f64>> {
-    reference.poses_in_base()
-}
 
 pub(crate) fn weighted_distance(a: &Joints, b: &Joints, w: &[f64; N_JOINTS]) -> f64 {
     (0..N_JOINTS).map(|j| w[j] * (a[j] - b[j]).abs()).sum()
@@ -37,7 +31,7 @@ pub fn plan_move(
     }
     let kin = Kinematics::new(robot)?;
     let opts = IkOptions::default();
-    let targets = reference_in_base(reference);
+    let targets = reference.poses_in_base();
     let mut prev: Joints = params.seed_joints_deg.map(f64::to_radians);
     let mut prev_config: Option<String> = None;
     let mut have_any = false;

@@ -140,7 +140,7 @@ fn plan_unchecked(
                 .iter()
                 .map(|p| p.positions_rad)
                 .collect();
-            let targets = reference_in_base(reference);
+            let targets = reference.poses_in_base();
             let f = metaheuristic::Fitness::new(robot, tcp, &targets, &q_seed, cfg.fitness.clone());
             let (res, budget) = if method == Method::Ga {
                 (

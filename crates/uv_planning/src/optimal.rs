@@ -39,10 +39,7 @@ use crate::timing::{
     enforce_discrete_limits_detailed, parameterize_scaled, print_runs, sampled_over_limits,
     swath_ranges, OverLimit, TimingLimits, TimingParams,
 };
-use crate::{
-    reference_in_base, Plan, PlanError, PlannerParams, PointDiagnostic, PointIssue,
-    NEAR_SINGULAR_WARNING,
-};
+use crate::{Plan, PlanError, PlannerParams, PointDiagnostic, PointIssue, NEAR_SINGULAR_WARNING};
 
 /// One IK solution of a point at one head rotation δ: what the DP and the smoothing
 /// read of it (88 bytes; the whole `IkSolution` repeated the joints, and at 400k points
@@ -94,7 +91,7 @@ pub fn plan_optimal(
     }
     let kin = Kinematics::new(robot)?;
     let ik_opts = IkOptions::default();
-    let targets = reference_in_base(reference);
+    let targets = reference.poses_in_base();
     let (vmax, amax) = joint_limits(robot)?;
 
     // --- 1. candidates per layer
@@ -1467,7 +1464,7 @@ mod tests {
         let robot = load_robot(default_robot_params_path()).unwrap();
         let tcp = robot.frame("tcp").unwrap();
         let reference = blocky_link_reference();
-        let targets = reference_in_base(&reference);
+        let targets = reference.poses_in_base();
         let params = PlannerParams::default();
         let off = OptimalParams {
             link_orientation_smoothing_mm: 0.0,

@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use uv_kinematics::{default_robot_params_path, load_robot, Robot};
-use uv_planning::{plan, reference_in_base, Method, PlannerConfig};
+use uv_planning::{plan, Method, PlannerConfig};
 use uv_toolpath::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
 
 /// TCP z pointing down, x along +y (the feed), 1 mm steps.
@@ -71,7 +71,7 @@ fn every_method_puts_the_tcp_on_the_reference_points() {
     cfg.ga.generations = 5;
     cfg.pso.iterations = 5;
     let tcp = robot.frame("tcp").unwrap();
-    let targets = reference_in_base(&reference);
+    let targets = reference.poses_in_base();
     for method in [Method::Move, Method::Optimal, Method::Ga, Method::Pso] {
         let p = plan(&robot, tcp, &reference, method, &cfg).unwrap();
         let traj = &p.trajectory;
