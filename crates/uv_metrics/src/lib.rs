@@ -39,7 +39,13 @@
 //! "before": the sampled grid the hierarchy replaced (issue 19), same inputs; its far-off
 //! cases are `uv_print evaluate` times (30.6 s and 204.5 s), quadratic. The results are
 //! identical to the bit. `uv_print evaluate` adds ≈ 0.4 s of start-up and the JSON
-//! parsing (≈ 1 s for the 387k-point ref.json and traj.json, 190 MB).
+//! parsing (≈ 1 s for the 387k-point ref.json and traj.json, 190 MB; the trajectory is
+//! read while the reference is).
+//!
+//! The same machine quiet (session 17; 387,090 points, ms): in process 388 / 567 / 2,706
+//! (on / off / far-off, new + evaluate); `uv_print evaluate` wall time 1.23–1.24 s /
+//! 1.50–1.54 s / 3.36–3.45 s (1.49–1.54 / 1.77–1.80 / 3.65–3.69 s before reading the
+//! two files at once), peak 372 MiB (353 before).
 
 pub mod error;
 pub mod metrics;
