@@ -47,7 +47,7 @@ impl MethodId {
         MethodId::Bc,
     ];
 
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             MethodId::Move => "move",
             MethodId::Ga => "ga",
@@ -68,7 +68,7 @@ impl MethodId {
     }
 
     /// The `uv_planning` method, for the classical planners.
-    pub fn classical(self) -> Option<Method> {
+    pub const fn classical(self) -> Option<Method> {
         match self {
             MethodId::Move => Some(Method::Move),
             MethodId::Ga => Some(Method::Ga),

@@ -191,13 +191,15 @@ impl Experiment {
     }
 }
 
+/// The experiment's `algo` (uv_rl's names): any method that trains on the printing MDP,
+/// i.e. all but HER-SAC (its relabelling needs a goal-conditioned environment).
 fn algo(name: &str) -> anyhow::Result<Algo> {
-    Ok(match name {
-        "sac" => Algo::Sac,
-        "gail-sac" => Algo::GailSac,
-        "bc-sac" => Algo::BcSac,
-        other => bail!("algo: `{other}` is not one of sac, gail-sac, bc-sac"),
-    })
+    match name.parse::<Algo>() {
+        Ok(Algo::HerSac) | Err(_) => {
+            bail!("algo: `{name}` is not one of sac, gail-sac, bc-sac")
+        }
+        Ok(algo) => Ok(algo),
+    }
 }
 
 /// Overlay `top` on `base`: mappings merge key by key, anything else is replaced.

@@ -4,7 +4,6 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
-use clap::ValueEnum as _;
 use uv_methods::{Classical, MethodId, Planner};
 use uv_planning::{Method, PlannerConfig};
 use uv_toolpath::reference::ReferencePath;
@@ -12,52 +11,80 @@ use uv_toolpath::reference::ReferencePath;
 use crate::plan_rl::learned_planner;
 use crate::robot_args::RobotArgs;
 
-/// Planning methods of `uv_print plan`.
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MethodArg {
-    Move,
-    Ga,
-    Pso,
-    Optimal,
+/// A classical planning method on the command line (`train --expert-method`): the
+/// registry's [`MethodId`] of a classical planner, its name and nothing else written here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MethodArg(pub MethodId);
+
+/// The classical methods of [`MethodId::ALL`], in its order.
+const CLASSICAL: [MethodArg; 4] = {
+    let mut out = [MethodArg(MethodId::Move); 4];
+    let (mut i, mut n) = (0, 0);
+    while i < MethodId::ALL.len() {
+        if MethodId::ALL[i].classical().is_some() {
+            out[n] = MethodArg(MethodId::ALL[i]);
+            n += 1;
+        }
+        i += 1;
+    }
+    assert!(n == 4, "MethodId::ALL has four classical methods");
+    out
+};
+
+impl clap::ValueEnum for MethodArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &CLASSICAL
+    }
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()))
+    }
 }
 
 impl From<MethodArg> for Method {
     fn from(m: MethodArg) -> Self {
-        match m {
-            MethodArg::Move => Method::Move,
-            MethodArg::Ga => Method::Ga,
-            MethodArg::Pso => Method::Pso,
-            MethodArg::Optimal => Method::Optimal,
-        }
+        // CLASSICAL holds classical methods only, so classical() is always Some
+        m.0.classical().unwrap_or(Method::Optimal)
     }
 }
 
-/// Every method of `uv_print plan`: the planners of `uv_planning` and the learned ones.
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PlanMethodArg {
-    Move,
-    Ga,
-    Pso,
-    Optimal,
-    Sac,
-    GailSac,
-    /// BC-SAC (`bc-sac` is accepted too, as in `train` and over ROS).
-    #[value(alias = "bc-sac")]
-    Bc,
+/// Every method of `uv_print plan`: the registry's [`MethodId`], every one of
+/// [`MethodId::ALL`] (`bc-sac` is accepted for `bc`, as in `train` and over ROS).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlanMethodArg(pub MethodId);
+
+/// [`MethodId::ALL`] as command-line values.
+const ALL: [PlanMethodArg; MethodId::ALL.len()] = {
+    let mut out = [PlanMethodArg(MethodId::Move); MethodId::ALL.len()];
+    let mut i = 0;
+    while i < MethodId::ALL.len() {
+        out[i] = PlanMethodArg(MethodId::ALL[i]);
+        i += 1;
+    }
+    out
+};
+
+impl clap::ValueEnum for PlanMethodArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &ALL
+    }
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        let value = clap::builder::PossibleValue::new(self.0.name());
+        Some(match self.0 {
+            MethodId::Bc => value.alias("bc-sac"),
+            _ => value,
+        })
+    }
 }
 
 impl PlanMethodArg {
     /// The method's name on the command line (`gail-sac`, …).
     pub(crate) fn name(self) -> String {
-        self.to_possible_value()
-            .map(|v| v.get_name().to_string())
-            .unwrap_or_default()
+        self.0.name().to_owned()
     }
 
-    /// The method in the registry (`uv_methods`); every value of this enum is one.
+    /// The method in the registry (`uv_methods`).
     pub(crate) fn id(self) -> anyhow::Result<MethodId> {
-        let name = self.name();
-        MethodId::parse(&name).with_context(|| format!("method {name} is not implemented"))
+        Ok(self.0)
     }
 
     /// Its planner: a classical one, or the learned one with `policy` (default: shipped)
@@ -218,16 +245,27 @@ mod tests {
     #[test]
     fn bc_sac_is_the_bc_method_as_in_train_and_over_ros() {
         let arg = PlanMethodArg::from_str("bc-sac", false).unwrap();
-        assert_eq!(arg, PlanMethodArg::Bc);
+        assert_eq!(arg, PlanMethodArg(MethodId::Bc));
         assert_eq!(arg.id().unwrap(), MethodId::parse("bc-sac").unwrap());
         assert_eq!(PlanMethodArg::from_str("bc", false).unwrap(), arg);
         assert!(PlanMethodArg::from_str("bcsac", false).is_err());
     }
 
     #[test]
-    fn every_method_of_the_command_line_is_in_the_registry() {
-        for m in PlanMethodArg::value_variants() {
-            assert!(m.id().is_ok(), "{}", m.name());
+    fn the_command_line_offers_every_method_of_the_registry_by_its_name() {
+        let names: Vec<String> = PlanMethodArg::value_variants()
+            .iter()
+            .map(|m| m.name())
+            .collect();
+        let registry: Vec<&str> = MethodId::ALL.iter().map(|m| m.name()).collect();
+        assert_eq!(names, registry);
+        let classical: Vec<&str> = MethodArg::value_variants()
+            .iter()
+            .map(|m| m.0.name())
+            .collect();
+        assert_eq!(classical, ["move", "ga", "pso", "optimal"]);
+        for m in MethodArg::value_variants() {
+            assert_eq!(Some(Method::from(*m)), m.0.classical());
         }
     }
 }

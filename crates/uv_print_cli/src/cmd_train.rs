@@ -200,13 +200,7 @@ fn env_algo_out(a: &TrainArgs, from: Option<&From>) -> anyhow::Result<(EnvKind, 
         EnvArg::Print => EnvKind::Print,
         EnvArg::Reacher => EnvKind::Reacher,
     };
-    let algo = match algo {
-        AlgoArg::Sac => Algo::Sac,
-        AlgoArg::GailSac => Algo::GailSac,
-        AlgoArg::BcSac => Algo::BcSac,
-        AlgoArg::HerSac => Algo::HerSac,
-    };
-    Ok((env, algo, out))
+    Ok((env, algo.0, out))
 }
 
 /// `--env print`'s job: `--reference`, with `--expert` or, without it, the expert planned

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::ValueEnum as _;
+use uv_rl::train::Algo;
 
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EnvArg {
@@ -13,12 +14,30 @@ pub enum EnvArg {
     Reacher,
 }
 
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum AlgoArg {
-    Sac,
-    GailSac,
-    BcSac,
-    HerSac,
+/// An algorithm on the command line: uv_rl's [`Algo`], by [`Algo::name`] (`bc` is accepted
+/// for `bc-sac`, as `Algo`'s own parser does).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AlgoArg(pub Algo);
+
+/// [`Algo::ALL`] as command-line values.
+const ALGOS: [AlgoArg; 4] = [
+    AlgoArg(Algo::ALL[0]),
+    AlgoArg(Algo::ALL[1]),
+    AlgoArg(Algo::ALL[2]),
+    AlgoArg(Algo::ALL[3]),
+];
+
+impl clap::ValueEnum for AlgoArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &ALGOS
+    }
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        let value = clap::builder::PossibleValue::new(self.0.name());
+        Some(match self.0 {
+            Algo::BcSac => value.alias("bc"),
+            _ => value,
+        })
+    }
 }
 
 /// What `--from` resumes: the checkpoint directory and what it was trained as.
@@ -49,8 +68,7 @@ pub(crate) fn from_checkpoint(policy: &Path) -> anyhow::Result<From> {
     let state = uv_rl::train::TrainState::read(&dir).context("--from")?;
     let env = EnvArg::from_str(&state.env, true)
         .map_err(|e| anyhow::anyhow!("--from: {}: env: {e}", state_file.display()))?;
-    let algo = AlgoArg::from_str(state.algo.name(), true)
-        .map_err(|e| anyhow::anyhow!("--from: {}: algo: {e}", state_file.display()))?;
+    let algo = AlgoArg(state.algo);
     let episode = state.episode;
     Ok(From {
         dir,
@@ -69,7 +87,7 @@ mod tests {
         let repo = crate::cmd_parts::repo();
         let shipped = repo.join("policies/windshield_gail_sac.safetensors");
         let f = from_checkpoint(&shipped).unwrap();
-        assert_eq!((f.env, f.algo), (EnvArg::Print, AlgoArg::GailSac));
+        assert_eq!((f.env, f.algo), (EnvArg::Print, AlgoArg(Algo::GailSac)));
         assert!(
             f.dir.join("actor.safetensors").is_file(),
             "{}",

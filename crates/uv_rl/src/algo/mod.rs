@@ -55,6 +55,9 @@ pub enum Algo {
 }
 
 impl Algo {
+    /// Every method, in the order the tools list them.
+    pub const ALL: [Algo; 4] = [Algo::Sac, Algo::GailSac, Algo::BcSac, Algo::HerSac];
+
     /// The name of `state.json` and the CLI.
     pub fn name(self) -> &'static str {
         match self {
@@ -186,7 +189,7 @@ mod tests {
     #[test]
     fn each_method_builds_its_own_algorithm_type() {
         let p = RlParams::default();
-        for algo in [Algo::Sac, Algo::GailSac, Algo::BcSac, Algo::HerSac] {
+        for algo in Algo::ALL {
             let built = algo.build(&p, 2);
             assert_eq!(built.algo(), algo);
             assert_eq!(algo.name().parse::<Algo>(), Ok(algo));
