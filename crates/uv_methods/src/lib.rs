@@ -92,15 +92,24 @@ impl MethodId {
         self.classical().is_none()
     }
 
-    /// The shipped policy of a learned method (`policies/windshield_<method>.safetensors`).
+    /// The shipped policy of a learned method, relative to the repository's root
+    /// (`policies/windshield_<method>.safetensors`).
+    pub fn shipped_policy(self) -> Option<&'static str> {
+        match self {
+            MethodId::GailSac => Some("policies/windshield_gail_sac.safetensors"),
+            MethodId::Sac => Some("policies/windshield_sac.safetensors"),
+            MethodId::Bc => Some("policies/windshield_bc_sac.safetensors"),
+            _ => None,
+        }
+    }
+
+    /// The shipped policy of a learned method in this checkout ([`MethodId::shipped_policy`]).
     pub fn default_policy(self) -> Option<PathBuf> {
-        let file = match self {
-            MethodId::GailSac => "windshield_gail_sac.safetensors",
-            MethodId::Sac => "windshield_sac.safetensors",
-            MethodId::Bc => "windshield_bc_sac.safetensors",
-            _ => return None,
-        };
-        Some(policies_dir().join(file))
+        self.shipped_policy().map(|file| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../..")
+                .join(file)
+        })
     }
 
     /// Every method name, comma-separated (for messages).

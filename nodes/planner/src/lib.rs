@@ -22,23 +22,12 @@ use uv_ros_common::latest::{LatestReference, ReferenceError};
 use uv_ros_common::params::Declared;
 use uv_ros_common::{convert, Params};
 
-/// The learned methods: (method, file parameter, shipped policy).
-const LEARNED: [(MethodId, &str, &str); 3] = [
-    (
-        MethodId::GailSac,
-        "policy_file",
-        "policies/windshield_gail_sac.safetensors",
-    ),
-    (
-        MethodId::Sac,
-        "sac_policy_file",
-        "policies/windshield_sac.safetensors",
-    ),
-    (
-        MethodId::Bc,
-        "bc_policy_file",
-        "policies/windshield_bc_sac.safetensors",
-    ),
+/// The learned methods and the parameter naming each one's policy file (default: the
+/// method's shipped policy, [`MethodId::shipped_policy`]).
+const LEARNED: [(MethodId, &str); 3] = [
+    (MethodId::GailSac, "policy_file"),
+    (MethodId::Sac, "sac_policy_file"),
+    (MethodId::Bc, "bc_policy_file"),
 ];
 
 /// The robot model, the planner parameters and every method.
@@ -240,10 +229,10 @@ fn planner_config(params: &mut Params) -> anyhow::Result<PlannerConfig> {
 fn learned_methods(params: &mut Params, default_method: &str) -> anyhow::Result<Vec<Learned>> {
     let policy_files: Vec<(MethodId, &'static str, PathBuf)> = LEARNED
         .iter()
-        .map(|(method, param, shipped)| {
-            params
-                .get(param, uv_ros_common::repo_path(shipped))
-                .map(|f| (*method, *param, f))
+        .map(|(method, param)| {
+            // every LEARNED method is a learned one, so it has a shipped policy
+            let shipped = uv_ros_common::repo_path(method.shipped_policy().unwrap_or_default());
+            params.get(param, shipped).map(|f| (*method, *param, f))
         })
         .collect::<Result<_, _>>()?;
     // batch-1 inference beside DDS threads: one libtorch thread
