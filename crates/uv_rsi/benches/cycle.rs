@@ -3,8 +3,8 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use uv_rsi::protocol::write_robot_packet;
 use uv_rsi::{
-    JointLimits, Reply, ReplyConfig, ReplyTemplate, RobotFrame, Session, SessionConfig, Trajectory,
-    TrajectoryPoint,
+    JointLimits, Reply, ReplyConfig, ReplyTemplate, RobotFrame, Session, SessionConfig,
+    StreamPoint, Trajectory,
 };
 
 const HOME_DEG: [f64; 6] = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
@@ -30,7 +30,7 @@ fn session() -> Session {
         .map(|k| {
             let t = k as f64 * 0.004;
             let u = (1.0 - (2.0 * std::f64::consts::PI * t / period_s).cos()) / 2.0;
-            TrajectoryPoint {
+            StreamPoint {
                 t_s: t,
                 q_rad: std::array::from_fn(|i| (HOME_DEG[i] + 20.0 * u).to_radians()),
                 qd_rad_s: None,

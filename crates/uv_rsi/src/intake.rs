@@ -9,7 +9,7 @@
 //! cycle).
 
 use crate::limits::JointLimits;
-use crate::session::{Trajectory, TrajectoryPoint};
+use crate::session::{StreamPoint, Trajectory};
 use crate::stream_config::StreamConfig;
 
 /// Why a trajectory was refused at intake.
@@ -199,7 +199,7 @@ impl Intake {
             times.next(index, t_s)?;
             let q_rad = self.positions_in_axis_order(&order, index, positions)?;
             let qd_rad_s = self.velocities_in_axis_order(&order, index, velocities)?;
-            out.push(TrajectoryPoint {
+            out.push(StreamPoint {
                 t_s,
                 q_rad,
                 qd_rad_s,

@@ -266,11 +266,11 @@ mod tests {
         let (q, t) = samples();
         let v: Vec<[f64; 6]> = (0..q.len()).map(|k| [0.3 * k as f64; 6]).collect();
         for given in [false, true] {
-            let pts: Vec<crate::TrajectoryPoint> = q
+            let pts: Vec<crate::StreamPoint> = q
                 .iter()
                 .zip(&t)
                 .zip(&v)
-                .map(|((q, t), v)| crate::TrajectoryPoint {
+                .map(|((q, t), v)| crate::StreamPoint {
                     t_s: *t,
                     q_rad: *q,
                     qd_rad_s: given.then_some(*v),

@@ -161,7 +161,7 @@ pub use protocol::{
 };
 pub use session::{
     ApproachConfig, CycleStatus, LoadContext, LoadReport, PreparedLoad, Session, SessionConfig,
-    SessionCounters, SessionState, StopHandle, Trajectory, TrajectoryPoint,
+    SessionCounters, SessionState, StopHandle, StreamPoint, Trajectory,
 };
 pub use sim::{LoopbackConfig, LoopbackReport, LoopbackSummary, SimConfig, SimStats};
 pub use stream_config::{

@@ -9,21 +9,21 @@ use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// One trajectory point: absolute joint positions in radians at a time in seconds, and
-/// optionally the joint velocities there (rad/s), which the interpolation then follows.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrajectoryPoint {
+/// One point of the session's checked trajectory ([`crate::Intake`] makes them, in axis
+/// order): absolute joint positions in radians at a time in seconds, and optionally the
+/// joint velocities there (rad/s), which the interpolation then follows. Not a file format:
+/// `traj.json`'s points are uv_core's `TrajectoryPoint` (joints by name, `ref_index`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StreamPoint {
     pub t_s: f64,
     pub q_rad: [f64; 6],
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub qd_rad_s: Option<[f64; 6]>,
 }
 
 /// The points as the interpolation reads them.
-impl Samples for [TrajectoryPoint] {
+impl Samples for [StreamPoint] {
     fn len(&self) -> usize {
-        <[TrajectoryPoint]>::len(self)
+        <[StreamPoint]>::len(self)
     }
     fn t_s(&self, i: usize) -> f64 {
         self[i].t_s
@@ -39,10 +39,9 @@ impl Samples for [TrajectoryPoint] {
 /// A joint trajectory with strictly increasing times. Any sampling; the session follows its
 /// cubic Hermite interpolation (C¹, zero velocity at both ends; tangents: the points'
 /// velocities where given, see [`crate::interp`]), evaluated at each cycle.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Trajectory {
-    pub points: Vec<TrajectoryPoint>,
+    pub points: Vec<StreamPoint>,
 }
 
 /// The slow explicit move to a trajectory's first point when the robot is elsewhere.
@@ -930,7 +929,7 @@ impl Approach {
 /// t0 + k·cycle (k = 1 … inner), then (`has_last`) exactly the last point.
 #[derive(Debug, Clone, PartialEq)]
 struct Motion {
-    points: Vec<TrajectoryPoint>,
+    points: Vec<StreamPoint>,
     approach: Option<Approach>,
     approach_len: usize,
     inner: usize,
@@ -988,7 +987,7 @@ impl Motion {
 
 /// The times of `points` are finite and strictly increasing and their joints finite;
 /// returns the last point's time, s (−∞ for no points).
-fn check_points(points: &[TrajectoryPoint]) -> Result<f64, RsiError> {
+fn check_points(points: &[StreamPoint]) -> Result<f64, RsiError> {
     let mut prev_t = f64::NEG_INFINITY;
     for (index, p) in points.iter().enumerate() {
         if !(p.t_s.is_finite() && p.t_s > prev_t) {
@@ -1164,7 +1163,7 @@ mod tests {
             .map(|k| {
                 let t = (k as f64 * dt_s).min(duration_s);
                 let s = (1.0 - (std::f64::consts::PI * t / duration_s).cos()) / 2.0;
-                TrajectoryPoint {
+                StreamPoint {
                     t_s: t,
                     q_rad: std::array::from_fn(|i| (from_deg[i] + delta_deg[i] * s).to_radians()),
                     qd_rad_s: None,

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use anyhow::{anyhow, Context as _};
-use uv_rsi::{JointLimits, Trajectory, TrajectoryPoint};
+use uv_rsi::{JointLimits, StreamPoint, Trajectory};
 
 pub const HOME_DEG: [f64; 6] = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
 
@@ -52,7 +52,7 @@ pub fn waves(duration_s: f64, period_s: f64, delta_deg: f64) -> Trajectory {
         .map(|k| {
             let t = k as f64 * 0.004;
             let s = (1.0 - (2.0 * std::f64::consts::PI * t / period_s).cos()) / 2.0;
-            TrajectoryPoint {
+            StreamPoint {
                 t_s: t,
                 q_rad: std::array::from_fn(|i| (HOME_DEG[i] + delta_deg * s).to_radians()),
                 qd_rad_s: None,

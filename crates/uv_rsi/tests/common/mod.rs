@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use uv_rsi::{JointLimits, Trajectory, TrajectoryPoint};
+use uv_rsi::{JointLimits, StreamPoint, Trajectory};
 
 pub const HOME_DEG: [f64; 6] = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
 
@@ -17,7 +17,7 @@ pub fn cosine(from_deg: [f64; 6], delta_deg: [f64; 6], duration_s: f64, dt_s: f6
         .map(|k| {
             let t = (k as f64 * dt_s).min(duration_s);
             let s = (1.0 - (std::f64::consts::PI * t / duration_s).cos()) / 2.0;
-            TrajectoryPoint {
+            StreamPoint {
                 t_s: t,
                 q_rad: std::array::from_fn(|i| (from_deg[i] + delta_deg[i] * s).to_radians()),
                 qd_rad_s: None,
