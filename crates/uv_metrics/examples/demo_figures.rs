@@ -51,13 +51,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect(),
     };
-    let mut seed = 1u64;
-    let mut noise = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e-3
-    };
+    let mut rng = uv_core::SplitMix64::new(1);
+    let mut noise = || (rng.uniform() - 0.5) * 1e-3;
     let jitter: Vec<[f64; N_JOINTS]> = qs
         .iter()
         .map(|q| std::array::from_fn(|j| q[j] + noise()))

@@ -492,11 +492,12 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
 
+    /// Uniform in [0, 1) from the project's generator, its state kept in `state`.
     fn lcg(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*state >> 11) as f64) / ((1u64 << 53) as f64)
+        let mut rng = uv_core::SplitMix64::new(*state);
+        let v = rng.uniform();
+        *state = rng.state();
+        v
     }
 
     #[test]

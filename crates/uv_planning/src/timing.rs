@@ -1168,13 +1168,8 @@ mod tests {
     /// the whole-profile one's result bit for bit.
     #[test]
     fn local_bisection_equals_whole_profile_on_random_paths() {
-        let mut seed = 5u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = uv_core::SplitMix64::new(5);
+        let mut rnd = move || rng.uniform();
         let mut lowered_total = 0;
         for case in 0..40 {
             let n = 200 + (rnd() * 800.0) as usize;

@@ -540,12 +540,9 @@ mod tests {
             let want: f64 = text.parse().unwrap();
             assert_eq!(parse_f64(text.as_bytes()), Some(want), "{text}");
         }
-        let mut x: u64 = 12345;
+        let mut rng = uv_core::SplitMix64::new(12345);
         for _ in 0..20000 {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let v = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 800.0;
+            let v = (rng.uniform() - 0.5) * 800.0;
             for text in [format!("{v:.6}"), format!("{v:.4}"), format!("{v}")] {
                 let want: f64 = text.parse().unwrap();
                 assert_eq!(parse_f64(text.as_bytes()), Some(want), "{text}");
