@@ -29,6 +29,10 @@ pub enum MetricsError {
     /// The reference path cannot be used (empty, non-finite).
     #[error("reference path: {why}")]
     Reference { why: String },
+    /// The reference path breaks its file contract (uv_core's check, which names the point
+    /// and field).
+    #[error("reference path: {0}")]
+    ReferenceContract(uv_core::CoreError),
     /// Forward kinematics gave a non-finite pose (joint values are checked before).
     #[error("points[{point}]: forward kinematics of the TCP is not finite")]
     NonFiniteFk { point: usize },

@@ -256,7 +256,7 @@ impl<'a> Evaluator<'a> {
         }
         reference
             .check("reference")
-            .map_err(|e| MetricsError::Reference { why: e.to_string() })?;
+            .map_err(MetricsError::ReferenceContract)?;
         // the one reference → pose conversion (uv_core): the same poses as the planners'
         let (positions, rotations): (Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>) = reference
             .poses_in_base()

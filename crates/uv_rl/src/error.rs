@@ -26,8 +26,10 @@ pub enum RlError {
     Core(#[from] uv_core::CoreError),
     #[error("reference path: {reason}")]
     Reference { reason: String },
-    #[error("timing the policy's joint path: {reason}")]
-    Plan { reason: String },
+    /// The planners' timing refused the policy's joint path (the planner's own error, in the
+    /// message rather than as a `source()`, so that `{:#}` chains name it once).
+    #[error("timing the policy's joint path: {0}")]
+    Plan(uv_planning::PlanError),
     #[error("{what}: expected {expected} values, got {got}")]
     Shape {
         what: String,

@@ -221,9 +221,7 @@ pub fn plan_timed(
     let seed = cfg.common.seed_joints_deg.map(f64::to_radians);
     let (mdp, roll) = plan_with_policy(robot.clone(), tcp, reference, policy, &seed)?;
     let time = |q: &[Joints]| -> Result<(JointTrajectory, Vec<String>)> {
-        uv_planning::time_joint_path(robot, reference, q, cfg).map_err(|e| RlError::Plan {
-            reason: e.to_string(),
-        })
+        uv_planning::time_joint_path(robot, reference, q, cfg).map_err(RlError::Plan)
     };
     let mut notes = vec![format!("policy {policy_name} ({})", describe(&policy.meta))];
     notes.extend(reference_step_notes(&mdp.task, &policy.meta));
