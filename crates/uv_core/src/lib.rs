@@ -17,7 +17,7 @@ pub mod yaml;
 
 pub use diff::central_velocities;
 pub use error::{CoreError, OutOfRange, Result};
-pub use reference::{FrameId, Placement, ReferencePath, ReferencePoint};
+pub use reference::{Placement, RefFrame, ReferencePath, ReferencePoint};
 pub use rng::SplitMix64;
 pub use trajectory::{JointTrajectory, TrajectoryPoint};
 pub use yaml::YamlError;

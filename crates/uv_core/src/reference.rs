@@ -20,9 +20,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, Result};
 
-/// Which frame the points are expressed in.
+/// Which frame a reference path's points are expressed in (`frame_id` in ref.json). Not
+/// uv_kinematics' `FrameId`, which names a frame of the robot model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum FrameId {
+pub enum RefFrame {
     /// The workpiece (CAM) frame.
     #[serde(rename = "workpiece")]
     Workpiece,
@@ -143,7 +144,7 @@ impl From<ReferencePoint> for ReferencePointJson {
 #[serde(deny_unknown_fields)]
 pub struct ReferencePath {
     /// Frame of `points`.
-    pub frame_id: FrameId,
+    pub frame_id: RefFrame,
     /// Workpiece placement in the robot base.
     pub base_from_workpiece: Placement,
     /// The TCP frames in path order.
@@ -199,8 +200,8 @@ impl ReferencePath {
     pub fn poses_in_base(&self) -> Vec<nalgebra::Isometry3<f64>> {
         let b = &self.base_from_workpiece;
         let base_from_frame = match self.frame_id {
-            FrameId::BaseLink => nalgebra::Isometry3::identity(),
-            FrameId::Workpiece => isometry(&b.rotation, &b.position_m),
+            RefFrame::BaseLink => nalgebra::Isometry3::identity(),
+            RefFrame::Workpiece => isometry(&b.rotation, &b.position_m),
         };
         self.points
             .iter()
@@ -306,7 +307,7 @@ mod tests {
 
     fn sample() -> ReferencePath {
         ReferencePath {
-            frame_id: FrameId::BaseLink,
+            frame_id: RefFrame::BaseLink,
             base_from_workpiece: Placement {
                 position_m: Vector3::new(1.7, 0.0, 0.2),
                 rotation: Matrix3::identity(),

@@ -7,7 +7,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use uv_kinematics::{default_robot_params_path, load_robot, Robot, N_JOINTS};
 use uv_metrics::{Evaluator, JointTrajectory, TrajectoryPoint};
-use uv_toolpath::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
+use uv_toolpath::reference::{Placement, RefFrame, ReferencePath, ReferencePoint};
 
 const N: usize = 10_000;
 
@@ -59,7 +59,7 @@ fn setup(robot: &Robot) -> (ReferencePath, JointTrajectory) {
         })
         .collect();
     let reference = ReferencePath {
-        frame_id: FrameId::BaseLink,
+        frame_id: RefFrame::BaseLink,
         base_from_workpiece: Placement::identity(),
         points,
     };

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 
 use uv_kinematics::{default_robot_params_path, load_robot, N_JOINTS};
 use uv_metrics::{report, Evaluator, JointTrajectory, TrajectoryPoint};
-use uv_toolpath::{import_file, FrameId, ImportParams};
+use uv_toolpath::{import_file, ImportParams, RefFrame};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -25,7 +25,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&out)?;
     let params = ImportParams::load(&root.join("params/toolpath.yaml"))?;
     let csv = root.join("crates/uv_toolpath/tests/fixtures/windshield/windshield.csv");
-    let reference = import_file(&csv, None, &params, FrameId::BaseLink)?.reference;
+    let reference = import_file(&csv, None, &params, RefFrame::BaseLink)?.reference;
     reference.save(&out.join("ref.json"))?;
 
     let robot = load_robot(default_robot_params_path())?;

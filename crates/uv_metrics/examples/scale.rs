@@ -32,7 +32,7 @@ use uv_metrics::{Evaluator, JointTrajectory, TrajectoryPoint};
 use uv_toolpath::params::SwathParams;
 use uv_toolpath::reference::ReferencePath;
 use uv_toolpath::windshield::{sample_files, WindshieldSpec};
-use uv_toolpath::{import_bytes, Format, FrameId, ImportParams};
+use uv_toolpath::{import_bytes, Format, ImportParams, RefFrame};
 
 type Error = Box<dyn std::error::Error>;
 
@@ -68,7 +68,7 @@ fn reference_with(
         files.gcode.as_bytes(),
         Some(Format::Gcode),
         &params,
-        FrameId::BaseLink,
+        RefFrame::BaseLink,
     )?;
     Ok(imported.reference)
 }

@@ -5,7 +5,7 @@ use approx::assert_relative_eq;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use uv_kinematics::{default_robot_params_path, load_robot, IkOptions, Robot, N_JOINTS};
 use uv_metrics::{Evaluator, JointTrajectory, MetricsError, TrajectoryPoint};
-use uv_toolpath::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
+use uv_toolpath::reference::{Placement, RefFrame, ReferencePath, ReferencePoint};
 
 const Q0: [f64; N_JOINTS] = [0.0, -1.2, 1.6, 0.0, 1.0, 0.0];
 
@@ -53,7 +53,7 @@ fn reference_from(robot: &Robot, qs: &[[f64; N_JOINTS]], offset_m: Vector3<f64>)
         })
         .collect();
     ReferencePath {
-        frame_id: FrameId::BaseLink,
+        frame_id: RefFrame::BaseLink,
         base_from_workpiece: Placement::identity(),
         points,
     }
@@ -163,7 +163,7 @@ fn known_offset_gives_known_mse_per_plane_in_both_frames() {
         p.position_m = (wp_from_base * nalgebra::Point3::from(p.position_m)).coords;
         p.frame_from_tcp = (r_wb * Rotation3::from_matrix_unchecked(p.frame_from_tcp)).into_inner();
     }
-    reference.frame_id = FrameId::Workpiece;
+    reference.frame_id = RefFrame::Workpiece;
     reference.base_from_workpiece = Placement {
         position_m: base_from_wp.translation.vector,
         rotation: base_from_wp.rotation.to_rotation_matrix().into_inner(),

@@ -7,14 +7,14 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::path::Path;
 use uv_kinematics::{default_robot_params_path, load_robot};
 use uv_planning::{plan, Method, PlannerConfig};
-use uv_toolpath::{import_file, FrameId, ImportParams};
+use uv_toolpath::{import_file, ImportParams, RefFrame};
 
 fn bench(c: &mut Criterion) {
     let robot = load_robot(default_robot_params_path()).expect("robot params");
     let tcp = robot.frame("tcp").expect("tcp frame");
     let cnc = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../uv_toolpath/tests/fixtures/windshield/windshield.nc");
-    let reference = import_file(&cnc, None, &ImportParams::default(), FrameId::BaseLink)
+    let reference = import_file(&cnc, None, &ImportParams::default(), RefFrame::BaseLink)
         .expect("shipped windshield imports")
         .reference;
     let cfg =
@@ -35,7 +35,7 @@ fn bench(c: &mut Criterion) {
         let dir = parts.join(part.name);
         let program = dir.join(format!("{}.{}", part.name, part.file.extension()));
         let params = ImportParams::load(&dir.join("toolpath.yaml")).expect("part params");
-        let reference = import_file(&program, None, &params, FrameId::BaseLink)
+        let reference = import_file(&program, None, &params, RefFrame::BaseLink)
             .expect("corpus part imports")
             .reference;
         group.bench_function(part.name, |b| {

@@ -1325,7 +1325,7 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use nalgebra::Matrix3;
-    use uv_core::reference::{FrameId as RefFrame, Placement, ReferencePoint};
+    use uv_core::reference::{Placement, RefFrame, ReferencePoint};
     use uv_kinematics::{default_robot_params_path, load_robot};
 
     /// The DP's edge totals (vector code, AVX2 where the CPU has it) are the plain

@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 use uv_kinematics::{default_robot_params_path, load_robot, Robot};
 use uv_planning::{plan, Method, PlannerConfig};
-use uv_toolpath::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
+use uv_toolpath::reference::{Placement, RefFrame, ReferencePath, ReferencePoint};
 
 /// TCP z pointing down, x along +y (the feed), 1 mm steps.
 fn synthetic_reference() -> ReferencePath {
@@ -53,7 +53,7 @@ fn synthetic_reference() -> ReferencePath {
         })
         .collect();
     ReferencePath {
-        frame_id: FrameId::BaseLink,
+        frame_id: RefFrame::BaseLink,
         base_from_workpiece: Placement::identity(),
         points,
     }

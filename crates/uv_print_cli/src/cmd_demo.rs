@@ -13,7 +13,7 @@ use uv_methods::{MethodId, Planner as _, PolicyFiles, Registry};
 use uv_metrics::metrics::{Evaluation, Evaluator, Metrics};
 use uv_metrics::plot::{write_figures, Run};
 use uv_planning::PlannerConfig;
-use uv_toolpath::{import_file, FrameId, ImportParams, ReferencePath};
+use uv_toolpath::{import_file, ImportParams, RefFrame, ReferencePath};
 
 use crate::plan_rl::learned_planner;
 use crate::robot_args::RobotArgs;
@@ -112,7 +112,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
 
     eprintln!("[demo] importing {}", cnc.display());
-    let imported = import_file(&cnc, None, &ImportParams::default(), FrameId::BaseLink)
+    let imported = import_file(&cnc, None, &ImportParams::default(), RefFrame::BaseLink)
         .with_context(|| format!("importing {}", cnc.display()))?;
     let reference = imported.reference;
     reference.save(&a.out.join("ref.json"))?;

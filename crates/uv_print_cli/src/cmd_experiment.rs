@@ -62,7 +62,7 @@ use uv_rl::job::{EnvKind, Job, PrintJob};
 use uv_rl::policy::PrintPolicy;
 use uv_rl::train::{Algo, EvalRecord, TrainState};
 use uv_rl::RlParams;
-use uv_toolpath::{FrameId as RefFrame, ReferencePath};
+use uv_toolpath::{RefFrame, ReferencePath};
 
 /// `DIR/experiment.yaml`.
 #[derive(Debug, Clone, Deserialize)]

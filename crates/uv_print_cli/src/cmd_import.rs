@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use uv_toolpath::{Format, FrameId, ImportParams};
+use uv_toolpath::{Format, ImportParams, RefFrame};
 
 /// `--format`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,8 +93,8 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
         FormatArg::Csv => Some(Format::Csv),
     };
     let frame = match args.frame {
-        FrameArg::Workpiece => FrameId::Workpiece,
-        FrameArg::BaseLink => FrameId::BaseLink,
+        FrameArg::Workpiece => RefFrame::Workpiece,
+        FrameArg::BaseLink => RefFrame::BaseLink,
     };
     let imported = uv_toolpath::import_file(&args.file, format, &params, frame)?;
     if let Some(out) = &args.out {
@@ -214,7 +214,7 @@ mod tests {
         };
         run(&args).unwrap();
         let reference = uv_toolpath::ReferencePath::load(&out).unwrap();
-        assert_eq!(reference.frame_id, FrameId::BaseLink);
+        assert_eq!(reference.frame_id, RefFrame::BaseLink);
         assert!(reference.points.len() > 2000);
         std::fs::remove_file(&out).unwrap();
     }

@@ -21,7 +21,7 @@ use uv_planning::{PlannerConfig, TimingMode};
 use uv_rsi::{Session, StreamConfig};
 use uv_toolpath::corpus::{corpus, default_placement, Expect};
 use uv_toolpath::params::PlacementParams;
-use uv_toolpath::{FrameId, ImportParams, ReferencePath};
+use uv_toolpath::{ImportParams, RefFrame, ReferencePath};
 
 use crate::cmd_plan::PlanMethodArg;
 use crate::robot_args::RobotArgs;
@@ -209,7 +209,7 @@ pub fn run(a: &PartsArgs) -> anyhow::Result<()> {
         let dir = a.out.join(&case.part).join(case.placement);
         std::fs::create_dir_all(&dir)?;
         let imported =
-            uv_toolpath::import_file(&case.program, None, &case.params, FrameId::BaseLink)?;
+            uv_toolpath::import_file(&case.program, None, &case.params, RefFrame::BaseLink)?;
         let reference = imported.reference;
         reference.save(&dir.join("ref.json"))?;
         let (intake, limits) = crate::cmd_stream::robot_intake(&robot, &case.stream)?;

@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &root.join("crates/uv_toolpath/tests/fixtures/windshield/windshield.nc"),
         None,
         &params,
-        uv_toolpath::FrameId::Workpiece,
+        uv_toolpath::RefFrame::Workpiece,
     )?;
     let r = &imp.reference;
     r.save(&out.join("ref.json"))?;

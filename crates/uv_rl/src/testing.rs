@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use uv_core::reference::{FrameId as RefFrame, Placement, ReferencePath, ReferencePoint};
+use uv_core::reference::{Placement, RefFrame, ReferencePath, ReferencePoint};
 use uv_core::{JointTrajectory, TrajectoryPoint};
 use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
 

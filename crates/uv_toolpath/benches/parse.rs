@@ -7,7 +7,7 @@ use std::hint::black_box;
 use uv_toolpath::clsf::parse_clsf;
 use uv_toolpath::gcode::parse_gcode;
 use uv_toolpath::windshield::{sample_files, WindshieldSpec};
-use uv_toolpath::{import_bytes, Format, FrameId, ImportParams};
+use uv_toolpath::{import_bytes, Format, ImportParams, RefFrame};
 
 fn inputs() -> (ImportParams, String, String) {
     let params = ImportParams::default();
@@ -52,7 +52,7 @@ fn parse(c: &mut Criterion) {
                     black_box(text.as_bytes()),
                     None,
                     &params,
-                    FrameId::BaseLink,
+                    RefFrame::BaseLink,
                 )
             })
         });
@@ -65,7 +65,7 @@ fn parse(c: &mut Criterion) {
                         black_box(text.as_bytes()),
                         Some(format),
                         &resampled,
-                        FrameId::BaseLink,
+                        RefFrame::BaseLink,
                     )
                 })
             },

@@ -19,9 +19,9 @@
 //! frame or the robot's `base_link` through `base_from_workpiece`).
 //!
 //! ```no_run
-//! use uv_toolpath::{import_file, FrameId, ImportParams};
+//! use uv_toolpath::{import_file, RefFrame, ImportParams};
 //! let params = ImportParams::load("params/toolpath.yaml".as_ref())?;
-//! let imported = import_file("part.nc".as_ref(), None, &params, FrameId::BaseLink)?;
+//! let imported = import_file("part.nc".as_ref(), None, &params, RefFrame::BaseLink)?;
 //! imported.reference.save("ref.json".as_ref())?;
 //! println!("{}", imported.summary);
 //! # Ok::<(), uv_toolpath::ToolpathError>(())
@@ -52,7 +52,7 @@ pub use error::{PostError, Result, ToolpathError, Warning};
 pub use machine::{Machine, MachineAxes, MachineConfig};
 pub use params::ImportParams;
 pub use summary::{AxisRange, ImportSummary};
-pub use uv_core::reference::{self, FrameId, Placement, ReferencePath, ReferencePoint};
+pub use uv_core::reference::{self, Placement, RefFrame, ReferencePath, ReferencePoint};
 
 /// One CL point: tool tip and tool axis in the workpiece frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -187,7 +187,7 @@ pub struct Imported {
 
 /// CL points to the reference path: standoff, TCP frames (Eq. 5–6), optional resampling,
 /// placement into `frame`.
-pub fn convert(cl: &ClPath, params: &ImportParams, frame: FrameId) -> Result<Imported> {
+pub fn convert(cl: &ClPath, params: &ImportParams, frame: RefFrame) -> Result<Imported> {
     let mut points = frames::tcp_frames(&cl.poses, params.standoff_mm, &params.print);
     if let Some(bad) = points
         .iter()
@@ -223,7 +223,7 @@ pub fn convert(cl: &ClPath, params: &ImportParams, frame: FrameId) -> Result<Imp
     for p in &points {
         let mut position_m = p.position_in_workpiece_mm * 1e-3;
         let mut rotation = p.workpiece_from_tcp;
-        if frame == FrameId::BaseLink {
+        if frame == RefFrame::BaseLink {
             position_m = r_bw * position_m + t_bw_m;
             rotation = r_bw * rotation;
         }
@@ -257,7 +257,7 @@ pub fn import_bytes(
     bytes: &[u8],
     format: Option<Format>,
     params: &ImportParams,
-    frame: FrameId,
+    frame: RefFrame,
 ) -> Result<Imported> {
     let cl = read_cl(file, bytes, format, &params.machine)?;
     convert(&cl, params, frame)
@@ -268,7 +268,7 @@ pub fn import_file(
     path: &Path,
     format: Option<Format>,
     params: &ImportParams,
-    frame: FrameId,
+    frame: RefFrame,
 ) -> Result<Imported> {
     let file = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|os_error| ToolpathError::Io {

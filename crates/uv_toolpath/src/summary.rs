@@ -3,7 +3,7 @@
 use std::fmt;
 
 use crate::frames::TcpPoint;
-use crate::{ClPath, Format, FrameId, ReferencePath, Warning};
+use crate::{ClPath, Format, RefFrame, ReferencePath, Warning};
 
 /// Range of one posted machine axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,7 +40,7 @@ pub struct ImportSummary {
     /// Length of the print moves, m.
     pub print_length_m: f64,
     /// Frame of the bounding box.
-    pub frame_id: FrameId,
+    pub frame_id: RefFrame,
     /// Bounding box of the TCP positions, m.
     pub bbox_min_m: [f64; 3],
     /// Bounding box of the TCP positions, m.
@@ -134,8 +134,8 @@ impl ImportSummary {
 impl fmt::Display for ImportSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let frame = match self.frame_id {
-            FrameId::Workpiece => "workpiece",
-            FrameId::BaseLink => "base_link",
+            RefFrame::Workpiece => "workpiece",
+            RefFrame::BaseLink => "base_link",
         };
         writeln!(
             f,

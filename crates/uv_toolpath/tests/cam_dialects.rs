@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 use uv_toolpath::machine::TipAndAxis;
 use uv_toolpath::{
-    import_bytes, read_cl, Format, FrameId, ImportParams, Machine, MachineAxes, MachineConfig,
+    import_bytes, read_cl, Format, ImportParams, Machine, MachineAxes, MachineConfig, RefFrame,
     ToolpathError,
 };
 
@@ -180,7 +180,14 @@ fn arcs_import_as_print_moves_and_summary_gives_the_format_reason() {
     let params = ImportParams::default();
     let text =
         "%\nG21 G17 G90 G94\nG0 X0 Y0 Z10 B0 C0\nG1 Z0 F1000\nG2 X20 Y0 I10 J0\nG0 Z10\nM30\n";
-    let r = import_bytes("arc.nc", text.as_bytes(), None, &params, FrameId::Workpiece).unwrap();
+    let r = import_bytes(
+        "arc.nc",
+        text.as_bytes(),
+        None,
+        &params,
+        RefFrame::Workpiece,
+    )
+    .unwrap();
     let on_arc: Vec<_> = r
         .reference
         .points
@@ -220,7 +227,7 @@ fn arcs_import_as_print_moves_and_summary_gives_the_format_reason() {
         text.as_bytes(),
         Some(Format::Gcode),
         &params,
-        FrameId::Workpiece,
+        RefFrame::Workpiece,
     )
     .unwrap();
     assert_eq!(given.summary.format_reason, "gcode: given by the caller");
@@ -244,7 +251,7 @@ fn binary_garbage_is_never_taken_for_csv() {
             "g.bin:2:1: `\\xff\\xfe,1` is not text: invalid UTF-8",
         ),
     ] {
-        let e = import_bytes("g.bin", bytes, None, &params, FrameId::Workpiece)
+        let e = import_bytes("g.bin", bytes, None, &params, RefFrame::Workpiece)
             .unwrap_err()
             .to_string();
         assert!(e.starts_with(want), "{e}");
@@ -255,7 +262,7 @@ fn binary_garbage_is_never_taken_for_csv() {
         b"(Werkst\xfcck)\nG21 G0 X0 Y0 Z0 B0 C0\nG1 X1 F10\n",
         None,
         &params,
-        FrameId::Workpiece,
+        RefFrame::Workpiece,
     );
     assert!(r.is_ok(), "{r:?}");
 }

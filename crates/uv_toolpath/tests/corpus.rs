@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Rotation3, Vector3};
 use uv_toolpath::corpus::{corpus, part_files, readme, CorpusPart};
-use uv_toolpath::{import_file, FrameId, ImportParams, ReferencePath};
+use uv_toolpath::{import_file, ImportParams, RefFrame, ReferencePath};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -68,7 +68,7 @@ fn every_program_imports_to_the_generated_path() {
         p.max_rotation_step_deg = 0.0;
         p.standoff_mm = 0.0;
         p.print.lead_mm = 0.0; // (leads the importer adds: head_frames_follow_the_rules…)
-        let imported = import_file(&program(&part), None, &p, FrameId::Workpiece)
+        let imported = import_file(&program(&part), None, &p, RefFrame::Workpiece)
             .unwrap_or_else(|e| panic!("{}: {e}", part.name));
         let points = &imported.reference.points;
         assert_eq!(points.len(), cl.len(), "{}", part.name);
@@ -173,7 +173,7 @@ fn head_frames_follow_the_rules_on_every_part() {
     let params = params();
     for part in corpus() {
         let p = part_params(&part);
-        let imported = import_file(&program(&part), None, &p, FrameId::Workpiece)
+        let imported = import_file(&program(&part), None, &p, RefFrame::Workpiece)
             .unwrap_or_else(|e| panic!("{}: {e}", part.name));
         check_frames(part.name, &imported.reference, params.max_rotation_step_deg);
         for (total, direct) in link_turns(&imported.reference) {
@@ -196,13 +196,13 @@ fn serpentine_needs_no_half_turn_when_bidirectional() {
         .find(|p| p.name == "flat_plate")
         .unwrap();
     let mut p = part_params(&part);
-    let both = import_file(&program(&part), None, &p, FrameId::Workpiece).unwrap();
+    let both = import_file(&program(&part), None, &p, RefFrame::Workpiece).unwrap();
     let turns: Vec<f64> = link_turns(&both.reference).iter().map(|t| t.0).collect();
     assert!(turns.len() >= 5);
     assert!(turns.iter().all(|&t| t < 1e-6), "{turns:?}");
     // the paper's X = feed: every U-turn is a half turn of the head
     p.print.bidirectional = false;
-    let one_way = import_file(&program(&part), None, &p, FrameId::Workpiece).unwrap();
+    let one_way = import_file(&program(&part), None, &p, RefFrame::Workpiece).unwrap();
     let turns: Vec<f64> = link_turns(&one_way.reference).iter().map(|t| t.0).collect();
     assert!(
         turns

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::field_reassign_with_default)]
 
 use uv_toolpath::windshield::{sample_files, WindshieldSpec};
-use uv_toolpath::{import_bytes, Format, FrameId, ImportParams, ReferencePath};
+use uv_toolpath::{import_bytes, Format, ImportParams, RefFrame, ReferencePath};
 
 fn max_difference(a: &ReferencePath, b: &ReferencePath) -> (f64, f64) {
     assert_eq!(a.points.len(), b.points.len());
@@ -45,7 +45,7 @@ fn head_and_paper_machines_match_their_cl_data() {
             files.gcode.as_bytes(),
             None,
             &params,
-            FrameId::Workpiece,
+            RefFrame::Workpiece,
         )
         .unwrap();
         let c = import_bytes(
@@ -53,7 +53,7 @@ fn head_and_paper_machines_match_their_cl_data() {
             files.clsf.as_bytes(),
             None,
             &params,
-            FrameId::Workpiece,
+            RefFrame::Workpiece,
         )
         .unwrap();
         let (d_mm, d_rot) = max_difference(&g.reference, &c.reference);
@@ -70,7 +70,7 @@ fn head_and_paper_machines_match_their_cl_data() {
                 .as_bytes(),
             None,
             &params,
-            FrameId::Workpiece,
+            RefFrame::Workpiece,
         )
         .unwrap();
         let (d_mm, d_rot) = max_difference(&g.reference, &default_clsf.reference);
@@ -108,7 +108,7 @@ fn c_wound_beyond_360_gives_the_same_frames() {
         files.gcode.as_bytes(),
         None,
         &params,
-        FrameId::Workpiece,
+        RefFrame::Workpiece,
     )
     .unwrap();
     for turns in [-3.0, 2.0, 7.0] {
@@ -118,7 +118,7 @@ fn c_wound_beyond_360_gives_the_same_frames() {
             wound.as_bytes(),
             Some(Format::Gcode),
             &params,
-            FrameId::Workpiece,
+            RefFrame::Workpiece,
         )
         .unwrap();
         let (d_mm, d_rot) = max_difference(&base.reference, &w.reference);
@@ -139,8 +139,8 @@ fn inch_incremental_and_inverse_time_program_matches_metric_absolute() {
     let params = ImportParams::default();
     let metric = "G21 G90 G94\nG0 X10 Y20 Z30 B10 C20\nG1 X35.4 Y20 Z30 B12 C25 F500\nG1 X35.4 Y45.4 Z55.4 B15 C30\n";
     let inch = "G20 G91 G93\nG90 G0 X0.393700787 Y0.787401575 Z1.181102362 B10 C20\nG91 G1 X1 B2 C5 F10\nG1 Y1 Z1 B3 C5 F10\n";
-    let a = import_bytes("m.nc", metric.as_bytes(), None, &params, FrameId::BaseLink).unwrap();
-    let b = import_bytes("i.nc", inch.as_bytes(), None, &params, FrameId::BaseLink).unwrap();
+    let a = import_bytes("m.nc", metric.as_bytes(), None, &params, RefFrame::BaseLink).unwrap();
+    let b = import_bytes("i.nc", inch.as_bytes(), None, &params, RefFrame::BaseLink).unwrap();
     let (d_mm, d_rot) = max_difference(&a.reference, &b.reference);
     assert!(d_mm <= 1e-5 && d_rot <= 1e-9, "{d_mm:e} mm {d_rot:e}");
 }
@@ -152,7 +152,7 @@ fn linuxcnc_style_program_with_tcpm() {
     let text =
         "%\n( LinuxCNC 5-axis, TCP on )\nG21 G17 G90 G94 G40 G49 G64 P0.01\nT1 M6\nG43.4 H1\n\
                 G0 X0 Y0 Z50 B0 C0\nG1 X0 Y0 Z0 B30 C90 F1000\nG1 X10\nG49\nM2\n%\n";
-    let r = import_bytes("l.ngc", text.as_bytes(), None, &params, FrameId::Workpiece).unwrap();
+    let r = import_bytes("l.ngc", text.as_bytes(), None, &params, RefFrame::Workpiece).unwrap();
     // the 30° turn of line 7 is subdivided (max_rotation_step_deg); its end point is the
     // last point carrying line 7
     let p = r

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use uv_toolpath::{import_bytes, Format, FrameId, ImportParams};
+use uv_toolpath::{import_bytes, Format, ImportParams, RefFrame};
 
 #[test]
 fn fuzz_regressions_do_not_panic() {
@@ -25,7 +25,7 @@ fn fuzz_regressions_do_not_panic() {
             Some(Format::Clsf),
             Some(Format::Csv),
         ] {
-            if let Err(e) = import_bytes("r", &bytes, format, &params, FrameId::BaseLink) {
+            if let Err(e) = import_bytes("r", &bytes, format, &params, RefFrame::BaseLink) {
                 let msg = e.to_string();
                 assert!(
                     msg.starts_with("r:") && !msg.contains('\n'),

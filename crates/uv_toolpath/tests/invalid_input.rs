@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used, clippy::field_reassign_with_default)]
 
-use uv_toolpath::{import_bytes, import_file, Format, FrameId, ImportParams, ToolpathError};
+use uv_toolpath::{import_bytes, import_file, Format, ImportParams, RefFrame, ToolpathError};
 
 fn import(
     name: &str,
@@ -15,7 +15,7 @@ fn import(
         text.as_bytes(),
         format,
         &ImportParams::default(),
-        FrameId::Workpiece,
+        RefFrame::Workpiece,
     )
 }
 
@@ -97,7 +97,7 @@ fn missing_file_is_named() {
         "/nonexistent/part.nc".as_ref(),
         None,
         &ImportParams::default(),
-        FrameId::Workpiece,
+        RefFrame::Workpiece,
     )
     .unwrap_err()
     .to_string();

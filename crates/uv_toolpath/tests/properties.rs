@@ -7,7 +7,7 @@ use proptest::prelude::*;
 use uv_toolpath::clsf::parse_clsf;
 use uv_toolpath::csv::parse_csv;
 use uv_toolpath::gcode::parse_gcode;
-use uv_toolpath::{import_bytes, FrameId, ImportParams, ReferencePath};
+use uv_toolpath::{import_bytes, ImportParams, RefFrame, ReferencePath};
 
 /// G-code-looking token soup: real words, junk, comments, newlines.
 fn gcode_soup() -> impl Strategy<Value = String> {
@@ -71,7 +71,7 @@ proptest! {
         let _ = parse_gcode("f", &bytes, [true, true, true]);
         let _ = parse_clsf("f", &bytes);
         let _ = parse_csv("f", &bytes);
-        if let Err(e) = import_bytes("f", &bytes, None, &ImportParams::default(), FrameId::BaseLink) {
+        if let Err(e) = import_bytes("f", &bytes, None, &ImportParams::default(), RefFrame::BaseLink) {
             let msg = e.to_string();
             prop_assert!(msg.starts_with("f:") && !msg.contains('\n'), "{}", msg);
         }
@@ -84,7 +84,7 @@ proptest! {
         let mut params = ImportParams::default();
         params.resample.enabled = resample;
         params.resample.step_mm = 50.0;
-        match import_bytes("g.nc", text.as_bytes(), Some(uv_toolpath::Format::Gcode), &params, FrameId::Workpiece) {
+        match import_bytes("g.nc", text.as_bytes(), Some(uv_toolpath::Format::Gcode), &params, RefFrame::Workpiece) {
             Ok(imported) => {
                 if let Err(e) = imported.reference.check("g.nc") {
                     // only astronomically large coordinates may lose orthonormality
@@ -143,7 +143,7 @@ proptest! {
         }
         let mut params = ImportParams::default();
         params.standoff_mm = standoff;
-        let imported = import_bytes("p.nc", text.as_bytes(), None, &params, FrameId::BaseLink).unwrap();
+        let imported = import_bytes("p.nc", text.as_bytes(), None, &params, RefFrame::BaseLink).unwrap();
         let json = serde_json::to_vec(&imported.reference).unwrap();
         let back = ReferencePath::from_json_slice("p.json", &json).unwrap();
         prop_assert_eq!(back, imported.reference);

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use uv_toolpath::windshield::{sample_files, WindshieldSpec};
-use uv_toolpath::{import_file, Format, FrameId, ImportParams, ReferencePath};
+use uv_toolpath::{import_file, Format, ImportParams, RefFrame, ReferencePath};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -49,19 +49,25 @@ fn params_file_matches_the_documented_defaults() {
 #[test]
 fn gcode_clsf_and_csv_give_the_same_frames() {
     let params = params();
-    let g = import_file(&fixture("windshield.nc"), None, &params, FrameId::Workpiece).unwrap();
+    let g = import_file(
+        &fixture("windshield.nc"),
+        None,
+        &params,
+        RefFrame::Workpiece,
+    )
+    .unwrap();
     let c = import_file(
         &fixture("windshield.cls"),
         None,
         &params,
-        FrameId::Workpiece,
+        RefFrame::Workpiece,
     )
     .unwrap();
     let v = import_file(
         &fixture("windshield.csv"),
         None,
         &params,
-        FrameId::Workpiece,
+        RefFrame::Workpiece,
     )
     .unwrap();
     assert_eq!(g.summary.format, Format::Gcode);
@@ -91,14 +97,14 @@ fn gcode_clsf_and_csv_give_the_same_frames() {
         &fixture("windshield.nc"),
         None,
         &resampled,
-        FrameId::BaseLink,
+        RefFrame::BaseLink,
     )
     .unwrap();
     let c = import_file(
         &fixture("windshield.cls"),
         None,
         &resampled,
-        FrameId::BaseLink,
+        RefFrame::BaseLink,
     )
     .unwrap();
     let (d_mm, d_rad) = max_difference(&g.reference, &c.reference);
@@ -114,7 +120,7 @@ fn swath_structure_is_kept() {
         &fixture("windshield.nc"),
         None,
         &params(),
-        FrameId::Workpiece,
+        RefFrame::Workpiece,
     )
     .unwrap();
     let s = &g.summary;
@@ -156,7 +162,7 @@ fn part_is_placed_in_front_of_the_robot() {
         &fixture("windshield.nc"),
         None,
         &params(),
-        FrameId::BaseLink,
+        RefFrame::BaseLink,
     )
     .unwrap();
     let s = &g.summary;

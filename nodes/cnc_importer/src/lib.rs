@@ -11,7 +11,7 @@ use uv_print_msgs::builtin_interfaces::Time;
 use uv_print_msgs::nav_msgs::Path as PathMsg;
 use uv_print_msgs::{ImportCncRequest, ImportCncResponse, PrintFlags};
 use uv_ros_common::{convert, Params};
-use uv_toolpath::{Format, FrameId, ImportParams};
+use uv_toolpath::{Format, ImportParams, RefFrame};
 
 /// The node's settings.
 #[derive(Debug, Clone)]
@@ -122,7 +122,7 @@ impl Importer {
         stamp: Time,
     ) -> Result<Imported, ImportRefusal> {
         let imported =
-            uv_toolpath::import_file(file, format, &self.settings.import, FrameId::BaseLink)?;
+            uv_toolpath::import_file(file, format, &self.settings.import, RefFrame::BaseLink)?;
         let (path, flags) =
             convert::path_to_msgs(&imported.reference, stamp, &file.display().to_string())?;
         let points = u32::try_from(path.poses.len()).unwrap_or(u32::MAX);

@@ -5,7 +5,7 @@
 //! [`ConvertError`] naming the field (`reference.poses[12].pose.orientation`) and the reason.
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use uv_core::reference::{FrameId, Placement, ReferencePath, ReferencePoint};
+use uv_core::reference::{Placement, RefFrame, ReferencePath, ReferencePoint};
 use uv_core::{CoreError, JointTrajectory, TrajectoryPoint};
 use uv_metrics::Metrics;
 use uv_print_msgs::builtin_interfaces::{Duration, Time};
@@ -93,7 +93,7 @@ pub fn path_to_msgs(
     stamp: Time,
     source_file: &str,
 ) -> Result<(Path, PrintFlags), ConvertError> {
-    if reference.frame_id != FrameId::BaseLink {
+    if reference.frame_id != RefFrame::BaseLink {
         return Err(ConvertError::ReferenceNotInBase);
     }
     let header = Header {
@@ -185,7 +185,7 @@ pub fn reference_from_msg(
         });
     }
     let reference = ReferencePath {
-        frame_id: FrameId::BaseLink,
+        frame_id: RefFrame::BaseLink,
         base_from_workpiece: Placement::identity(),
         points,
     };
@@ -316,7 +316,7 @@ mod tests {
     fn sample() -> ReferencePath {
         let r = Rotation3::from_euler_angles(0.3, -2.0, 1.0).into_inner();
         ReferencePath {
-            frame_id: FrameId::BaseLink,
+            frame_id: RefFrame::BaseLink,
             base_from_workpiece: Placement::identity(),
             points: vec![
                 ReferencePoint {

@@ -91,7 +91,7 @@ pub fn f64s(v: &Value) -> Vec<f64> {
 /// `part` imported as the cnc_importer node does (params/toolpath.yaml, base_link).
 pub fn imported_reference(part: &Path) -> ReferencePath {
     let params = uv_toolpath::ImportParams::load(&repo().join("params/toolpath.yaml")).unwrap();
-    uv_toolpath::import_file(part, None, &params, uv_toolpath::FrameId::BaseLink)
+    uv_toolpath::import_file(part, None, &params, uv_toolpath::RefFrame::BaseLink)
         .unwrap()
         .reference
 }
