@@ -181,10 +181,11 @@ impl Default for ReacherParams {
     }
 }
 
-/// Printing MDP (paper §4.2).
+/// The printing MDP (paper §4.2): `print` in the RL recipes (not uv_toolpath's
+/// `PrintParams`, the importer's printing rules).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct PrintParams {
+pub struct PrintMdpParams {
     /// Eq. 25 weights: ∂ per mm of position error, ε per degree of orientation error,
     /// η on the remaining fraction (1 − C).
     pub w_position_per_mm: f64,
@@ -243,9 +244,9 @@ pub enum Observation {
     Relative,
 }
 
-impl Default for PrintParams {
+impl Default for PrintMdpParams {
     fn default() -> Self {
-        PrintParams {
+        PrintMdpParams {
             w_position_per_mm: 1.0,
             w_orientation_per_deg: 1.0,
             w_completion: 1.0,
@@ -401,7 +402,7 @@ pub struct RlParams {
     pub bc: BcParams,
     pub her: HerParams,
     pub reacher: ReacherParams,
-    pub print: PrintParams,
+    pub print: PrintMdpParams,
     pub expert: ExpertParams,
     pub dagger: DaggerParams,
     pub train: TrainParams,

@@ -12,7 +12,7 @@ use tch::{nn, Device, Kind, Tensor};
 
 use crate::error::{io_err, Result, RlError};
 use crate::nets::{Actor, NetSpec};
-use crate::params::PrintParams;
+use crate::params::PrintMdpParams;
 
 /// What a shipped policy file carries beside its weights (`NAME.json` next to
 /// `NAME.safetensors`): the network shapes and the MDP it was trained on.
@@ -22,7 +22,7 @@ pub struct PolicyMeta {
     pub spec: NetSpec,
     pub env: String,
     pub algo: String,
-    pub print: PrintParams,
+    pub print: PrintMdpParams,
     /// How it was made: recipe file, seed, episodes, reference.
     pub recipe: String,
     pub seed: u64,

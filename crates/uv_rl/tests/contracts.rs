@@ -73,7 +73,7 @@ fn the_expert_action_tracks_the_synthetic_path_exactly() {
     // replaying the unperturbed expert labels reproduces the expert's joints
     let mut env = PrintEnv::new(
         task.clone(),
-        uv_rl::params::PrintParams {
+        uv_rl::params::PrintMdpParams {
             horizon: 0,
             start_noise_rad: 0.0,
             p_start_at_rest: 1.0,
@@ -305,7 +305,7 @@ fn turn_points_include_the_expert_s_large_corrections_when_asked() {
     };
     let mut mdp = PrintMdp {
         task: task.clone(),
-        params: uv_rl::params::PrintParams {
+        params: uv_rl::params::PrintMdpParams {
             turn_min_deg: 1e9,
             ..Default::default()
         },

@@ -62,7 +62,7 @@ use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
 
 use super::{Env, Step};
 use crate::error::{Result, RlError};
-use crate::params::{Observation, PrintParams};
+use crate::params::{Observation, PrintMdpParams};
 use crate::rng::Rng;
 
 pub const OBS_DIM: usize = 34;
@@ -222,7 +222,7 @@ pub fn pose_errors(pose: &Isometry3<f64>, target: &Isometry3<f64>) -> (f64, f64)
 #[derive(Debug, Clone)]
 pub struct PrintMdp {
     pub task: Arc<PrintTask>,
-    pub params: PrintParams,
+    pub params: PrintMdpParams,
 }
 
 impl PrintMdp {
@@ -433,7 +433,7 @@ impl PrintMdp {
     }
 
     /// First index of a `h`-step window: uniform over the path, or — with probability
-    /// `p_start_in_turns` — one that contains a turn (see [`PrintParams::p_start_in_turns`]).
+    /// `p_start_in_turns` — one that contains a turn (see [`PrintMdpParams::p_start_in_turns`]).
     /// Draws nothing extra from `rng` when that probability is 0.
     pub fn window_start(&self, h: usize, rng: &mut Rng) -> usize {
         let n = self.task.len();
@@ -452,14 +452,18 @@ impl PrintMdp {
 
 impl PrintEnv {
     /// The task must hold expert joints (start states).
-    pub fn new(task: Arc<PrintTask>, params: PrintParams, seed: u64) -> Result<Self> {
+    pub fn new(task: Arc<PrintTask>, params: PrintMdpParams, seed: u64) -> Result<Self> {
         Self::with_tasks(vec![task], params, seed)
     }
 
     /// Episodes over several parts: each reset draws one uniformly (a part, not a point,
     /// is the unit, so a short part is trained as often as a long one). With one task
     /// nothing extra is drawn, so single-part runs keep their random streams.
-    pub fn with_tasks(tasks: Vec<Arc<PrintTask>>, params: PrintParams, seed: u64) -> Result<Self> {
+    pub fn with_tasks(
+        tasks: Vec<Arc<PrintTask>>,
+        params: PrintMdpParams,
+        seed: u64,
+    ) -> Result<Self> {
         let Some(task) = tasks.first().cloned() else {
             return Err(RlError::Reference {
                 reason: "the printing environment needs at least one part".into(),
@@ -570,9 +574,9 @@ mod tests {
         let obs = |t: &PrintTask, observation| {
             let mdp = PrintMdp {
                 task: Arc::new(t.clone()),
-                params: PrintParams {
+                params: PrintMdpParams {
                     observation,
-                    ..PrintParams::default()
+                    ..PrintMdpParams::default()
                 },
             };
             mdp.observe(&mdp.expert_state(&t.expert_q, 10, true))
@@ -595,7 +599,7 @@ mod tests {
     #[test]
     fn a_corpus_environment_draws_every_part() {
         let parts = vec![Arc::new(task(40)), Arc::new(task(90))];
-        let mut env = PrintEnv::with_tasks(parts, PrintParams::default(), 3).unwrap();
+        let mut env = PrintEnv::with_tasks(parts, PrintMdpParams::default(), 3).unwrap();
         let mut seen = std::collections::BTreeSet::new();
         for _ in 0..40 {
             env.reset(None);
@@ -604,15 +608,15 @@ mod tests {
             assert!(i_end < env.mdp.task.len() && i0 < i_end);
         }
         assert_eq!(seen.into_iter().collect::<Vec<_>>(), [40, 90]);
-        let e = PrintEnv::with_tasks(Vec::new(), PrintParams::default(), 3).unwrap_err();
+        let e = PrintEnv::with_tasks(Vec::new(), PrintMdpParams::default(), 3).unwrap_err();
         assert!(e.to_string().contains("at least one part"), "{e}");
     }
 
     #[test]
     fn one_part_draws_what_it_always_drew() {
         let t = Arc::new(task(60));
-        let mut one = PrintEnv::new(t.clone(), PrintParams::default(), 5).unwrap();
-        let mut list = PrintEnv::with_tasks(vec![t], PrintParams::default(), 5).unwrap();
+        let mut one = PrintEnv::new(t.clone(), PrintMdpParams::default(), 5).unwrap();
+        let mut list = PrintEnv::with_tasks(vec![t], PrintMdpParams::default(), 5).unwrap();
         for _ in 0..10 {
             assert_eq!(one.reset(None), list.reset(None));
             assert_eq!(one.window(), list.window());
