@@ -1,7 +1,7 @@
 //! The `planner` node's logic, without DDS, so that it is tested by replay (messages and
 //! requests fed in-process, the reply and what it would publish checked):
 //!
-//! * [`Planner::from_params`]: the node's parameters, its robot model and every method of
+//! * [`PlanService::from_params`]: the node's parameters, its robot model and every method of
 //!   the registry (the learned policies loaded once);
 //! * [`PlannerNode`]: the latest reference path, run-time parameter sets and `plan_path`
 //!   requests in; the reply and the plan to publish on `planned_trajectory_info` /
@@ -32,7 +32,7 @@ const LEARNED: [(MethodId, &str); 3] = [
 
 /// The robot model, the planner parameters and every method.
 #[derive(Debug)]
-pub struct Planner {
+pub struct PlanService {
     robot: Robot,
     tcp: FrameId,
     params: PlannerConfig,
@@ -74,7 +74,7 @@ pub struct PlanOutput {
     pub method: String,
 }
 
-impl Planner {
+impl PlanService {
     /// Plans `reference` with `method` ("" = `default_method`), checks the plan against
     /// the reference and stamps its trajectory `stamp`.
     pub fn plan(
@@ -261,10 +261,10 @@ fn learned_methods(params: &mut Params, default_method: &str) -> anyhow::Result<
     Ok(learned)
 }
 
-impl Planner {
+impl PlanService {
     /// `default_method`, the policy files, `planner_params_file`, `timing`, `robot_params`
     /// and `tcp_frame`, each checked, every method in the registry.
-    pub fn from_params(params: &mut Params) -> anyhow::Result<Planner> {
+    pub fn from_params(params: &mut Params) -> anyhow::Result<PlanService> {
         let default_method: String = params.get_checked(
             "default_method",
             PlanPathRequest::METHOD_GAIL_SAC.to_owned(),
@@ -283,7 +283,7 @@ impl Planner {
                 .into_iter()
                 .map(|l| Box::new(l) as Box<dyn uv_methods::Planner>),
         );
-        Ok(Planner {
+        Ok(PlanService {
             robot,
             tcp,
             params: planner_params,
@@ -307,14 +307,14 @@ pub struct Publish {
 #[derive(Debug)]
 pub struct PlannerNode {
     /// The methods and their settings.
-    pub planner: Planner,
+    pub planner: PlanService,
     /// The latest `reference_path` (+ `reference_path_print`).
     pub latest: LatestReference,
 }
 
 impl PlannerNode {
     /// No reference path yet.
-    pub fn new(planner: Planner) -> PlannerNode {
+    pub fn new(planner: PlanService) -> PlannerNode {
         PlannerNode {
             planner,
             latest: LatestReference::default(),

@@ -37,7 +37,7 @@
 
 use std::time::Duration;
 
-use planner::{Planner, PlannerNode, Publish};
+use planner::{PlanService, PlannerNode, Publish};
 use uv_print_msgs::builtin_interfaces::Time;
 use uv_print_msgs::nav_msgs::Path as PathMsg;
 use uv_print_msgs::trajectory_msgs::JointTrajectory as JointTrajectoryMsg;
@@ -47,13 +47,13 @@ use uv_ros_common::params::Declared;
 use uv_ros_common::runner::NodeProgram;
 use uv_ros_common::{Params, RosNode, Waiter};
 
-struct Program(Planner);
+struct Program(PlanService);
 
 impl NodeProgram for Program {
     const NAME: &'static str = "planner";
 
     fn configure(params: &mut Params) -> anyhow::Result<Program> {
-        Planner::from_params(params).map(Program)
+        PlanService::from_params(params).map(Program)
     }
 
     fn settable(declared: Declared) -> Declared {

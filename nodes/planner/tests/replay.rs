@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use cnc_importer::{Imported, Importer};
 use evaluator::{EvaluatorNode, Scorer, INFO_WAIT};
-use planner::{Planner, PlannerNode, Publish};
+use planner::{PlanService, PlannerNode, Publish};
 use ros2_client::ParameterValue;
 use uv_print_msgs::builtin_interfaces::Time;
 use uv_print_msgs::{EvaluatePathRequest, PlanPathRequest};
@@ -54,7 +54,7 @@ fn request(method: &str) -> PlanPathRequest {
 
 fn planner_node() -> PlannerNode {
     let mut p = params("planner", &[]);
-    let planner = Planner::from_params(&mut p).unwrap();
+    let planner = PlanService::from_params(&mut p).unwrap();
     // every parameter was read; the two run-time ones are declared settable
     let declared = planner::settable(p.finish().unwrap());
     assert!(declared.settable.contains_key("default_method"));
