@@ -82,15 +82,12 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     let (reference, first) = read_reference_and_first(&args.reference, &paths[0])?;
     let evaluator = Evaluator::new(&robot, tcp, &reference)
         .with_context(|| format!("preparing the reference {}", args.reference.display()))?;
-    let mut first = Some(first);
     let mut evaluations: Vec<Evaluation> = Vec::with_capacity(paths.len());
-    for path in &paths {
-        let file = path.display().to_string();
-        let traj = match first.take() {
-            Some(traj) => traj,
-            None => JointTrajectory::load(path)?,
-        };
-        evaluations.push(evaluator.evaluate(&traj, &file)?);
+    evaluations.push(evaluator.evaluate(&first, &paths[0].display().to_string())?);
+    drop(first);
+    for path in &paths[1..] {
+        let traj = JointTrajectory::load(path)?;
+        evaluations.push(evaluator.evaluate(&traj, &path.display().to_string())?);
     }
     print_results(args, &reference, &paths, &names, &evaluations)?;
     if let Some(dir) = &args.plot {

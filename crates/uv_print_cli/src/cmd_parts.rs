@@ -14,7 +14,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context as _;
-use clap::ValueEnum as _;
 use serde::Serialize;
 use uv_core::JointTrajectory;
 use uv_planning::{PlannerConfig, TimingMode};
@@ -186,12 +185,6 @@ fn swath_speeds(
     (held.iter().copied().reduce(f64::min), slow)
 }
 
-fn method_name(m: PlanMethodArg) -> String {
-    m.to_possible_value()
-        .map(|v| v.get_name().to_string())
-        .unwrap_or_default()
-}
-
 /// Runs `uv_print parts`: every case with every method, then `table.json`, `table.md`
 /// and the table on stdout.
 pub fn run(a: &PartsArgs) -> anyhow::Result<()> {
@@ -253,7 +246,7 @@ impl CaseRun<'_> {
     /// against the reference and by the bridge's stream check, logged on stderr. A
     /// planner's refusal is the row's reason, not an error.
     fn row(&self, method: PlanMethodArg) -> anyhow::Result<Row> {
-        let name = method_name(method);
+        let name = method.name();
         let mut row = self.unplanned_row(name.clone());
         let t0 = Instant::now();
         let planned = plan_one(self.robot, self.tcp, self.reference, method, self.cfg);

@@ -82,11 +82,6 @@ impl PlanMethodArg {
         self.0.name().to_owned()
     }
 
-    /// The method in the registry (`uv_methods`).
-    pub(crate) fn id(self) -> anyhow::Result<MethodId> {
-        Ok(self.0)
-    }
-
     /// Its planner: a classical one, or the learned one with `policy` (default: shipped)
     /// and the optional `--refine` correction.
     pub(crate) fn planner(
@@ -94,7 +89,7 @@ impl PlanMethodArg {
         policy: Option<&std::path::Path>,
         refine_max_deg: Option<f64>,
     ) -> anyhow::Result<Box<dyn Planner>> {
-        let id = self.id()?;
+        let id = self.0;
         Ok(match id.classical() {
             Some(m) => Box::new(Classical(m)),
             None => Box::new(learned_planner(id, policy, refine_max_deg)?),
@@ -246,7 +241,7 @@ mod tests {
     fn bc_sac_is_the_bc_method_as_in_train_and_over_ros() {
         let arg = PlanMethodArg::from_str("bc-sac", false).unwrap();
         assert_eq!(arg, PlanMethodArg(MethodId::Bc));
-        assert_eq!(arg.id().unwrap(), MethodId::parse("bc-sac").unwrap());
+        assert_eq!(Some(arg.0), MethodId::parse("bc-sac"));
         assert_eq!(PlanMethodArg::from_str("bc", false).unwrap(), arg);
         assert!(PlanMethodArg::from_str("bcsac", false).is_err());
     }

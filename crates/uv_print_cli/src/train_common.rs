@@ -20,12 +20,15 @@ pub enum EnvArg {
 pub struct AlgoArg(pub Algo);
 
 /// [`Algo::ALL`] as command-line values.
-const ALGOS: [AlgoArg; 4] = [
-    AlgoArg(Algo::ALL[0]),
-    AlgoArg(Algo::ALL[1]),
-    AlgoArg(Algo::ALL[2]),
-    AlgoArg(Algo::ALL[3]),
-];
+const ALGOS: [AlgoArg; Algo::ALL.len()] = {
+    let mut out = [AlgoArg(Algo::Sac); Algo::ALL.len()];
+    let mut i = 0;
+    while i < Algo::ALL.len() {
+        out[i] = AlgoArg(Algo::ALL[i]);
+        i += 1;
+    }
+    out
+};
 
 impl clap::ValueEnum for AlgoArg {
     fn value_variants<'a>() -> &'a [Self] {

@@ -89,11 +89,6 @@ impl GailSac {
         }
     }
 
-    /// The discriminator (once the agent is built).
-    pub fn discriminator(&self) -> Option<&GailDiscriminator> {
-        self.disc.as_ref()
-    }
-
     /// Whether the discriminator learns at `episode`: during the imitation episodes, or
     /// for as long as it makes the adversarial reward.
     fn discriminator_active(&self, episode: usize) -> bool {
