@@ -8,7 +8,7 @@
 //! * the learned policies `gail-sac`, `sac` and `bc` (`bc-sac`, the name `uv_print train`
 //!   uses, is the same method) from `uv_rl`, each a policy file loaded once.
 //!
-//! Every method returns the same [`PlannedPath`]: the timed trajectory, the per-point
+//! Every method returns the same [`Plan`] (`uv_planning`'s): the timed trajectory, the per-point
 //! diagnostics of the check every plan gets (forward kinematics against the reference, reach,
 //! branches, held speed; `uv_planning::check_plan`) and the notes. Timing follows the
 //! planner parameters' `common.timing` for every method (the print-grade planner is always
@@ -17,10 +17,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use uv_core::JointTrajectory;
 use uv_core::ReferencePath;
 use uv_kinematics::{FrameId, Robot};
-use uv_planning::{Method, PlannerConfig, PointDiagnostic};
+use uv_planning::{Method, Plan, PlannerConfig};
 use uv_rl::policy::PrintPolicy;
 
 /// One planning method, by its name on the command line and over ROS.
@@ -151,25 +150,6 @@ pub enum MethodError {
     },
 }
 
-/// What every method returns.
-#[derive(Debug, Clone)]
-pub struct PlannedPath {
-    pub method: MethodId,
-    /// The timed trajectory (for a learned method: the pure policy's).
-    pub trajectory: JointTrajectory,
-    /// The points with at least one issue or fact (`uv_planning::check_plan` for every
-    /// method, plus the planner's own).
-    pub diagnostics: Vec<PointDiagnostic>,
-    /// One-line facts about the run.
-    pub notes: Vec<String>,
-    /// Learned methods: the pure policy's largest position (mm) and orientation (degrees,
-    /// the geodesic angle of the error rotation, as `max_orientation_error_deg` everywhere)
-    /// errors over the reference.
-    pub policy_errors: Option<(f64, f64)>,
-    /// Learned methods with `refine`: the bounded correction's trajectory, reported apart.
-    pub refined: Option<JointTrajectory>,
-}
-
 /// One planning method.
 pub trait Planner {
     fn id(&self) -> MethodId;
@@ -180,7 +160,7 @@ pub trait Planner {
         tcp: FrameId,
         reference: &ReferencePath,
         cfg: &PlannerConfig,
-    ) -> Result<PlannedPath, MethodError>;
+    ) -> Result<Plan, MethodError>;
 }
 
 /// MOVE, GA, PSO or the print-grade planner.
@@ -204,21 +184,11 @@ impl Planner for Classical {
         tcp: FrameId,
         reference: &ReferencePath,
         cfg: &PlannerConfig,
-    ) -> Result<PlannedPath, MethodError> {
+    ) -> Result<Plan, MethodError> {
         let method = self.id();
-        let p = uv_planning::plan(robot, tcp, reference, self.0, cfg).map_err(|error| {
-            MethodError::Plan {
-                method: method.name(),
-                error,
-            }
-        })?;
-        Ok(PlannedPath {
-            method,
-            trajectory: p.trajectory,
-            diagnostics: p.diagnostics,
-            notes: p.notes,
-            policy_errors: None,
-            refined: None,
+        uv_planning::plan(robot, tcp, reference, self.0, cfg).map_err(|error| MethodError::Plan {
+            method: method.name(),
+            error,
         })
     }
 }
@@ -334,13 +304,13 @@ impl Planner for Learned {
         tcp: FrameId,
         reference: &ReferencePath,
         cfg: &PlannerConfig,
-    ) -> Result<PlannedPath, MethodError> {
+    ) -> Result<Plan, MethodError> {
         let name = self.method.name();
         let policy = self.policy.as_ref().map_err(|why| MethodError::NoPolicy {
             method: name,
             reason: why.to_string(),
         })?;
-        let p = uv_rl::plan::plan_timed(
+        let mut p = uv_rl::plan::plan_timed(
             &Arc::new(robot.clone()),
             tcp,
             reference,
@@ -354,16 +324,9 @@ impl Planner for Learned {
             error,
         })?;
         // the check every plan gets: forward kinematics against the reference
-        let (diagnostics, _) =
+        (p.diagnostics, _) =
             uv_planning::check_plan(robot, tcp, reference, &p.trajectory, &cfg.plan);
-        Ok(PlannedPath {
-            method: self.method,
-            trajectory: p.trajectory,
-            diagnostics,
-            notes: p.notes,
-            policy_errors: Some((p.max_position_error_mm, p.max_orientation_error_deg)),
-            refined: p.refined,
-        })
+        Ok(p)
     }
 }
 
@@ -448,7 +411,7 @@ impl Registry {
         tcp: FrameId,
         reference: &ReferencePath,
         cfg: &PlannerConfig,
-    ) -> Result<PlannedPath, MethodError> {
+    ) -> Result<Plan, MethodError> {
         self.get(name)?.plan(robot, tcp, reference, cfg)
     }
 }
@@ -525,9 +488,9 @@ mod tests {
                 }
                 _ => {
                     let p = r.unwrap();
-                    assert_eq!(p.method, m);
+                    assert_eq!(reg.get(m.name()).unwrap().id(), m);
                     assert_eq!(p.trajectory.points.len(), reference.points.len());
-                    assert_eq!(p.policy_errors.is_some(), m.is_learned());
+                    assert_eq!(p.policy.is_some(), m.is_learned());
                 }
             }
         }

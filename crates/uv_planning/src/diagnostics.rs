@@ -103,14 +103,32 @@ pub struct PointDiagnostic {
     pub issues: Vec<PointIssue>,
 }
 
-/// A planned trajectory with its diagnostics.
+/// A planned trajectory with its diagnostics: what every method returns (MOVE, GA, PSO and
+/// the print-grade planner here; the learned methods through `uv_rl::plan::plan_timed`, with
+/// [`Plan::policy`] set).
 #[derive(Debug, Clone)]
 pub struct Plan {
+    /// The timed trajectory (for a learned method: the pure policy's).
     pub trajectory: JointTrajectory,
     /// Only points with at least one issue are listed.
     pub diagnostics: Vec<PointDiagnostic>,
     /// One-line facts about the run (budgets, fitness, lowered speeds).
     pub notes: Vec<String>,
+    /// Learned methods only: what the policy's own rollout reached, and the `--refine`
+    /// trajectory when asked for.
+    pub policy: Option<PolicyFigures>,
+}
+
+/// What a learned method's plan says beyond the common [`Plan`].
+#[derive(Debug, Clone)]
+pub struct PolicyFigures {
+    /// The pure policy's largest position error over the reference, mm.
+    pub max_position_error_mm: f64,
+    /// Its largest orientation error, degrees: the geodesic angle of the error rotation, as
+    /// `max_orientation_error_deg` everywhere.
+    pub max_orientation_error_deg: f64,
+    /// The bounded `--refine` correction's trajectory, reported apart from the pure one.
+    pub refined: Option<JointTrajectory>,
 }
 
 /// The points of a plan with issues `counts` selects, summed up for a one-line report.

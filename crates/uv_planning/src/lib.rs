@@ -173,6 +173,7 @@ fn plan_unchecked(
                 trajectory,
                 diagnostics: seed.diagnostics,
                 notes,
+                policy: None,
             })
         }
     }

@@ -147,6 +147,7 @@ pub fn plan_optimal(
         },
         diagnostics,
         notes: extra_notes,
+        policy: None,
     })
 }
 

@@ -215,7 +215,7 @@ impl Demo<'_> {
         &self,
         m: MethodId,
         label: &str,
-        p: &uv_methods::PlannedPath,
+        p: &uv_planning::Plan,
         plan_ms: f64,
         results: &mut Results,
     ) -> anyhow::Result<Evaluation> {
@@ -354,7 +354,7 @@ fn save_and_evaluate(
     out: &Path,
     m: MethodId,
     label: &str,
-    p: &uv_methods::PlannedPath,
+    p: &uv_planning::Plan,
     plan_ms: f64,
     evaluator: &Evaluator,
     notes: &mut Vec<String>,

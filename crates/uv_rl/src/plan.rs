@@ -192,23 +192,11 @@ pub fn plan_with_policy(
     Ok((mdp, r))
 }
 
-/// A timed plan made by a policy: what `uv_print plan --method sac|gail-sac|bc` and the
-/// planner node's `/plan_path` return.
-#[derive(Debug)]
-pub struct TimedPlan {
-    /// The pure policy output, timed like the other planners.
-    pub trajectory: JointTrajectory,
-    /// The `--refine` output (reported separately), if asked for.
-    pub refined: Option<JointTrajectory>,
-    pub max_position_error_mm: f64,
-    pub max_orientation_error_deg: f64,
-    pub notes: Vec<String>,
-}
-
 /// Roll `policy` out over `reference` and time the joint path as the planner's
 /// `common.timing` says (`uv_planning::time_joint_path`: the nominal arc-length timing at the
 /// print / link speeds, or within the joint limits, from rest to rest). `refine_max_rad`: also
-/// apply the bounded [`refine`] correction, kept apart.
+/// apply the bounded [`refine`] correction, kept apart. The plan's diagnostics are empty:
+/// the caller runs the check every plan gets (`uv_planning::check_plan`).
 pub fn plan_timed(
     robot: &Arc<Robot>,
     tcp: FrameId,
@@ -217,7 +205,7 @@ pub fn plan_timed(
     policy_name: &str,
     refine_max_rad: Option<f64>,
     cfg: &uv_planning::PlannerConfig,
-) -> Result<TimedPlan> {
+) -> Result<uv_planning::Plan> {
     let seed = cfg.common.seed_joints_deg.map(f64::to_radians);
     let (mdp, roll) = plan_with_policy(robot.clone(), tcp, reference, policy, &seed)?;
     let time = |q: &[Joints]| -> Result<(JointTrajectory, Vec<String>)> {
@@ -243,12 +231,15 @@ pub fn plan_timed(
         }
         None => None,
     };
-    Ok(TimedPlan {
+    Ok(uv_planning::Plan {
         trajectory,
-        refined,
-        max_position_error_mm: roll.max_position_error_mm(),
-        max_orientation_error_deg: roll.max_orientation_error_deg(),
+        diagnostics: Vec::new(),
         notes,
+        policy: Some(uv_planning::PolicyFigures {
+            max_position_error_mm: roll.max_position_error_mm(),
+            max_orientation_error_deg: roll.max_orientation_error_deg(),
+            refined,
+        }),
     })
 }
 

@@ -99,10 +99,12 @@ impl PlanService {
         let traj = &plan.trajectory;
         let duration_s = traj.points.last().map_or(0.0, |p| p.t_s);
         let took_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let summary = match plan.policy_errors {
-            Some((position_mm, orientation_deg)) => format!(
-                "{method}: {} points, {duration_s:.2} s, pure policy max position error {position_mm:.3} mm, max orientation error {orientation_deg:.4}°, planned in {took_ms:.1} ms",
+        let summary = match &plan.policy {
+            Some(figures) => format!(
+                "{method}: {} points, {duration_s:.2} s, pure policy max position error {:.3} mm, max orientation error {:.4}°, planned in {took_ms:.1} ms",
                 traj.points.len(),
+                figures.max_position_error_mm,
+                figures.max_orientation_error_deg,
             ),
             None => {
                 let mut s = format!(
