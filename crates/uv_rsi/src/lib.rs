@@ -154,7 +154,7 @@ mod xml;
 pub use bridge::{Bridge, LinkCounters, Packet};
 pub use error::{RsiError, JOINT_NAMES};
 pub use intake::{Intake, IntakeError};
-pub use limits::JointLimits;
+pub use limits::{JointLimits, LimitsFileError};
 pub use protocol::{
     CartesianPose, FixedElement, Reply, ReplyConfig, ReplyFrame, ReplyTemplate, RobotFrame,
     StopElement,

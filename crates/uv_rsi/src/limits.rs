@@ -1,7 +1,44 @@
 //! Joint limits, passed in by the caller (never hard-coded here).
 
+use std::path::Path;
+
 use crate::{RsiError, JOINT_NAMES};
 use serde::{Deserialize, Serialize};
+
+/// A limits file (JSON, [`JointLimits`]' fields) that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LimitsFileError {
+    /// The file cannot be read.
+    #[error("{file}: cannot read it: {os_error}")]
+    Read {
+        /// File name.
+        file: String,
+        /// The operating system's error message.
+        os_error: String,
+    },
+    /// Not JSON, or not of [`JointLimits`]' shape (unknown or missing field, wrong type,
+    /// not six values).
+    #[error("{file}:{line}:{column}: {why}")]
+    Decode {
+        /// File name.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The decoder's message.
+        why: String,
+    },
+    /// Decoded, but a limit is unusable ([`JointLimits::validate`]: names the axis).
+    #[error("{file}: {error}")]
+    Invalid {
+        /// File name.
+        file: String,
+        /// Which axis and what is wrong with it.
+        error: RsiError,
+    },
+}
 
 /// Position, speed and acceleration limits of the six axes.
 ///
@@ -69,6 +106,27 @@ impl JointLimits {
         Ok(())
     }
 
+    /// The limits in the JSON file `path`, checked ([`JointLimits::validate`]); errors name
+    /// the file and the line and column, or the axis.
+    pub fn read_json(path: &Path) -> Result<JointLimits, LimitsFileError> {
+        let file = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| LimitsFileError::Read {
+            file: file.clone(),
+            os_error: e.to_string(),
+        })?;
+        let limits: JointLimits =
+            serde_json::from_slice(&bytes).map_err(|e| LimitsFileError::Decode {
+                file: file.clone(),
+                line: e.line(),
+                column: e.column(),
+                why: e.to_string(),
+            })?;
+        limits
+            .validate()
+            .map_err(|error| LimitsFileError::Invalid { file, error })?;
+        Ok(limits)
+    }
+
     /// Acceleration limits converted to °/s².
     pub fn accel_deg_s2(&self) -> [f64; 6] {
         self.accel_rad_s2.map(f64::to_degrees)
@@ -115,6 +173,69 @@ mod tests {
         l.validate().unwrap();
         assert_eq!(l.max_deg[2], 168.0);
         assert!((l.accel_deg_s2()[0] - 113.6).abs() < 0.1);
+    }
+
+    /// A limits file is read and checked; what is wrong with one is named with the file and
+    /// its line and column, or the axis.
+    #[test]
+    fn limits_files_are_read_and_their_faults_located() {
+        let dir = std::env::temp_dir().join(format!("uv_rsi_limits_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/kr210_r2700_2_limits.json");
+        let l = JointLimits::read_json(&sample).unwrap();
+        assert_eq!(l.max_deg[2], 168.0);
+
+        let missing = dir.join("none.json");
+        let e = JointLimits::read_json(&missing).unwrap_err();
+        assert!(matches!(e, LimitsFileError::Read { .. }), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with(&format!("{}: cannot read it: ", missing.display())),
+            "{e}"
+        );
+
+        let text = include_str!("../config/kr210_r2700_2_limits.json");
+        let unknown = dir.join("unknown_field.json");
+        std::fs::write(
+            &unknown,
+            text.replacen("\"speed_deg_s\"", "\"speed_dps\"", 1),
+        )
+        .unwrap();
+        let e = JointLimits::read_json(&unknown).unwrap_err();
+        let LimitsFileError::Decode { line, why, .. } = &e else {
+            panic!("{e}")
+        };
+        assert!(*line > 0 && why.contains("speed_dps"), "{e}");
+
+        let five = dir.join("five.json");
+        let v: serde_json::Value = serde_json::from_str(text).unwrap();
+        let mut v = v;
+        v["max_deg"].as_array_mut().unwrap().pop();
+        std::fs::write(&five, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+        let e = JointLimits::read_json(&five).unwrap_err();
+        assert!(matches!(e, LimitsFileError::Decode { .. }), "{e}");
+
+        let inverted = dir.join("inverted.json");
+        let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+        v["speed_deg_s"][3] = serde_json::json!(0.0);
+        std::fs::write(&inverted, serde_json::to_string(&v).unwrap()).unwrap();
+        let e = JointLimits::read_json(&inverted).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                LimitsFileError::Invalid {
+                    error: RsiError::InvalidLimits { joint: "A4", .. },
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with(&format!("{}: ", inverted.display())),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

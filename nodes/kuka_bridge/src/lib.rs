@@ -1,5 +1,6 @@
-//! The `kuka_bridge` node's logic, without DDS or sockets, so that it is tested by replay
-//! (a simulated robot and messages fed in-process) and fuzzed:
+//! The `kuka_bridge` node's logic, without DDS, so that it is tested by replay (a simulated
+//! robot and messages fed in-process, `tests/replay.rs`; the RSI thread against the
+//! simulator on loopback, `tests/rsi_thread.rs`) and fuzzed:
 //!
 //! * [`trajectory_from_msg`]: a `trajectory_msgs/JointTrajectory` → a checked
 //!   [`uv_rsi::Trajectory`] (joints by name, bounds, static checks), the same
@@ -9,9 +10,14 @@
 //!   the cycle thread), applies `on_new_trajectory`, and says what to publish on
 //!   `/diagnostics`;
 //! * [`RsiCommand`], [`apply`] and [`Snapshot`]: what crosses to and from the cycle thread,
-//!   which owns the [`uv_rsi::Bridge`].
+//!   which owns the [`uv_rsi::Bridge`];
+//! * [`rsi_thread`]: that thread on its UDP socket, the robot simulator's thread, and
+//!   [`RsiSide`], which starts, feeds, reads and stops them (sockets, no DDS).
 
 use std::net::SocketAddr;
+
+pub mod rsi_thread;
+pub use rsi_thread::{RsiEvent, RsiSettings, RsiSide, RsiThreadError};
 
 use uv_print_msgs::diagnostic_msgs::{DiagnosticStatus, KeyValue};
 use uv_print_msgs::trajectory_msgs::JointTrajectory as JointTrajectoryMsg;

@@ -18,16 +18,11 @@
 //! The stream parameters are params/rsi_stream.yaml's keys (same defaults and checks as
 //! `uv_print stream`); see [`uv_rsi::StreamConfig`].
 
-use std::net::{SocketAddr, UdpSocket};
+use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver, Sender};
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use anyhow::Context as _;
-use kuka_bridge::Supervisor;
-use kuka_bridge::{apply, diagnostic_status, Level, Report, RsiCommand, RsiOutcome, Snapshot};
+use kuka_bridge::{diagnostic_status, Level, Report, RsiSettings, RsiSide, Snapshot, Supervisor};
 use ros2_client::Publisher;
 use uv_print_msgs::builtin_interfaces::Time;
 use uv_print_msgs::diagnostic_msgs::DiagnosticArray;
@@ -38,149 +33,12 @@ use uv_print_msgs::trajectory_msgs::JointTrajectory as JointTrajectoryMsg;
 use uv_ros_common::node::qos_default;
 use uv_ros_common::runner::NodeProgram;
 use uv_ros_common::{RosNode, Waiter};
-use uv_rsi::bridge::Event;
-use uv_rsi::{Bridge, Intake, JointLimits, Reply, Session, StreamConfig, StreamConfigError};
+use uv_rsi::{JointLimits, StreamConfig, StreamConfigError};
 
 #[derive(Debug, Clone)]
 struct Settings {
-    rsi_address: SocketAddr,
-    simulator: bool,
-    start_joints_deg: [f64; 6],
-    stream: StreamConfig,
-    limits: JointLimits,
+    rsi: RsiSettings,
     publish_period: Duration,
-    joint_names: [String; 6],
-}
-
-/// What the RSI thread tells the node.
-#[derive(Debug)]
-enum RsiEvent {
-    Outcome(RsiOutcome),
-    RobotLost,
-    Failed(String),
-}
-
-/// The RSI cycle: answer the robot's packets, apply the node's commands between cycles,
-/// copy the state out for the node.
-fn rsi_loop(
-    socket: &UdpSocket,
-    mut bridge: Bridge,
-    commands: &Receiver<RsiCommand>,
-    events: &Sender<RsiEvent>,
-    shared: &Mutex<Snapshot>,
-    done: &AtomicBool,
-) -> anyhow::Result<()> {
-    // 100 ms: the shutdown flag is seen and the robot's timeout checked at least that often
-    socket.set_read_timeout(Some(Duration::from_millis(100)))?;
-    Bridge::prepare_socket(socket)?;
-    let mut reply = Reply::default();
-    while !done.load(Ordering::Relaxed) {
-        while let Ok(command) = commands.try_recv() {
-            let outcome = apply(&mut bridge, command);
-            let _ = events.send(RsiEvent::Outcome(outcome));
-        }
-        match bridge.serve_one(socket, &mut reply) {
-            Ok(Event::Silence { robot_lost: true }) => {
-                let _ = events.send(RsiEvent::RobotLost);
-            }
-            Ok(_) => {}
-            Err(e) => return Err(e).context("RSI socket"),
-        }
-        // never wait for the node in the cycle: it reads a copy at most one cycle old
-        if let Ok(mut s) = shared.try_lock() {
-            *s = Snapshot::of(&bridge);
-        }
-    }
-    Ok(())
-}
-
-fn snapshot(shared: &Mutex<Snapshot>) -> Snapshot {
-    *shared
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// With `simulator`: the robot-side RSI simulator on a thread of its own, sending to
-/// `pc_addr`; else a log line that the bridge waits for the robot's packets (and a warning
-/// when no robot address is set).
-fn start_simulator_or_wait(
-    s: &Settings,
-    pc_addr: std::net::SocketAddr,
-    done: &Arc<AtomicBool>,
-) -> anyhow::Result<Option<SimThread>> {
-    Ok(if s.simulator {
-        let robot = UdpSocket::bind("127.0.0.1:0").context("bind the simulator socket")?;
-        let mut cfg = uv_rsi::sim::SimConfig::new(pc_addr, s.start_joints_deg);
-        cfg.cycle_s = s.stream.cycle_s;
-        cfg.max_cycles = u64::MAX;
-        cfg.late_limit = u64::MAX;
-        let d = Arc::clone(done);
-        log::info!("RSI simulator on {} → {pc_addr}", robot.local_addr()?);
-        Some(std::thread::spawn(move || {
-            uv_rsi::sim::run_simulator(&cfg, &robot, &d)
-        }))
-    } else {
-        if s.stream.robot_address.is_empty() {
-            log::warn!(
-                "robot_address is not set: the first RSI sender is taken for the robot; set it to the controller's IP"
-            );
-        }
-        log::info!(
-            "waiting for the robot's RSI packets on {pc_addr} (robot_address: {})",
-            if s.stream.robot_address.is_empty() {
-                "the first sender"
-            } else {
-                &s.stream.robot_address
-            }
-        );
-        None
-    })
-}
-
-/// The simulator's thread: its statistics at the end, or why it stopped.
-type SimThread = std::thread::JoinHandle<Result<uv_rsi::sim::SimStats, uv_rsi::RsiError>>;
-
-/// Join the simulator's thread and log how it ended.
-fn log_simulator_end(sim: SimThread) {
-    match sim.join() {
-        Ok(Ok(stats)) => log::info!(
-            "simulator: {} cycles, {} late",
-            stats.cycles,
-            stats.late_replies
-        ),
-        Ok(Err(e)) => log::warn!("simulator: {e}"),
-        Err(_) => log::warn!("the simulator thread panicked"),
-    }
-}
-
-/// The RSI thread: placed as the stream parameters say (priority, CPU), then
-/// [`rsi_loop`]; a failure is also sent as an event, so the node reports it.
-fn spawn_rsi_thread(
-    socket: UdpSocket,
-    bridge: Bridge,
-    stream: StreamConfig,
-    commands: Receiver<RsiCommand>,
-    events: Sender<RsiEvent>,
-    shared: Arc<Mutex<Snapshot>>,
-    done: Arc<AtomicBool>,
-) -> anyhow::Result<std::thread::JoinHandle<anyhow::Result<()>>> {
-    std::thread::Builder::new()
-        .name("rsi".into())
-        .spawn(move || {
-            let result = uv_rsi::rt::apply_to_current_thread(&stream)
-                .map_err(anyhow::Error::from)
-                .and_then(|placed| {
-                    if placed.priority.is_some() || placed.cpu.is_some() {
-                        log::info!("RSI thread: {placed:?}");
-                    }
-                    rsi_loop(&socket, bridge, &commands, &events, &shared, &done)
-                });
-            if let Err(e) = &result {
-                let _ = events.send(RsiEvent::Failed(format!("{e:#}")));
-            }
-            result
-        })
-        .context("spawn the RSI thread")
 }
 
 /// A report at its level in the log.
@@ -189,18 +47,6 @@ fn log_report(r: &Report) {
         Level::Ok => log::info!("{}", r.message),
         Level::Warn => log::warn!("{}", r.message),
         Level::Error => log::error!("{}", r.message),
-    }
-}
-
-/// What the supervisor makes of an event of the RSI thread.
-fn report_of(event: RsiEvent, supervisor: &mut Supervisor) -> Option<Report> {
-    match event {
-        RsiEvent::Outcome(o) => supervisor.on_outcome(&o),
-        RsiEvent::RobotLost => Some(supervisor.on_robot_lost()),
-        RsiEvent::Failed(e) => Some(Report {
-            level: Level::Error,
-            message: format!("RSI thread failed: {e}"),
-        }),
     }
 }
 
@@ -231,83 +77,6 @@ fn joint_state(names: &[String], q_deg: &[f64; 6]) -> JointState {
         position: q_deg.iter().map(|v| v.to_radians()).collect(),
         velocity: Vec::new(),
         effort: Vec::new(),
-    }
-}
-
-/// The RSI side of the node: its thread (and the simulator's), the channels to it and the
-/// copy of its state the node reads.
-struct RsiSide {
-    rsi: std::thread::JoinHandle<anyhow::Result<()>>,
-    sim: Option<SimThread>,
-    shared: Arc<Mutex<Snapshot>>,
-    done: Arc<AtomicBool>,
-    commands: Sender<RsiCommand>,
-    events: Receiver<RsiEvent>,
-}
-
-impl RsiSide {
-    /// Binds the RSI socket, builds the session and the bridge, starts the simulator (or
-    /// waits for the robot) and the RSI thread; returns them with the node's supervisor.
-    fn start(s: &Settings) -> anyhow::Result<(RsiSide, Supervisor)> {
-        let socket = UdpSocket::bind(s.rsi_address)
-            .with_context(|| format!("bind the RSI socket {}", s.rsi_address))?;
-        let pc_addr = socket.local_addr()?;
-        let session_config = s.stream.session_config(s.limits);
-        let session = Session::new(session_config.clone()).context("RSI session")?;
-        let bridge = Bridge::new(session, &s.stream)?;
-        let supervisor = Supervisor::new(
-            Intake::new(s.joint_names.clone(), s.limits, &s.stream),
-            session_config,
-            s.stream.on_new_trajectory,
-        );
-        let shared = Arc::new(Mutex::new(Snapshot::of(&bridge)));
-        let done = Arc::new(AtomicBool::new(false));
-        let (cmd_tx, cmd_rx) = mpsc::channel();
-        let (ev_tx, ev_rx) = mpsc::channel();
-        let sim = start_simulator_or_wait(s, pc_addr, &done)?;
-        let rsi = spawn_rsi_thread(
-            socket,
-            bridge,
-            s.stream.clone(),
-            cmd_rx,
-            ev_tx,
-            Arc::clone(&shared),
-            Arc::clone(&done),
-        )?;
-        let side = RsiSide {
-            rsi,
-            sim,
-            shared,
-            done,
-            commands: cmd_tx,
-            events: ev_rx,
-        };
-        Ok((side, supervisor))
-    }
-
-    /// The RSI thread's state, at most one cycle old.
-    fn snapshot(&self) -> Snapshot {
-        snapshot(&self.shared)
-    }
-
-    /// Commands for the RSI thread, applied between its cycles.
-    fn send(&self, commands: Vec<RsiCommand>) {
-        for c in commands {
-            let _ = self.commands.send(c);
-        }
-    }
-
-    /// Ends both threads; the RSI thread's result, the simulator's end logged.
-    fn stop(self) -> anyhow::Result<()> {
-        self.done.store(true, Ordering::Relaxed);
-        let rsi_result = self
-            .rsi
-            .join()
-            .map_err(|_| anyhow::anyhow!("the RSI thread panicked"))?;
-        if let Some(sim) = self.sim {
-            log_simulator_end(sim);
-        }
-        rsi_result
     }
 }
 
@@ -377,18 +146,18 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
         states: node.publisher::<JointState>("joint_states", &qos_default())?,
         diagnostics: node.publisher::<DiagnosticArray>("/diagnostics", &qos_default())?,
         diag_name: format!("{}: RSI", node.spec.fully_qualified_name()),
-        joint_names: s.joint_names.clone(),
+        joint_names: s.rsi.joint_names.clone(),
         publish_period: s.publish_period,
         next_publish: Instant::now(),
         next_diag: Instant::now(),
         foreign_logged: (0, Instant::now()),
     };
     let mut stop_server = node.server::<Trigger>("~/stop")?;
-    let (rsi, mut supervisor) = RsiSide::start(&s)?;
+    let (rsi, mut supervisor) = RsiSide::start(&s.rsi)?;
     let mut waiter = Waiter::new(s.publish_period.min(Duration::from_millis(50)))?;
     waiter.register(&mut trajs)?;
     waiter.register(&mut stop_server)?;
-    while !node.shutting_down() && !rsi.rsi.is_finished() {
+    while !node.shutting_down() && !rsi.is_finished() {
         waiter.wait();
         stop_server.answer_pending("~/stop", |_req| {
             let (commands, success, message) = supervisor.on_stop(&rsi.snapshot());
@@ -401,8 +170,8 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
             rsi.send(commands);
             outputs.report(&report, &rsi, &supervisor);
         }
-        while let Ok(event) = rsi.events.try_recv() {
-            if let Some(r) = report_of(event, &mut supervisor) {
+        while let Some(event) = rsi.try_event() {
+            if let Some(r) = event.report(&mut supervisor) {
                 outputs.report(&r, &rsi, &supervisor);
             }
         }
@@ -416,7 +185,7 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
     }
     let result = rsi.stop();
     log::info!("shutting down");
-    result
+    Ok(result?)
 }
 
 /// The stream parameters: params/rsi_stream.yaml's keys, taken from the node's parameters
@@ -503,13 +272,15 @@ impl Settings {
                 )
             })?;
         Ok(Settings {
-            rsi_address,
-            simulator,
-            start_joints_deg,
-            stream,
-            limits,
+            rsi: RsiSettings {
+                rsi_address,
+                simulator,
+                start_joints_deg,
+                stream,
+                limits,
+                joint_names,
+            },
             publish_period: Duration::from_secs_f64(1.0 / rate),
-            joint_names,
         })
     }
 }
@@ -524,10 +295,8 @@ fn joint_limits(
     let limits = if limits_file.as_os_str().is_empty() {
         JointLimits::from_robot(robot).map_err(|e| params.invalid("robot_params", e.to_string()))?
     } else {
-        std::fs::read(&limits_file)
-            .map_err(|e| e.to_string())
-            .and_then(|b| serde_json::from_slice(&b).map_err(|e| e.to_string()))
-            .map_err(|e| params.invalid("limits_file", e))?
+        JointLimits::read_json(&limits_file)
+            .map_err(|e| params.invalid("limits_file", e.to_string()))?
     };
     Ok(limits)
 }
