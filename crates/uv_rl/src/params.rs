@@ -201,9 +201,16 @@ pub struct PrintMdpParams {
     /// on the spot needs joint motion too).
     pub rot_length_m: f64,
     pub min_step_m: f64,
-    /// Termination: position error above this (mm) or orientation error above this (deg).
-    pub max_error_mm: f64,
-    pub max_error_deg: f64,
+    /// Termination: the episode ends when the position error exceeds this, mm. (Not the
+    /// plan check's tolerance `plan.max_error_mm`: this is where a training episode gives
+    /// up.) The recipes' key is `max_error_mm`, as it always was; `terminate_above_mm` is
+    /// accepted for it.
+    #[serde(rename = "max_error_mm", alias = "terminate_above_mm")]
+    pub terminate_above_mm: f64,
+    /// Termination on the orientation error (the reward's measure, [`crate::env::print::pose_errors`]),
+    /// degrees; key `max_error_deg`, also accepted as `terminate_above_deg`.
+    #[serde(rename = "max_error_deg", alias = "terminate_above_deg")]
+    pub terminate_above_deg: f64,
     /// Training start states: expert joints plus N(0, σ) per joint, rad.
     pub start_noise_rad: f64,
     /// Probability that a training episode starts at rest (nominal increment 0).
@@ -254,8 +261,8 @@ impl Default for PrintMdpParams {
             corr_rad_per_m: [1.0; 6],
             rot_length_m: 1.0,
             min_step_m: 0.001,
-            max_error_mm: 20.0,
-            max_error_deg: 10.0,
+            terminate_above_mm: 20.0,
+            terminate_above_deg: 10.0,
             start_noise_rad: 2e-4,
             p_start_at_rest: 0.1,
             p_start_in_turns: 0.0,
@@ -502,8 +509,8 @@ impl RlParams {
     /// [`Self::validate`]'s checks of the printing MDP's `print` section.
     fn validate_print(&self) -> std::result::Result<(), OutOfRange> {
         let p = &self.print;
-        positive("print.max_error_mm", p.max_error_mm)?;
-        positive("print.max_error_deg", p.max_error_deg)?;
+        positive("print.max_error_mm", p.terminate_above_mm)?;
+        positive("print.max_error_deg", p.terminate_above_deg)?;
         positive("print.min_step_m", p.min_step_m)?;
         if !(0.0..=1.0).contains(&p.p_start_in_turns) {
             return Err(OutOfRange::new(
@@ -586,6 +593,31 @@ mod tests {
             e.to_string(),
             "x.yaml: sac.actor_ema = -0.5 must be in [0, 1)"
         );
+    }
+
+    /// The termination limits are read under their recipe keys and the added names alike,
+    /// and written under the recipe keys (policy files keep their layout).
+    #[test]
+    fn termination_limits_keep_their_keys_and_take_the_new_names() {
+        let old = RlParams::from_yaml_str(
+            "x.yaml",
+            "print:\n  max_error_mm: 7.5\n  max_error_deg: 3.0\n",
+        )
+        .unwrap();
+        let new = RlParams::from_yaml_str(
+            "x.yaml",
+            "print:\n  terminate_above_mm: 7.5\n  terminate_above_deg: 3.0\n",
+        )
+        .unwrap();
+        assert_eq!(old.print.terminate_above_mm, 7.5);
+        assert_eq!(old.print.terminate_above_deg, 3.0);
+        assert_eq!(old.print, new.print);
+        let written = serde_json::to_value(&new.print).unwrap();
+        assert_eq!(written["max_error_mm"], 7.5);
+        assert_eq!(written["max_error_deg"], 3.0);
+        assert!(written.get("terminate_above_mm").is_none());
+        let e = RlParams::from_yaml_str("x.yaml", "print:\n  max_error_mm: 0.0\n").unwrap_err();
+        assert!(e.to_string().contains("print.max_error_mm"), "{e}");
     }
 
     #[test]

@@ -48,8 +48,8 @@
 //!
 //! **Episodes.** Training: a window of `horizon` steps starting at a random reference
 //! index, from the expert's joint values there plus N(0, start_noise_rad) (at rest with
-//! probability `p_start_at_rest`). The episode *terminates* when E_p > max_error_mm or
-//! E_e > max_error_deg; that step's reward also carries the per-step reward at the error
+//! probability `p_start_at_rest`). The episode *terminates* when E_p > `terminate_above_mm`
+//! or E_e > `terminate_above_deg` (the recipes' `max_error_mm` / `max_error_deg`); that step's reward also carries the per-step reward at the error
 //! limits times the steps left, so ending early never pays. It is *truncated* at the
 //! window's end.
 
@@ -361,8 +361,8 @@ impl PrintMdp {
     fn limit_reward(&self) -> f32 {
         let p = &self.params;
         -((1.0
-            + p.w_position_per_mm * p.max_error_mm
-            + p.w_orientation_per_deg * p.max_error_deg
+            + p.w_position_per_mm * p.terminate_above_mm
+            + p.w_orientation_per_deg * p.terminate_above_deg
             + p.w_completion)
             .ln() as f32)
     }
@@ -539,7 +539,8 @@ impl Env for PrintEnv {
         let (mut r, ep, ee) = self.mdp.reward(&next.q, next.i, self.i0, self.i_end);
         self.last_errors = (ep, ee);
         self.st = next;
-        let terminated = ep > self.mdp.params.max_error_mm || ee > self.mdp.params.max_error_deg;
+        let terminated =
+            ep > self.mdp.params.terminate_above_mm || ee > self.mdp.params.terminate_above_deg;
         if terminated {
             r += self.mdp.limit_reward() * (self.i_end - next.i) as f32;
         }
