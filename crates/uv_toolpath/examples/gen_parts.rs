@@ -1,18 +1,26 @@
 //! Writes the parts corpus (`parts/` at the repository root, or OUT_DIR):
-//! `cargo run -p uv_toolpath --example gen_parts [-- OUT_DIR]`.
+//! `cargo run -p uv_toolpath --example gen_parts [-- OUT_DIR]`; with `--outside OUT_DIR`,
+//! the three parts outside the corpus (`corpus::outside_corpus`) instead.
 
 use std::path::PathBuf;
 
-use uv_toolpath::corpus::{corpus, part_files, readme};
+use uv_toolpath::corpus::{corpus, outside_corpus, part_files, readme};
 use uv_toolpath::ImportParams;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let crate_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let params = ImportParams::load(&crate_dir.join("../../params/toolpath.yaml"))?;
-    let out_dir = std::env::args()
-        .nth(1)
-        .map_or_else(|| crate_dir.join("../../parts"), PathBuf::from);
-    let parts = corpus();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let outside = args.first().is_some_and(|a| a == "--outside");
+    if outside {
+        args.remove(0);
+    }
+    let out_dir = match args.first() {
+        Some(dir) => PathBuf::from(dir),
+        None if outside => return Err("--outside needs OUT_DIR (not parts/)".into()),
+        None => crate_dir.join("../../parts"),
+    };
+    let parts = if outside { outside_corpus() } else { corpus() };
     for part in &parts {
         let dir = out_dir.join(part.name);
         std::fs::create_dir_all(&dir)?;

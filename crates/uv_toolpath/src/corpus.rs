@@ -318,6 +318,64 @@ pub fn corpus() -> Vec<CorpusPart> {
     ]
 }
 
+/// Three parts outside the corpus, to measure fine-tuning (`uv_print train --from`) on
+/// parts that no training run and no selection saw (issue 21, item 3). Written by
+/// `cargo run -p uv_toolpath --example gen_parts -- --outside OUT_DIR`; never shipped in
+/// `parts/` and never in an experiment's part sets. Shapes of the corpus' kinds with other
+/// sizes, curvatures and patterns, fixed before any run on them.
+pub fn outside_corpus() -> Vec<CorpusPart> {
+    let base = CorpusPart {
+        name: "",
+        description: "",
+        shape: Shape::Plate,
+        length_mm: 400.0,
+        width_mm: 300.0,
+        pattern: Pattern::OneWay,
+        turns: 0.0,
+        lead_mm: 30.0,
+        feed_approach: false,
+        file: FileKind::ClsfMm,
+        other_placement: placement([1.6, 0.35, 0.7], [0.0, 0.0, 60.0]),
+        other_expect: Expect::Printable,
+        correction_range_deg: None,
+    };
+    vec![
+        CorpusPart {
+            name: "wide_cylinder",
+            description: "outside of a R 400 mm cylinder, 350 mm long, 250 mm of arc; serpentine; NX CLSF (mm)",
+            shape: Shape::Cylinder { radius_mm: 400.0 },
+            length_mm: 350.0,
+            width_mm: 250.0,
+            pattern: Pattern::Serpentine,
+            ..base.clone()
+        },
+        CorpusPart {
+            name: "shallow_saddle",
+            description: "saddle (R 900 / −800 mm) over 400 × 300 mm; one-way swaths; CSV",
+            shape: Shape::Saddle {
+                radius_u_mm: 900.0,
+                radius_v_mm: 800.0,
+            },
+            file: FileKind::Csv,
+            ..base.clone()
+        },
+        CorpusPart {
+            name: "twisted_panel",
+            description: "500 × 350 mm doubly curved panel (R 1200 / 1000 mm, twist 0.3); serpentine; LinuxCNC G-code, XYZBC table",
+            shape: Shape::Panel {
+                radius_u_mm: 1200.0,
+                radius_v_mm: 1000.0,
+                twist: 0.3,
+            },
+            length_mm: 500.0,
+            width_mm: 350.0,
+            pattern: Pattern::Serpentine,
+            file: FileKind::GcodeXyzbc,
+            ..base
+        },
+    ]
+}
+
 /// Default placement of a part (the far plate sits further out than the others).
 pub fn default_placement(part: &CorpusPart) -> PlacementParams {
     if part.name == "far_plate" {
@@ -1234,6 +1292,25 @@ pub fn readme(parts: &[CorpusPart]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The parts outside the corpus are not corpus parts (by name or by shape and size) and
+    /// post like them.
+    #[test]
+    fn outside_parts_are_new_and_post() {
+        let corpus = corpus();
+        let params = ImportParams::default();
+        for part in outside_corpus() {
+            assert!(corpus.iter().all(|c| c.name != part.name), "{}", part.name);
+            assert!(
+                corpus.iter().all(|c| (c.shape, c.length_mm, c.width_mm)
+                    != (part.shape, part.length_mm, part.width_mm)),
+                "{}",
+                part.name
+            );
+            let files = part_files(&part, &params).unwrap();
+            assert!(files.points > 100, "{}: {} points", part.name, files.points);
+        }
+    }
 
     #[test]
     fn normals_point_up_and_are_unit() {
