@@ -117,9 +117,13 @@ patched_crate rustdds 0.15.1 42683a88b9dc025d7d45771b88d20846443b4901ec4b045ca78
     patches/rustdds-0.15.1-repair-pace.patch \
     patches/rustdds-0.15.1-fragment-burst-pace.patch
 
-# ros2-client 0.12.1 with patches/ros2-client-0.12.1-node-endpoints.patch: `Node::add_reader`
+# ros2-client 0.12.1 with patches/ros2-client-0.12.1-node-endpoints.patch (`Node::add_reader`
 # / `add_writer` public, so that the service endpoints our nodes create on the participant
-# themselves (the `auto` and `cyclone` mappings) are listed as the node's in
-# ros_discovery_info (`ros2 node info`).
+# themselves, in the `auto` and `cyclone` mappings, are listed as the node's in
+# ros_discovery_info: `ros2 node info`) and
+# patches/ros2-client-0.12.1-parameter-service-handle.patch (`Node::parameter_service_handle`,
+# so that the nodes serve the parameter services in those mappings too: `ros2 param` from
+# Cyclone).
 patched_crate ros2-client 0.12.1 1fe08f96d441e37bffbfa487f3feebbdc5952ee6db2edc7861592913328f7031 \
-    patches/ros2-client-0.12.1-node-endpoints.patch
+    patches/ros2-client-0.12.1-node-endpoints.patch \
+    patches/ros2-client-0.12.1-parameter-service-handle.patch

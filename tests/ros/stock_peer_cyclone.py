@@ -17,6 +17,35 @@ import peer  # noqa: E402
 import ros_types as T  # noqa: E402
 
 
+def parameters(dp):
+    """`ros2 param list / get / set /planner` as an rmw_cyclonedds_cpp client makes them; the
+    planner's default method is set to move and back (so that the rclpy client's parameter
+    scenario, which runs after this process ends, finds it as it was)."""
+    def client(service, req, resp):
+        return peer.ServiceClient(dp, f"/planner/{service}", req, resp)
+
+    out = {}
+    reply, _ = client("list_parameters", T.ListParametersRequest, T.ListParametersResponse).call(
+        T.ListParametersRequest(), timeout_s=30, retry_s=2)
+    out["names"] = sorted(reply.result.names)
+    get = client("get_parameters", T.GetParametersRequest, T.GetParametersResponse)
+    reply, _ = get.call(T.GetParametersRequest(names=["default_method", "nope"]), timeout_s=30, retry_s=2)
+    out["get"] = [[v.type, v.string_value] for v in reply.values]
+    setter = client("set_parameters", T.SetParametersRequest, T.SetParametersResponse)
+
+    def set_string(name, value):
+        p = T.Parameter(name=name, value=T.ParameterValue(type=4, string_value=value))
+        reply, _ = setter.call(T.SetParametersRequest(parameters=[p]), timeout_s=30, retry_s=2)
+        return {"successful": reply.results[0].successful, "reason": reply.results[0].reason}
+
+    out["set_method"] = set_string("default_method", "move")
+    reply, _ = get.call(T.GetParametersRequest(names=["default_method"]), timeout_s=30, retry_s=2)
+    out["get_after_set"] = reply.values[0].string_value
+    out["set_startup_only"] = set_string("robot_params", "/tmp/other_robot.yaml")
+    out["set_back"] = set_string("default_method", "gail-sac")
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--calls", type=int, default=6)
@@ -36,6 +65,7 @@ def main():
             res["calls"].append({"method": method, "success": reply.success, "message": reply.message,
                                  "points": len(reply.trajectory.points), "s": dt,
                                  "joint_names": list(reply.trajectory.joint_names)})
+        res["parameters"] = parameters(dp)
     except Exception as e:  # reported in the JSON
         res["error"] = f"{type(e).__name__}: {e}"
     with open(args.out, "w") as f:

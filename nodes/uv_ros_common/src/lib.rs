@@ -8,6 +8,8 @@
 //!   LOCALHOST keeps every packet on loopback), name resolution and remapping, QoS
 //!   profiles, service mapping (`service_mapping` parameter), SIGINT/SIGTERM.
 //! * [`convert`] — wire types ↔ the libraries' types.
+//! * `param_services` — the rcl_interfaces parameter services in the node's own service
+//!   mapping (`auto`, `cyclone`), so `ros2 param` works from Cyclone as from Fast DDS.
 //!
 //! * [`latest`] — the latest `/reference_path` with its print flags.
 //! * [`runner`] — the one start-up of every node ([`runner::NodeProgram`]).
@@ -21,6 +23,7 @@ pub mod convert;
 pub mod error;
 pub mod latest;
 pub mod node;
+mod param_services;
 pub mod params;
 pub mod runner;
 pub mod service;

@@ -239,7 +239,11 @@ pub struct RosNode {
     shutdown: Arc<AtomicBool>,
     /// Run-time parameter sets the parameter services took, oldest first, for the node's loop.
     changes: Arc<Mutex<Vec<(String, ParameterValue)>>>,
-    /// The thread running ros2-client's Spinner (parameter services, graph).
+    /// The parameter services in the node's own mapping (`auto`, `cyclone`); `None` when
+    /// ros2-client's Spinner serves them (`enhanced`, `basic`).
+    parameter_services: Option<crate::param_services::ParameterServices>,
+    /// The thread running ros2-client's Spinner (graph, /clock; the parameter services in
+    /// the `enhanced` and `basic` mappings).
     spinner: Option<std::thread::JoinHandle<()>>,
     _context: Context,
 }
@@ -248,6 +252,8 @@ impl Drop for RosNode {
     /// Stops the Spinner and waits for it, so its parameter-service entities are dropped
     /// before the node's other DDS entities and the process exits.
     fn drop(&mut self) {
+        // stops and joins the parameter services' thread
+        drop(self.parameter_services.take());
         // dropping the ros2-client node tells its Spinner to stop
         drop(self.node.take());
         if let Some(handle) = self.spinner.take() {
@@ -262,14 +268,17 @@ impl Drop for RosNode {
 /// passes [`Declared::check_set`], then lands in `changes` for the node's loop. Before (while
 /// ros2-client's store takes the declared values, through the same validator and action)
 /// everything passes and nothing is queued: these are the values the node runs with.
+/// `spinner_serves`: ros2-client's Spinner serves the parameter services (else the node
+/// serves them itself, `crate::param_services`).
 fn parameter_options(
     declared: Declared,
     changes: &Arc<Mutex<Vec<(String, ParameterValue)>>>,
     armed: &Arc<AtomicBool>,
+    spinner_serves: bool,
 ) -> NodeOptions {
     let mut options = NodeOptions::new()
         .enable_rosout(true)
-        .start_parameter_services(true);
+        .start_parameter_services(spinner_serves);
     for (name, value) in &declared.values {
         // not set = nothing to show (an optional parameter that was not given);
         // use_sim_time is ros2-client's own built-in parameter
@@ -447,11 +456,34 @@ impl RosNode {
         })?;
         let changes = Arc::new(Mutex::new(Vec::new()));
         let armed = Arc::new(AtomicBool::new(false));
+        // the Spinner's parameter servers speak only rmw_fastrtps' form
+        let own_parameter_services =
+            matches!(common.service_mapping, Mapping::Auto | Mapping::Cyclone);
+        let options = parameter_options(declared, &changes, &armed, !own_parameter_services);
         let mut node = context
-            .new_node(node_name, parameter_options(declared, &changes, &armed))
+            .new_node(node_name, options)
             .map_err(|e| RosError::dds("create the node", e))?;
         // from here on a set is a run-time change
         armed.store(true, Ordering::Release);
+        let parameter_services = if own_parameter_services {
+            let handle = node.parameter_service_handle();
+            let qos: QosPolicies = (&qos_services()).into();
+            let fqn = spec.fully_qualified_name();
+            let participant = context.domain_participant();
+            Some(crate::param_services::ParameterServices::start(
+                &participant,
+                &fqn,
+                &qos,
+                handle,
+                |(reader, writer)| {
+                    node.add_reader(Gid::from(reader));
+                    node.add_writer(Gid::from(writer));
+                    Ok(())
+                },
+            )?)
+        } else {
+            None
+        };
         let spinner = node
             .spinner()
             .map_err(|e| RosError::dds("create the parameter services", e))?;
@@ -474,6 +506,7 @@ impl RosNode {
             service_mapping: common.service_mapping,
             shutdown,
             changes,
+            parameter_services,
             spinner: Some(spinner),
             _context: context,
         })

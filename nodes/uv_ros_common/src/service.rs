@@ -506,6 +506,16 @@ where
     Req: 'static + Clone + ros2_client::Message,
     Resp: Serialize + ros2_client::Message + 'static,
 {
+    /// The request reader and the reply writer, where this crate created them (the `auto`
+    /// and `cyclone` mappings; ros2-client lists its own servers as the node's).
+    pub(crate) fn endpoints(&self) -> Option<(GUID, GUID)> {
+        match self {
+            ServiceServer::Auto(s) => Some(s.endpoints()),
+            ServiceServer::Cyclone(s) => Some(s.endpoints()),
+            ServiceServer::Ros2(_) => None,
+        }
+    }
+
     /// The next request, if any. Undecodable requests are logged and skipped.
     pub fn receive(&self) -> Option<(ReplyTo, Req)> {
         match self {

@@ -151,6 +151,37 @@ fn nodes_against_rclpy_over_fastdds() {
             );
             assert_eq!(c["joint_names"].as_array().unwrap().len(), 6);
         }
+        // `ros2 param` from Cyclone: the parameter services answer its form too
+        let p = &cyclone["parameters"];
+        let names: Vec<String> = serde_json::from_value(p["names"].clone())
+            .unwrap_or_else(|_| panic!("Cyclone list_parameters: {cyclone}"));
+        assert!(
+            [
+                "default_method",
+                "timing",
+                "robot_params",
+                "service_mapping"
+            ]
+            .iter()
+            .all(|n| names.iter().any(|m| m == n)),
+            "Cyclone list_parameters: {names:?}"
+        );
+        assert_eq!(
+            p["get"],
+            serde_json::json!([[4, "gail-sac"], [0, ""]]),
+            "Cyclone get_parameters (string, then not set)"
+        );
+        assert_eq!(p["set_method"]["successful"], true, "{p}");
+        assert_eq!(p["get_after_set"], "move", "{p}");
+        assert_eq!(p["set_startup_only"]["successful"], false, "{p}");
+        assert!(
+            p["set_startup_only"]["reason"]
+                .as_str()
+                .unwrap_or_default()
+                .contains("robot_params is read at start-up"),
+            "{p}"
+        );
+        assert_eq!(p["set_back"]["successful"], true, "{p}");
     }
     let rclpy_calls = mixed["rclpy"].as_array().unwrap();
     assert!(!rclpy_calls.is_empty());
