@@ -9,7 +9,9 @@
 //! * [`session`]: a ruckig-style cyclic API. Per robot packet call
 //!   `session.update(&frame, &mut reply)` (or `update_packet(&bytes, &mut reply)`) and send
 //!   the reply. The cycle allocates nothing, does no I/O and takes no locks (a stop request
-//!   from another thread is one atomic flag).
+//!   from another thread is one atomic flag). In parts: `session/config` (its
+//!   configuration), `session/load` (checking a trajectory), `session/cycle` (the state
+//!   machine).
 //! * [`sim`]: a robot-side simulator on a real clock and a loopback driver
 //!   ([`sim::run_loopback`]) that returns the `uv_print stream` summary.
 //! * [`JointLimits`]: the robot's limits, always supplied by the caller (the crate ships a
