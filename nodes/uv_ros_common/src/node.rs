@@ -414,6 +414,28 @@ fn announce_type_hash(
         .map_err(|e| RosError::dds(format!("announce the type hash of {dds_type}"), e))
 }
 
+/// The parameter services of `node` in the node's own mapping (`crate::param_services`),
+/// their endpoints listed as the node's.
+fn serve_parameters(
+    node: &mut Node,
+    context: &Context,
+    spec: &NodeSpec,
+) -> Result<crate::param_services::ParameterServices, RosError> {
+    let handle = node.parameter_service_handle();
+    let qos: QosPolicies = (&qos_services()).into();
+    crate::param_services::ParameterServices::start(
+        &context.domain_participant(),
+        &spec.fully_qualified_name(),
+        &qos,
+        handle,
+        |(reader, writer)| {
+            node.add_reader(Gid::from(reader));
+            node.add_writer(Gid::from(writer));
+            Ok(())
+        },
+    )
+}
+
 impl RosNode {
     /// Joins the DDS domain (`ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`) and offers the
     /// parameters the node took (`declared`, from [`Params::finish`]) over the parameter
@@ -466,21 +488,7 @@ impl RosNode {
         // from here on a set is a run-time change
         armed.store(true, Ordering::Release);
         let parameter_services = if own_parameter_services {
-            let handle = node.parameter_service_handle();
-            let qos: QosPolicies = (&qos_services()).into();
-            let fqn = spec.fully_qualified_name();
-            let participant = context.domain_participant();
-            Some(crate::param_services::ParameterServices::start(
-                &participant,
-                &fqn,
-                &qos,
-                handle,
-                |(reader, writer)| {
-                    node.add_reader(Gid::from(reader));
-                    node.add_writer(Gid::from(writer));
-                    Ok(())
-                },
-            )?)
+            Some(serve_parameters(&mut node, &context, &spec)?)
         } else {
             None
         };
