@@ -10,52 +10,26 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use kuka_bridge::{Level, Report, RsiEvent, RsiSettings, RsiSide, RsiThreadError, Supervisor};
-use uv_print_msgs::builtin_interfaces::Duration as RosDuration;
-use uv_print_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
-use uv_rsi::{JointLimits, SessionState, StreamConfig};
+use uv_print_msgs::trajectory_msgs::JointTrajectory;
+use uv_rsi::{SessionState, StreamConfig};
 
-const HOME: [f64; 6] = [0.0, -90.0, 90.0, 0.0, 45.0, 0.0];
+mod common;
+use common::{limits, names, HOME, IN_ORDER};
 
 fn settings(simulator: bool) -> RsiSettings {
-    let limits = JointLimits::read_json(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../crates/uv_rsi/config/kr210_r2700_2_limits.json"),
-    )
-    .unwrap();
     RsiSettings {
         rsi_address: "127.0.0.1:0".parse().unwrap(),
         simulator,
         start_joints_deg: HOME,
         stream: StreamConfig::default(),
-        limits,
-        joint_names: std::array::from_fn(|i| format!("joint_{}", i + 1)),
+        limits: limits(),
+        joint_names: names(),
     }
 }
 
-/// A raised-cosine move from HOME by `delta_deg` in `duration_s`, sampled every 10 ms.
+/// A raised-cosine move from HOME by `delta_deg` in `duration_s`.
 fn cosine_msg(delta_deg: [f64; 6], duration_s: f64) -> JointTrajectory {
-    let n = (duration_s / 0.01).round() as usize;
-    let points = (0..=n)
-        .map(|k| {
-            let t = k as f64 * 0.01;
-            let s = (1.0 - (std::f64::consts::PI * t / duration_s).cos()) / 2.0;
-            JointTrajectoryPoint {
-                positions: (0..6)
-                    .map(|i| (HOME[i] + delta_deg[i] * s).to_radians())
-                    .collect(),
-                time_from_start: RosDuration {
-                    sec: t.trunc() as i32,
-                    nanosec: (t.fract() * 1e9).round() as u32,
-                },
-                ..JointTrajectoryPoint::default()
-            }
-        })
-        .collect();
-    JointTrajectory {
-        joint_names: (1..=6).map(|i| format!("joint_{i}")).collect(),
-        points,
-        ..JointTrajectory::default()
-    }
+    common::cosine_msg(HOME, delta_deg, duration_s, IN_ORDER)
 }
 
 /// `main`'s loop without its topics: events to reports, the supervisor's tick, until
