@@ -88,8 +88,23 @@ pub struct TrainArgs {
     /// Moving-average window of the curves, episodes.
     #[arg(long, default_value_t = 50)]
     pub smooth: usize,
+    /// Stop after this many minutes of wall time, as Ctrl-C does: the step in progress
+    /// ends, the run checkpoints and writes its policy (and, with --from, OUT/best/); it
+    /// resumes with --resume OUT/checkpoint, an experiment by running it again. For a
+    /// time-boxed fine-tuning, e.g. `--from POLICY --reference new.json --max-minutes 20`.
+    #[arg(long, value_name = "M", value_parser = positive_minutes, allow_negative_numbers = true)]
+    pub max_minutes: Option<f64>,
     #[command(flatten)]
     pub robot: RobotArgs,
+}
+
+/// `--max-minutes`: a finite number of minutes above 0.
+fn positive_minutes(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(m) if m.is_finite() && m > 0.0 => Ok(m),
+        Ok(m) => Err(format!("{m} minutes: expected a finite number above 0")),
+        Err(e) => Err(format!("{text}: {e}")),
+    }
 }
 
 fn repo_path(rel: &str) -> PathBuf {
@@ -114,14 +129,27 @@ fn parse_window(s: &str) -> anyhow::Result<std::ops::Range<usize>> {
     Ok(a..b)
 }
 
-/// Ctrl-C and SIGTERM set the flag; the trainer stops after the current step and
-/// checkpoints.
-fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+/// Ctrl-C and SIGTERM set the flag, and so does `--max-minutes` once that time has passed;
+/// the trainer stops after the current step and checkpoints.
+fn stop_flag(max_minutes: Option<f64>) -> anyhow::Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));
     signal_hook::flag::register(signal_hook::consts::SIGINT, stop.clone())
         .context("installing the Ctrl-C handler")?;
     signal_hook::flag::register(signal_hook::consts::SIGTERM, stop.clone())
         .context("installing the SIGTERM handler")?;
+    if let Some(minutes) = max_minutes {
+        let timer = Arc::clone(&stop);
+        // a detached timer: the process ends with the run, whichever comes first
+        std::thread::Builder::new()
+            .name("max-minutes".into())
+            .spawn(move || {
+                std::thread::sleep(std::time::Duration::from_secs_f64(minutes * 60.0));
+                if !timer.swap(true, std::sync::atomic::Ordering::Relaxed) {
+                    eprintln!("\ntrain: --max-minutes {minutes} reached: stopping after this step");
+                }
+            })
+            .context("starting the --max-minutes timer")?;
+    }
     Ok(stop)
 }
 
@@ -133,7 +161,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if let Some(dir) = &a.experiment {
-        let stop = stop_flag()?;
+        let stop = stop_flag(a.max_minutes)?;
         return crate::cmd_experiment::run(
             crate::cmd_experiment::ExperimentArgs {
                 dir,
@@ -181,7 +209,7 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
         progress: true,
         reseed: false,
     };
-    let stop = stop_flag()?;
+    let stop = stop_flag(a.max_minutes)?;
     let s = uv_rl::job::run(&job, Arc::new(robot), tcp, &stop)?;
     report_run(env, algo, &out, &s);
     Ok(())
