@@ -18,7 +18,8 @@
 //! Modules: [`params`] (`params/planner.yaml`), [`diagnostics`] (what a plan says of its
 //! points), [`check`] (the FK check of every plan), [`conventional`] (MOVE and the nominal
 //! timing), [`metaheuristic`], [`optimal`] (in parts: `branch_graph`, `orientation_smoothing`,
-//! `timing_within_limits`), [`timing`]; their items are re-exported here.
+//! `timing_within_limits`), [`timing`] (in parts: `swaths`, `profile`, `segment`,
+//! `sampled_limits`); their items are re-exported here.
 
 pub mod check;
 pub mod conventional;
