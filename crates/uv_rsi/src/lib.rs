@@ -6,6 +6,9 @@
 //!   a small zero-allocation XML scanner, and write `<Sen Type="ImFree">` replies into a
 //!   fixed buffer ([`Reply`]) from a [`ReplyTemplate`] that matches the controller's RSI
 //!   ethernet config (Sen type, correction element, optional stop element, fixed fields).
+//!   In parts: `protocol/walk` (the pass over a packet both parsers share),
+//!   `protocol/robot_packet` (`<Rob>`), `protocol/reply` (`<Sen>`), `protocol/robot_side`
+//!   (the simulator's side: parsing replies, writing robot packets).
 //! * [`session`]: a ruckig-style cyclic API. Per robot packet call
 //!   `session.update(&frame, &mut reply)` (or `update_packet(&bytes, &mut reply)`) and send
 //!   the reply. The cycle allocates nothing, does no I/O and takes no locks (a stop request
