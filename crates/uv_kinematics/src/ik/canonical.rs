@@ -14,9 +14,11 @@
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
+use super::branches::{q1_roots, Arm, Collector};
+use super::vec3::{angle_cs, dot, from_na};
 use super::{
-    angle_cs, atan2, dot, from_na, q1_roots, Arm, Collector, IkOptions, IkSolutions,
-    KinematicsError, OpwSolver, Shoulder, SingularityKind, FLIP_SHORTCUT_TOL, PI, V3,
+    atan2, IkOptions, IkSolutions, KinematicsError, OpwSolver, Shoulder, SingularityKind,
+    FLIP_SHORTCUT_TOL, PI, V3,
 };
 
 /// Load-time constants of the canonical path (see the module doc for the two bases).
@@ -343,7 +345,7 @@ mod tests {
             ([0.0, 1.0, 0.0], rot_y(c, s, &v)),
             ([0.0, 0.0, 1.0], rot_z(c, s, &v)),
         ] {
-            let want = super::super::rotate(&axis, c, s, &v);
+            let want = super::super::vec3::rotate(&axis, c, s, &v);
             for k in 0..3 {
                 assert!(
                     (got[k] - want[k]).abs() < 1e-15,
