@@ -1,6 +1,6 @@
 //! Writes the parts corpus (`parts/` at the repository root, or OUT_DIR):
 //! `cargo run -p uv_toolpath --example gen_parts [-- OUT_DIR]`; with `--outside OUT_DIR`,
-//! the three parts outside the corpus (`corpus::outside_corpus`) instead.
+//! the parts outside the corpus (`corpus::outside_corpus`) instead.
 
 use std::path::PathBuf;
 

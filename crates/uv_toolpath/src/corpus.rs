@@ -162,12 +162,11 @@ fn placement(position_m: [f64; 3], rpy_deg: [f64; 3]) -> PlacementParams {
     }
 }
 
-/// The corpus (the windshield, shipped separately, is not in this list).
-///
-/// Long on purpose: a data table, one struct literal per part over a shared base; cut
-/// into pieces, the parts could no longer be read and compared side by side.
-pub fn corpus() -> Vec<CorpusPart> {
-    let base = CorpusPart {
+/// What every part of [`corpus`] and [`outside_corpus`] has unless it says otherwise: a
+/// 400 × 300 mm flat plate, one-way swaths with 30 mm leads, NX CLSF in mm, printable at
+/// both placements within the standard RSI range.
+fn base_part() -> CorpusPart {
+    CorpusPart {
         name: "",
         description: "",
         shape: Shape::Plate,
@@ -181,7 +180,15 @@ pub fn corpus() -> Vec<CorpusPart> {
         other_placement: placement([1.6, 0.35, 0.7], [0.0, 0.0, 60.0]),
         other_expect: Expect::Printable,
         correction_range_deg: None,
-    };
+    }
+}
+
+/// The corpus (the windshield, shipped separately, is not in this list).
+///
+/// Long on purpose: a data table, one struct literal per part over a shared base; cut
+/// into pieces, the parts could no longer be read and compared side by side.
+pub fn corpus() -> Vec<CorpusPart> {
+    let base = base_part();
     vec![
         CorpusPart {
             name: "flat_plate",
@@ -299,27 +306,15 @@ pub fn corpus() -> Vec<CorpusPart> {
     ]
 }
 
-/// Three parts outside the corpus, to measure fine-tuning (`uv_print train --from`) on
+/// Four parts outside the corpus, to measure fine-tuning (`uv_print train --from`) on
 /// parts that no training run and no selection saw (issue 21, item 3). Written by
 /// `cargo run -p uv_toolpath --example gen_parts -- --outside OUT_DIR`; never shipped in
 /// `parts/` and never in an experiment's part sets. Shapes of the corpus' kinds with other
-/// sizes, curvatures and patterns, fixed before any run on them.
+/// sizes, curvatures and patterns. The first three were fixed before any run on them;
+/// `deep_trough` was added after their runs, as a part whose walls turn the head a lot
+/// (where the general policy leaves the path), so that the measurement covers one.
 pub fn outside_corpus() -> Vec<CorpusPart> {
-    let base = CorpusPart {
-        name: "",
-        description: "",
-        shape: Shape::Plate,
-        length_mm: 400.0,
-        width_mm: 300.0,
-        pattern: Pattern::OneWay,
-        turns: 0.0,
-        lead_mm: 30.0,
-        feed_approach: false,
-        file: FileKind::ClsfMm,
-        other_placement: placement([1.6, 0.35, 0.7], [0.0, 0.0, 60.0]),
-        other_expect: Expect::Printable,
-        correction_range_deg: None,
-    };
+    let base = base_part();
     vec![
         CorpusPart {
             name: "wide_cylinder",
@@ -352,6 +347,15 @@ pub fn outside_corpus() -> Vec<CorpusPart> {
             width_mm: 350.0,
             pattern: Pattern::Serpentine,
             file: FileKind::GcodeXyzbc,
+            ..base.clone()
+        },
+        CorpusPart {
+            name: "deep_trough",
+            description: "inside of a R 250 mm trough, 400 mm long, 450 mm of arc (walls to 52°); serpentine; NX CLSF (mm); needs wrist corrections beyond ±90°",
+            shape: Shape::Trough { radius_mm: 250.0 },
+            width_mm: 450.0,
+            pattern: Pattern::Serpentine,
+            correction_range_deg: Some([90.0, 90.0, 90.0, 150.0, 120.0, 150.0]),
             ..base
         },
     ]
