@@ -98,11 +98,16 @@ pub struct TrainArgs {
     pub robot: RobotArgs,
 }
 
-/// `--max-minutes`: a finite number of minutes above 0.
+/// The longest `--max-minutes`: a year.
+const MAX_MINUTES: f64 = 525_600.0;
+
+/// `--max-minutes`: minutes above 0, at most [`MAX_MINUTES`].
 fn positive_minutes(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
-        Ok(m) if m.is_finite() && m > 0.0 => Ok(m),
-        Ok(m) => Err(format!("{m} minutes: expected a finite number above 0")),
+        Ok(m) if m > 0.0 && m <= MAX_MINUTES => Ok(m),
+        Ok(m) => Err(format!(
+            "{m} minutes: expected a number above 0 and at most {MAX_MINUTES} (a year)"
+        )),
         Err(e) => Err(format!("{text}: {e}")),
     }
 }
@@ -143,6 +148,7 @@ fn stop_flag(max_minutes: Option<f64>) -> anyhow::Result<Arc<AtomicBool>> {
         std::thread::Builder::new()
             .name("max-minutes".into())
             .spawn(move || {
+                // at most a year (positive_minutes): far inside what a Duration holds
                 std::thread::sleep(std::time::Duration::from_secs_f64(minutes * 60.0));
                 if !timer.swap(true, std::sync::atomic::Ordering::Relaxed) {
                     eprintln!("\ntrain: --max-minutes {minutes} reached: stopping after this step");

@@ -119,6 +119,15 @@ impl Outputs {
         self.diagnostics(rsi, Some(r), supervisor);
     }
 
+    /// The RSI side's events, each reported as the supervisor sees it.
+    fn report_events(&self, rsi: &RsiSide, supervisor: &mut Supervisor) {
+        while let Some(event) = rsi.try_event() {
+            if let Some(r) = event.report(supervisor) {
+                self.report(&r, rsi, supervisor);
+            }
+        }
+    }
+
     /// What is due at each wake-up: foreign senders in the log, `/diagnostics` once a
     /// second, `joint_states` at `publish_rate_hz` from the robot's actual axes.
     fn periodic(&mut self, snap: &Snapshot, rsi: &RsiSide, supervisor: &Supervisor) {
@@ -153,10 +162,10 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
         foreign_logged: (0, Instant::now()),
     };
     let mut stop_server = node.server::<Trigger>("~/stop")?;
-    let (rsi, mut supervisor) = RsiSide::start(&s.rsi)?;
     let mut waiter = Waiter::new(s.publish_period.min(Duration::from_millis(50)))?;
     waiter.register(&mut trajs)?;
     waiter.register(&mut stop_server)?;
+    let (rsi, mut supervisor) = RsiSide::start(&s.rsi)?;
     while !node.shutting_down() && !rsi.is_finished() {
         waiter.wait();
         stop_server.answer_pending("~/stop", |_req| {
@@ -170,11 +179,7 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
             rsi.send(commands);
             outputs.report(&report, &rsi, &supervisor);
         }
-        while let Some(event) = rsi.try_event() {
-            if let Some(r) = event.report(&mut supervisor) {
-                outputs.report(&r, &rsi, &supervisor);
-            }
-        }
+        outputs.report_events(&rsi, &mut supervisor);
         let snap = rsi.snapshot();
         let (commands, reports) = supervisor.on_tick(&snap);
         rsi.send(commands);
@@ -183,6 +188,8 @@ fn run(mut node: RosNode, s: Settings) -> anyhow::Result<()> {
         }
         outputs.periodic(&snap, &rsi, &supervisor);
     }
+    // why a thread ended, if it did: on /diagnostics before the node goes
+    outputs.report_events(&rsi, &mut supervisor);
     let result = rsi.stop();
     log::info!("shutting down");
     Ok(result?)

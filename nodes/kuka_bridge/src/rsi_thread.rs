@@ -57,6 +57,8 @@ pub enum RsiThreadError {
     Socket(RsiError),
     #[error("RSI socket: {os_error}")]
     SocketIo { os_error: String },
+    #[error("the RSI simulator stopped: {0}")]
+    Simulator(RsiError),
     #[error("spawn the {thread} thread: {os_error}")]
     Spawn {
         thread: &'static str,
@@ -104,7 +106,8 @@ type SimThread = JoinHandle<Result<SimStats, RsiError>>;
 /// copy of its state the node reads.
 #[derive(Debug)]
 pub struct RsiSide {
-    rsi: JoinHandle<Result<(), RsiThreadError>>,
+    /// `None` only once [`RsiSide::stop`] (or the drop) has joined it.
+    rsi: Option<JoinHandle<Result<(), RsiThreadError>>>,
     sim: Option<SimThread>,
     shared: Arc<Mutex<Snapshot>>,
     done: Arc<AtomicBool>,
@@ -134,7 +137,7 @@ impl RsiSide {
         let done = Arc::new(AtomicBool::new(false));
         let (cmd_tx, cmd_rx) = mpsc::channel();
         let (ev_tx, ev_rx) = mpsc::channel();
-        let sim = start_simulator_or_wait(s, pc_address, &done)?;
+        let sim = start_simulator_or_wait(s, pc_address, &done, ev_tx.clone())?;
         let cycle = Cycle {
             socket,
             bridge,
@@ -155,7 +158,7 @@ impl RsiSide {
             }
         };
         let side = RsiSide {
-            rsi,
+            rsi: Some(rsi),
             sim,
             shared,
             done,
@@ -192,19 +195,40 @@ impl RsiSide {
         self.events.try_recv().ok()
     }
 
-    /// Has the RSI thread ended (on an error: its last event says which)?
+    /// Has the RSI thread, or the simulator's, ended (on an error: the last event says
+    /// which)?
     pub fn is_finished(&self) -> bool {
-        self.rsi.is_finished()
+        self.rsi.as_ref().is_none_or(JoinHandle::is_finished)
+            || self.sim.as_ref().is_some_and(JoinHandle::is_finished)
     }
 
     /// Ends both threads; the RSI thread's result, the simulator's end logged.
-    pub fn stop(self) -> Result<(), RsiThreadError> {
+    pub fn stop(mut self) -> Result<(), RsiThreadError> {
+        self.join()
+    }
+
+    fn join(&mut self) -> Result<(), RsiThreadError> {
         self.done.store(true, Ordering::Relaxed);
-        let rsi_result = self.rsi.join().map_err(|_| RsiThreadError::Panicked);
-        if let Some(sim) = self.sim {
+        let rsi_result = match self.rsi.take() {
+            Some(rsi) => rsi.join().map_err(|_| RsiThreadError::Panicked),
+            None => Ok(Ok(())),
+        };
+        if let Some(sim) = self.sim.take() {
             log_simulator_end(sim);
         }
         rsi_result?
+    }
+}
+
+impl Drop for RsiSide {
+    /// Without [`RsiSide::stop`] (an error or a panic on the way): both threads end all the
+    /// same, and the robot is no longer answered.
+    fn drop(&mut self) {
+        if self.rsi.is_some() {
+            if let Err(e) = self.join() {
+                log::error!("RSI side dropped: {e}");
+            }
+        }
     }
 }
 
@@ -281,10 +305,13 @@ impl Cycle {
 /// With `simulator`: the robot-side RSI simulator on a thread of its own, sending to
 /// `pc_addr`; else a log line that the bridge waits for the robot's packets (and a warning
 /// when no robot address is set).
+/// A failure of the simulator is also sent on `events`, so that the node reports it then
+/// and not only when it stops.
 fn start_simulator_or_wait(
     s: &RsiSettings,
     pc_addr: SocketAddr,
     done: &Arc<AtomicBool>,
+    events: Sender<RsiEvent>,
 ) -> Result<Option<SimThread>, RsiThreadError> {
     if !s.simulator {
         let robot = if s.stream.robot_address.is_empty() {
@@ -313,7 +340,13 @@ fn start_simulator_or_wait(
     );
     std::thread::Builder::new()
         .name("rsi-sim".into())
-        .spawn(move || uv_rsi::sim::run_simulator(&cfg, &robot, &d))
+        .spawn(move || {
+            let result = uv_rsi::sim::run_simulator(&cfg, &robot, &d);
+            if let Err(e) = result {
+                let _ = events.send(RsiEvent::Failed(RsiThreadError::Simulator(e)));
+            }
+            result
+        })
         .map(Some)
         .map_err(|e| RsiThreadError::Spawn {
             thread: "simulator",

@@ -194,3 +194,48 @@ fn a_taken_rsi_address_is_refused_naming_it() {
         "{err}"
     );
 }
+
+#[test]
+fn a_cycle_thread_that_cannot_start_is_reported_and_stops_the_side() {
+    // pinning the RSI thread to a CPU the machine does not have fails in the thread
+    let mut s = settings(true);
+    s.stream.rt_cpu = 100_000;
+    let (rsi, mut sup) = RsiSide::start(&s).unwrap();
+    let t0 = Instant::now();
+    while !rsi.is_finished() && t0.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(rsi.is_finished(), "the RSI thread did not end");
+    let mut failed = Vec::new();
+    while let Some(event) = rsi.try_event() {
+        if let RsiEvent::Failed(e) = &event {
+            assert!(matches!(e, RsiThreadError::Placement(_)), "{e}");
+            failed.extend(event.report(&mut sup));
+        }
+    }
+    assert_eq!(failed.len(), 1, "one failure event");
+    assert_eq!(failed[0].level, Level::Error);
+    assert!(
+        failed[0]
+            .message
+            .starts_with("RSI thread failed: RSI thread: rt_cpu = 100000"),
+        "{}",
+        failed[0].message
+    );
+    // the simulator is ended and joined with it; the result is the thread's error
+    let err = rsi.stop().unwrap_err();
+    assert!(matches!(err, RsiThreadError::Placement(_)), "{err}");
+}
+
+#[test]
+fn a_dropped_side_ends_its_threads() {
+    let (rsi, mut sup) = RsiSide::start(&settings(true)).unwrap();
+    let (seen, _) = drive(&rsi, &mut sup, Duration::from_secs(10), |s| {
+        s.context.is_ok()
+    });
+    assert!(seen);
+    let pc = rsi.pc_address();
+    drop(rsi);
+    // the socket is closed with the thread: the address can be bound again
+    UdpSocket::bind(pc).unwrap();
+}
