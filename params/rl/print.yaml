@@ -35,8 +35,8 @@ print:
   corr_rad_per_m: [1.5, 1.5, 1.5, 1.5, 1.5, 1.5]
   rot_length_m: 2.0
   min_step_m: 0.001
-  max_error_mm: 20.0         # an episode ends past this error (also terminate_above_mm); not plan.max_error_mm
-  max_error_deg: 10.0        # … and past this orientation error, deg (also terminate_above_deg)
+  max_error_mm: 20.0         # an episode ends past this position error, mm (not plan.max_error_mm)
+  max_error_deg: 10.0        # … and past this orientation error, deg
   start_noise_rad: 2.0e-4
   p_start_at_rest: 0.1
 expert:

@@ -19,8 +19,8 @@ import ros_types as T  # noqa: E402
 
 def parameters(dp):
     """`ros2 param list / get / set /planner` as an rmw_cyclonedds_cpp client makes them; the
-    planner's default method is set to move and back (so that the rclpy client's parameter
-    scenario, which runs after this process ends, finds it as it was)."""
+    planner's default method is set to move and back to what it was (so that the rclpy
+    client's parameter scenario, which runs after this process ends, finds it as it was)."""
     def client(service, req, resp):
         return peer.ServiceClient(dp, f"/planner/{service}", req, resp)
 
@@ -42,7 +42,7 @@ def parameters(dp):
     reply, _ = get.call(T.GetParametersRequest(names=["default_method"]), timeout_s=30, retry_s=2)
     out["get_after_set"] = reply.values[0].string_value
     out["set_startup_only"] = set_string("robot_params", "/tmp/other_robot.yaml")
-    out["set_back"] = set_string("default_method", "gail-sac")
+    out["set_back"] = set_string("default_method", out["get"][0][1])
     return out
 
 

@@ -310,7 +310,7 @@ impl Planner for Learned {
             method: name,
             reason: why.to_string(),
         })?;
-        let mut p = uv_rl::plan::plan_timed(
+        uv_rl::plan::plan_timed(
             &Arc::new(robot.clone()),
             tcp,
             reference,
@@ -322,11 +322,7 @@ impl Planner for Learned {
         .map_err(|error| MethodError::Policy {
             method: name,
             error,
-        })?;
-        // the check every plan gets: forward kinematics against the reference
-        (p.diagnostics, _) =
-            uv_planning::check_plan(robot, tcp, reference, &p.trajectory, &cfg.plan);
-        Ok(p)
+        })
     }
 }
 
@@ -490,7 +486,7 @@ mod tests {
                     let p = r.unwrap();
                     assert_eq!(reg.get(m.name()).unwrap().id(), m);
                     assert_eq!(p.trajectory.points.len(), reference.points.len());
-                    assert_eq!(p.policy.is_some(), m.is_learned());
+                    assert_eq!(p.policy_figures.is_some(), m.is_learned());
                 }
             }
         }

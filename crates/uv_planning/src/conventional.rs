@@ -73,7 +73,7 @@ pub fn plan_move(
         trajectory: timed_trajectory(robot, &q_path, &times),
         diagnostics,
         notes: Vec::new(),
-        policy: None,
+        policy_figures: None,
     })
 }
 

@@ -105,7 +105,7 @@ pub struct PointDiagnostic {
 
 /// A planned trajectory with its diagnostics: what every method returns (MOVE, GA, PSO and
 /// the print-grade planner here; the learned methods through `uv_rl::plan::plan_timed`, with
-/// [`Plan::policy`] set).
+/// [`Plan::policy_figures`] set).
 #[derive(Debug, Clone)]
 pub struct Plan {
     /// The timed trajectory (for a learned method: the pure policy's).
@@ -116,7 +116,7 @@ pub struct Plan {
     pub notes: Vec<String>,
     /// Learned methods only: what the policy's own rollout reached, and the `--refine`
     /// trajectory when asked for.
-    pub policy: Option<PolicyFigures>,
+    pub policy_figures: Option<PolicyFigures>,
 }
 
 /// What a learned method's plan says beyond the common [`Plan`].

@@ -175,7 +175,7 @@ fn plan_unchecked(
                 trajectory,
                 diagnostics: seed.diagnostics,
                 notes,
-                policy: None,
+                policy_figures: None,
             })
         }
     }

@@ -113,7 +113,7 @@ pub fn plan_optimal(
         },
         diagnostics,
         notes: extra_notes,
-        policy: None,
+        policy_figures: None,
     })
 }
 

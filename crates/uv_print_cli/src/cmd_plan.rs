@@ -171,7 +171,7 @@ pub fn run(a: &PlanArgs) -> anyhow::Result<()> {
     let p = planner
         .plan(&robot, tcp, &reference, &cfg)
         .with_context(|| format!("planning {}", a.reference.display()))?;
-    if let Some(r) = p.policy.as_ref().and_then(|f| f.refined.as_ref()) {
+    if let Some(r) = p.policy_figures.as_ref().and_then(|f| f.refined.as_ref()) {
         let path = a
             .refined_out
             .clone()

@@ -203,13 +203,14 @@ pub struct PrintMdpParams {
     pub min_step_m: f64,
     /// Termination: the episode ends when the position error exceeds this, mm. (Not the
     /// plan check's tolerance `plan.max_error_mm`: this is where a training episode gives
-    /// up.) The recipes' key is `max_error_mm`, as it always was; `terminate_above_mm` is
-    /// accepted for it.
-    #[serde(rename = "max_error_mm", alias = "terminate_above_mm")]
+    /// up.) The recipes' and policy files' key is `max_error_mm`, as it always was; only
+    /// the Rust name says what it is (a second key would collide when a stage overlay
+    /// gives one and the base the other).
+    #[serde(rename = "max_error_mm")]
     pub terminate_above_mm: f64,
-    /// Termination on the orientation error (the reward's measure, [`crate::env::print::pose_errors`]),
-    /// degrees; key `max_error_deg`, also accepted as `terminate_above_deg`.
-    #[serde(rename = "max_error_deg", alias = "terminate_above_deg")]
+    /// Termination on the orientation error (the reward's measure,
+    /// [`crate::env::print::pose_errors`]), degrees; key `max_error_deg`.
+    #[serde(rename = "max_error_deg")]
     pub terminate_above_deg: f64,
     /// Training start states: expert joints plus N(0, σ) per joint, rad.
     pub start_noise_rad: f64,
@@ -595,27 +596,24 @@ mod tests {
         );
     }
 
-    /// The termination limits are read under their recipe keys and the added names alike,
-    /// and written under the recipe keys (policy files keep their layout).
+    /// The termination limits keep their recipe keys on the way in and out (policy files
+    /// keep their layout); the Rust field names are not keys.
     #[test]
-    fn termination_limits_keep_their_keys_and_take_the_new_names() {
-        let old = RlParams::from_yaml_str(
+    fn termination_limits_keep_their_keys() {
+        let p = RlParams::from_yaml_str(
             "x.yaml",
             "print:\n  max_error_mm: 7.5\n  max_error_deg: 3.0\n",
         )
         .unwrap();
-        let new = RlParams::from_yaml_str(
-            "x.yaml",
-            "print:\n  terminate_above_mm: 7.5\n  terminate_above_deg: 3.0\n",
-        )
-        .unwrap();
-        assert_eq!(old.print.terminate_above_mm, 7.5);
-        assert_eq!(old.print.terminate_above_deg, 3.0);
-        assert_eq!(old.print, new.print);
-        let written = serde_json::to_value(&new.print).unwrap();
+        assert_eq!(p.print.terminate_above_mm, 7.5);
+        assert_eq!(p.print.terminate_above_deg, 3.0);
+        let written = serde_json::to_value(&p.print).unwrap();
         assert_eq!(written["max_error_mm"], 7.5);
         assert_eq!(written["max_error_deg"], 3.0);
         assert!(written.get("terminate_above_mm").is_none());
+        let e =
+            RlParams::from_yaml_str("x.yaml", "print:\n  terminate_above_mm: 7.5\n").unwrap_err();
+        assert!(e.to_string().contains("terminate_above_mm"), "{e}");
         let e = RlParams::from_yaml_str("x.yaml", "print:\n  max_error_mm: 0.0\n").unwrap_err();
         assert!(e.to_string().contains("print.max_error_mm"), "{e}");
     }

@@ -195,8 +195,8 @@ pub fn plan_with_policy(
 /// Roll `policy` out over `reference` and time the joint path as the planner's
 /// `common.timing` says (`uv_planning::time_joint_path`: the nominal arc-length timing at the
 /// print / link speeds, or within the joint limits, from rest to rest). `refine_max_rad`: also
-/// apply the bounded [`refine`] correction, kept apart. The plan's diagnostics are empty:
-/// the caller runs the check every plan gets (`uv_planning::check_plan`).
+/// apply the bounded [`refine`] correction, kept apart. The plan's diagnostics are those of
+/// the check every plan gets (`uv_planning::check_plan`), of the pure policy's trajectory.
 pub fn plan_timed(
     robot: &Arc<Robot>,
     tcp: FrameId,
@@ -231,11 +231,13 @@ pub fn plan_timed(
         }
         None => None,
     };
+    // the check every plan gets: forward kinematics against the reference
+    let (diagnostics, _) = uv_planning::check_plan(robot, tcp, reference, &trajectory, &cfg.plan);
     Ok(uv_planning::Plan {
         trajectory,
-        diagnostics: Vec::new(),
+        diagnostics,
         notes,
-        policy: Some(uv_planning::PolicyFigures {
+        policy_figures: Some(uv_planning::PolicyFigures {
             max_position_error_mm: roll.max_position_error_mm(),
             max_orientation_error_deg: roll.max_orientation_error_deg(),
             refined,

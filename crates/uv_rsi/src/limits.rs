@@ -5,6 +5,9 @@ use std::path::Path;
 use crate::{RsiError, JOINT_NAMES};
 use serde::{Deserialize, Serialize};
 
+/// The largest limits file read: 64 KiB (the KR210's is about 300 bytes).
+pub const MAX_LIMITS_FILE_BYTES: u64 = 64 * 1024;
+
 /// A limits file (JSON, [`JointLimits`]' fields) that cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -29,6 +32,16 @@ pub enum LimitsFileError {
         column: usize,
         /// The decoder's message.
         why: String,
+    },
+    /// Larger than any limits file (a few hundred bytes): not read.
+    #[error("{file}: {bytes} bytes, more than a limits file has (at most {max_bytes})")]
+    TooLarge {
+        /// File name.
+        file: String,
+        /// Its size.
+        bytes: u64,
+        /// [`MAX_LIMITS_FILE_BYTES`].
+        max_bytes: u64,
     },
     /// Decoded, but a limit is unusable ([`JointLimits::validate`]: names the axis).
     #[error("{file}: {error}")]
@@ -110,16 +123,29 @@ impl JointLimits {
     /// the file and the line and column, or the axis.
     pub fn read_json(path: &Path) -> Result<JointLimits, LimitsFileError> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| LimitsFileError::Read {
+        let read_error = |e: std::io::Error| LimitsFileError::Read {
             file: file.clone(),
             os_error: e.to_string(),
-        })?;
+        };
+        let size = std::fs::metadata(path).map_err(read_error)?.len();
+        if size > MAX_LIMITS_FILE_BYTES {
+            return Err(LimitsFileError::TooLarge {
+                file,
+                bytes: size,
+                max_bytes: MAX_LIMITS_FILE_BYTES,
+            });
+        }
+        let bytes = std::fs::read(path).map_err(read_error)?;
         let limits: JointLimits =
             serde_json::from_slice(&bytes).map_err(|e| LimitsFileError::Decode {
                 file: file.clone(),
                 line: e.line(),
                 column: e.column(),
-                why: e.to_string(),
+                // serde_json ends its message with the location, which the error gives
+                why: e
+                    .to_string()
+                    .trim_end_matches(&format!(" at line {} column {}", e.line(), e.column()))
+                    .to_owned(),
             })?;
         limits
             .validate()
@@ -206,6 +232,16 @@ mod tests {
             panic!("{e}")
         };
         assert!(*line > 0 && why.contains("speed_dps"), "{e}");
+        // the location once, in front
+        assert!(!why.contains(" at line "), "{e}");
+
+        let huge = dir.join("huge.json");
+        std::fs::write(&huge, " ".repeat(100_000)).unwrap();
+        let e = JointLimits::read_json(&huge).unwrap_err();
+        assert!(
+            matches!(e, LimitsFileError::TooLarge { bytes: 100_000, .. }),
+            "{e}"
+        );
 
         let five = dir.join("five.json");
         let v: serde_json::Value = serde_json::from_str(text).unwrap();
@@ -215,11 +251,11 @@ mod tests {
         let e = JointLimits::read_json(&five).unwrap_err();
         assert!(matches!(e, LimitsFileError::Decode { .. }), "{e}");
 
-        let inverted = dir.join("inverted.json");
+        let zero_speed = dir.join("zero_speed.json");
         let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
         v["speed_deg_s"][3] = serde_json::json!(0.0);
-        std::fs::write(&inverted, serde_json::to_string(&v).unwrap()).unwrap();
-        let e = JointLimits::read_json(&inverted).unwrap_err();
+        std::fs::write(&zero_speed, serde_json::to_string(&v).unwrap()).unwrap();
+        let e = JointLimits::read_json(&zero_speed).unwrap_err();
         assert!(
             matches!(
                 &e,
@@ -232,7 +268,7 @@ mod tests {
         );
         assert!(
             e.to_string()
-                .starts_with(&format!("{}: ", inverted.display())),
+                .starts_with(&format!("{}: ", zero_speed.display())),
             "{e}"
         );
         std::fs::remove_dir_all(&dir).unwrap();

@@ -11,14 +11,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let crate_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let params = ImportParams::load(&crate_dir.join("../../params/toolpath.yaml"))?;
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let outside = args.first().is_some_and(|a| a == "--outside");
-    if outside {
-        args.remove(0);
+    let outside = args.iter().any(|a| a == "--outside");
+    args.retain(|a| a != "--outside");
+    if let Some(flag) = args.iter().find(|a| a.starts_with("--")) {
+        return Err(
+            format!("{flag}: unknown option; usage: gen_parts [--outside] [OUT_DIR]").into(),
+        );
     }
-    let out_dir = match args.first() {
-        Some(dir) => PathBuf::from(dir),
-        None if outside => return Err("--outside needs OUT_DIR (not parts/)".into()),
-        None => crate_dir.join("../../parts"),
+    let out_dir = match args.as_slice() {
+        [dir] => PathBuf::from(dir),
+        [] if outside => return Err("--outside needs OUT_DIR (not parts/)".into()),
+        [] => crate_dir.join("../../parts"),
+        _ => return Err("usage: gen_parts [--outside] [OUT_DIR]".into()),
     };
     let parts = if outside { outside_corpus() } else { corpus() };
     for part in &parts {
@@ -35,6 +39,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             files.files[0].1.len()
         );
     }
-    std::fs::write(out_dir.join("README.md"), readme(&parts))?;
+    if !outside {
+        // the outside parts are only for the fine-tuning measurement: no README of the corpus
+        std::fs::write(out_dir.join("README.md"), readme(&parts))?;
+    }
     Ok(())
 }

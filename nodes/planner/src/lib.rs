@@ -99,7 +99,7 @@ impl PlanService {
         let traj = &plan.trajectory;
         let duration_s = traj.points.last().map_or(0.0, |p| p.t_s);
         let took_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let summary = match &plan.policy {
+        let summary = match &plan.policy_figures {
             Some(figures) => format!(
                 "{method}: {} points, {duration_s:.2} s, pure policy max position error {:.3} mm, max orientation error {:.4}°, planned in {took_ms:.1} ms",
                 traj.points.len(),

@@ -7,11 +7,13 @@
 //! (`~/list_parameters`, `~/get_parameters`, `~/get_parameter_types`, `~/describe_parameters`,
 //! `~/set_parameters`, `~/set_parameters_atomically`) with the values it took at start-up
 //! ([`crate::params::Declared`]), so `ros2 param list / get / describe / set` work as on any
-//! ROS 2 node. They are ros2-client's own, run by its `Spinner` on a thread of the node, and
-//! answer in the request-identity-in-inline-QoS form of rmw_fastrtps_cpp (ROS 2's default
-//! middleware); a `set` is checked by the node's run-time rules (refused with the reason for
-//! a parameter read at start-up), applied by the node's loop from
-//! [`RosNode::parameter_changes`] and announced on `/parameter_events`.
+//! ROS 2 node. Under `service_mapping: auto` (the default) and `cyclone` the node serves them
+//! on a thread of its own in both wire forms (`crate::param_services`), so rmw_fastrtps_cpp
+//! and rmw_cyclonedds_cpp clients alike get answers; under `enhanced` and `basic`
+//! ros2-client's `Spinner` serves them, in rmw_fastrtps_cpp's form only. Either way the
+//! answers come from ros2-client's parameter store: a `set` is checked by the node's
+//! run-time rules (refused with the reason for a parameter read at start-up), applied by the
+//! node's loop from [`RosNode::parameter_changes`] and announced on `/parameter_events`.
 
 use std::net::{IpAddr, Ipv4Addr};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -249,8 +251,8 @@ pub struct RosNode {
 }
 
 impl Drop for RosNode {
-    /// Stops the Spinner and waits for it, so its parameter-service entities are dropped
-    /// before the node's other DDS entities and the process exits.
+    /// Stops the parameter services' thread and the Spinner and waits for both, so their DDS
+    /// entities are dropped before the node's other DDS entities and the process exits.
     fn drop(&mut self) {
         // stops and joins the parameter services' thread
         drop(self.parameter_services.take());
@@ -258,7 +260,7 @@ impl Drop for RosNode {
         drop(self.node.take());
         if let Some(handle) = self.spinner.take() {
             if handle.join().is_err() {
-                log::error!("the parameter services' thread panicked");
+                log::error!("the ros2-client Spinner's thread panicked");
             }
         }
     }
@@ -494,15 +496,15 @@ impl RosNode {
         };
         let spinner = node
             .spinner()
-            .map_err(|e| RosError::dds("create the parameter services", e))?;
+            .map_err(|e| RosError::dds("create the ros2-client Spinner", e))?;
         let spinner = std::thread::Builder::new()
             .name("ros2-spinner".into())
             .spawn(move || {
                 if let Err(e) = futures::executor::block_on(spinner.spin()) {
-                    log::error!("the parameter services stopped: {e:?}");
+                    log::error!("the ros2-client Spinner stopped: {e:?}");
                 }
             })
-            .map_err(|e| RosError::dds("start the parameter services' thread", e))?;
+            .map_err(|e| RosError::dds("start the ros2-client Spinner's thread", e))?;
         log::info!(
             "{} up: domain {domain}, discovery {range:?}, services {:?}",
             spec.fully_qualified_name(),
@@ -525,7 +527,8 @@ impl RosNode {
     pub fn parameter_changes(&self) -> Vec<(String, ParameterValue)> {
         match self.changes.lock() {
             Ok(mut queue) => std::mem::take(&mut *queue),
-            // the spinner thread panicked holding the lock: nothing more will arrive
+            // the thread that serves the parameter services panicked holding the lock:
+            // nothing more will arrive
             Err(_) => Vec::new(),
         }
     }
