@@ -53,6 +53,7 @@
 //! (choosing the shipped seed, the ship and its report).
 
 mod recipe;
+mod record;
 mod ship;
 mod stages;
 

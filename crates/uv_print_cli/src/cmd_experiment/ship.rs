@@ -11,24 +11,10 @@ use serde::Serialize;
 use uv_kinematics::{FrameId, Robot};
 use uv_rl::job::PrintJob;
 use uv_rl::policy::PrintPolicy;
-use uv_rl::train::EvalRecord;
 
 use super::recipe::Experiment;
-use super::stages::StageRecord;
-use super::{copy_dir, read_json, write_json};
-
-/// The logs a stage writes, shipped under `logs/` ([`shipped_log_name`]).
-pub(super) const STAGE_LOGS: [&str; 3] = ["rewards.csv", "eval.csv", "eval_parts.csv"];
-
-/// The name under the ship's `logs/` of stage log `file` of the stage `r` records.
-pub(super) fn shipped_log_name(r: &StageRecord, file: &str) -> String {
-    format!("seed{}_{}_{file}", r.seed, r.stage)
-}
-
-pub(super) fn best_eval(stage_dir: &Path) -> anyhow::Result<Option<EvalRecord>> {
-    let f = stage_dir.join("best").join("eval.json");
-    f.is_file().then(|| read_json(&f)).transpose()
-}
+use super::record::{shipped_log_name, StageRecord, STAGE_LOGS};
+use super::{copy_dir, write_json};
 
 /// One row of the report.
 #[derive(Debug, Clone, Serialize)]

@@ -13,10 +13,11 @@ use serde::{Deserialize, Serialize};
 use uv_kinematics::{FrameId, Robot};
 use uv_planning::PlannerConfig;
 use uv_rl::job::{EnvKind, Job, PrintJob};
-use uv_rl::train::{Algo, EvalRecord, TrainState};
+use uv_rl::train::{Algo, TrainState};
 
 use super::recipe::{algo, part_job, stage_params, Experiment, Stage};
-use super::ship::{best_eval, finish, shipped_log_name, Ship, STAGE_LOGS};
+use super::record::{best_eval, shipped_log_name, StageRecord, STAGE_LOGS};
+use super::ship::{finish, Ship};
 use super::{copy_dir, read_json, write_json};
 
 /// `RUN/seed<S>/<stage>/stage.json`: what a stage started from, written when it starts.
@@ -27,26 +28,6 @@ struct StageStart {
     start_episode: usize,
     /// The episode count it runs to.
     target_episodes: usize,
-}
-
-/// `done.json` and one stage of `lineage.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct StageRecord {
-    pub seed: u64,
-    pub stage: String,
-    pub overlay: Option<PathBuf>,
-    pub source: Option<PathBuf>,
-    pub start_episode: usize,
-    pub end_episode: usize,
-    pub env_steps: usize,
-    /// Wall time of the whole lineage up to the end of this stage (all resumes), s.
-    pub wall_s: f64,
-    pub steps_per_s: f64,
-    /// The stage's best evaluation on the selection parts (its record: the worst part's
-    /// errors and the geometric mean of the parts' maxima).
-    pub best: Option<EvalRecord>,
-    /// Finished (`false`: stopped early by `--finish-now`).
-    pub complete: bool,
 }
 
 /// The checkpoint a finished stage hands on: its best, else its last.

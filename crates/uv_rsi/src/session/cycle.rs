@@ -165,6 +165,21 @@ pub struct Session {
 }
 
 impl Session {
+    /// Check `trajectory` against `config` and `context` without touching a session (any
+    /// thread). Refused when: the trajectory is empty, non-finite or its times do not
+    /// increase; its first point is farther than `start_tolerance_deg` from the actual pose
+    /// and no approach is configured; any streamed sample (approach and trajectory, exactly
+    /// as the cycle will compute it) leaves the joint limits or the correction range, or
+    /// steps faster than speed × `speed_factor`, or (with `check_accel`) accelerates harder
+    /// than accel × `accel_factor`, counting the start and the end at rest.
+    pub fn prepare(
+        config: &SessionConfig,
+        context: &LoadContext,
+        trajectory: Trajectory,
+    ) -> Result<PreparedLoad, RsiError> {
+        super::load::prepare(config, context, trajectory)
+    }
+
     /// Validate `config` and prepare the reply template. Allocates; call outside the cycle.
     pub fn new(config: SessionConfig) -> Result<Session, RsiError> {
         config.validate()?;

@@ -1,10 +1,10 @@
 //! The load path: a trajectory checked against the session's configuration and pose
-//! ([`LoadContext`]) into a [`PreparedLoad`] by [`Session::prepare`] (any thread; the cycle
-//! thread only commits it), and the motion it streams, sampled cycle by cycle (the approach
-//! move, then the trajectory's cubic).
+//! ([`LoadContext`]) into a [`PreparedLoad`] by
+//! [`Session::prepare`](super::Session::prepare) (any thread; the cycle thread only commits
+//! it), and the motion it streams, sampled cycle by cycle (the approach move, then the
+//! trajectory's cubic).
 
 use super::config::{ApproachConfig, SessionConfig};
-use super::cycle::Session;
 use super::{StreamPoint, Trajectory};
 use crate::interp::per_axis;
 use crate::{RsiError, JOINT_NAMES};
@@ -21,65 +21,58 @@ pub struct LoadReport {
     pub duration_s: f64,
 }
 
-impl Session {
-    /// Check `trajectory` against `config` and `context` without touching a session (any
-    /// thread). Refused when: the trajectory is empty, non-finite or its times do not
-    /// increase; its first point is farther than `start_tolerance_deg` from the actual pose
-    /// and no approach is configured; any streamed sample (approach and trajectory, exactly
-    /// as the cycle will compute it) leaves the joint limits or the correction range, or
-    /// steps faster than speed × `speed_factor`, or (with `check_accel`) accelerates harder
-    /// than accel × `accel_factor`, counting the start and the end at rest.
-    pub fn prepare(
-        config: &SessionConfig,
-        context: &LoadContext,
-        trajectory: Trajectory,
-    ) -> Result<PreparedLoad, RsiError> {
-        config.validate()?;
-        let points = trajectory.points;
-        let first = points.first().ok_or(RsiError::EmptyTrajectory)?;
-        let t_end = check_points(&points)?;
-        let first_deg = first.q_rad.map(f64::to_degrees);
-        let cycle_s = config.cycle_s;
-        let t0 = first.t_s;
-        let approach = approach_to(config, context, &first_deg)?;
+/// [`Session::prepare`](super::Session::prepare)'s work.
+pub(super) fn prepare(
+    config: &SessionConfig,
+    context: &LoadContext,
+    trajectory: Trajectory,
+) -> Result<PreparedLoad, RsiError> {
+    config.validate()?;
+    let points = trajectory.points;
+    let first = points.first().ok_or(RsiError::EmptyTrajectory)?;
+    let t_end = check_points(&points)?;
+    let first_deg = first.q_rad.map(f64::to_degrees);
+    let cycle_s = config.cycle_s;
+    let t0 = first.t_s;
+    let approach = approach_to(config, context, &first_deg)?;
 
-        // Refuse an over-long load before walking it (the walk below is linear in cycles).
-        let approach_s = approach.as_ref().map_or(0.0, |a| a.cycles as f64 * cycle_s);
-        let total_s = approach_s + (t_end - t0);
-        if total_s.is_nan() || total_s > config.max_duration_s {
-            return Err(RsiError::TooLong {
-                duration_s: total_s,
-                max_s: config.max_duration_s,
-            });
-        }
-        let approach_len = approach.as_ref().map_or(0, |a| a.cycles);
-        let inner = inner_samples(cycle_s, t0, t_end);
-        let has_last = points.len() > 1 || approach_len + inner == 0;
-        let motion = Motion {
-            points,
-            approach,
-            approach_len,
-            inner,
-            has_last,
-            t0,
-            cycle_s,
-        };
-        validate_motion(config, context, &motion)?;
-        let trajectory_cycles = motion.len() - approach_len;
-        let report = LoadReport {
-            approach_cycles: approach_len,
-            trajectory_cycles,
-            duration_s: motion.len() as f64 * cycle_s,
-        };
-        Ok(PreparedLoad {
-            context: *context,
-            motion,
-            report,
-        })
+    // Refuse an over-long load before walking it (the walk below is linear in cycles).
+    let approach_s = approach.as_ref().map_or(0.0, |a| a.cycles as f64 * cycle_s);
+    let total_s = approach_s + (t_end - t0);
+    if total_s.is_nan() || total_s > config.max_duration_s {
+        return Err(RsiError::TooLong {
+            duration_s: total_s,
+            max_s: config.max_duration_s,
+        });
     }
+    let approach_len = approach.as_ref().map_or(0, |a| a.cycles);
+    let inner = inner_samples(cycle_s, t0, t_end);
+    let has_last = points.len() > 1 || approach_len + inner == 0;
+    let motion = Motion {
+        points,
+        approach,
+        approach_len,
+        inner,
+        has_last,
+        t0,
+        cycle_s,
+    };
+    validate_motion(config, context, &motion)?;
+    let trajectory_cycles = motion.len() - approach_len;
+    let report = LoadReport {
+        approach_cycles: approach_len,
+        trajectory_cycles,
+        duration_s: motion.len() as f64 * cycle_s,
+    };
+    Ok(PreparedLoad {
+        context: *context,
+        motion,
+        report,
+    })
 }
 
-/// The session's pose when a load was checked (see [`Session::load_context`]).
+/// The session's pose when a load was checked (see
+/// [`Session::load_context`](super::Session::load_context)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoadContext {
     /// The start pose: corrections are measured from it.
@@ -90,7 +83,7 @@ pub struct LoadContext {
     pub actual_deg: [f64; 6],
 }
 
-/// A checked trajectory, ready for [`Session::commit`].
+/// A checked trajectory, ready for [`Session::commit`](super::Session::commit).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreparedLoad {
     pub(super) context: LoadContext,
