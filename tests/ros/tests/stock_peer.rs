@@ -345,9 +345,13 @@ fn nodes_against_rclpy_over_fastdds() {
         params["get"]["default_method"],
         serde_json::json!(["string", "gail-sac"])
     );
+    let mapping = match service_mapping() {
+        m if m.is_empty() => "auto".to_owned(),
+        m => m,
+    };
     assert_eq!(
         params["get"]["service_mapping"],
-        serde_json::json!(["string", "auto"])
+        serde_json::json!(["string", mapping])
     );
     assert_eq!(
         params["types"],
