@@ -106,7 +106,8 @@ type SimThread = JoinHandle<Result<SimStats, RsiError>>;
 /// copy of its state the node reads.
 #[derive(Debug)]
 pub struct RsiSide {
-    /// `None` only once [`RsiSide::stop`] (or the drop) has joined it.
+    /// `None` before the thread is started and once [`RsiSide::stop`] (or the drop) has
+    /// joined it.
     rsi: Option<JoinHandle<Result<(), RsiThreadError>>>,
     sim: Option<SimThread>,
     shared: Arc<Mutex<Snapshot>>,
@@ -146,19 +147,8 @@ impl RsiSide {
             shared: Arc::clone(&shared),
             done: Arc::clone(&done),
         };
-        let rsi = match cycle.spawn(s.stream.clone()) {
-            Ok(rsi) => rsi,
-            Err(e) => {
-                // the simulator is running already: end it before giving up
-                done.store(true, Ordering::Relaxed);
-                if let Some(sim) = sim {
-                    log_simulator_end(sim);
-                }
-                return Err(e);
-            }
-        };
-        let side = RsiSide {
-            rsi: Some(rsi),
+        let mut side = RsiSide {
+            rsi: None,
             sim,
             shared,
             done,
@@ -166,6 +156,8 @@ impl RsiSide {
             events: ev_rx,
             pc_address,
         };
+        // should the RSI thread not start, dropping `side` ends the simulator's
+        side.rsi = Some(cycle.spawn(s.stream.clone())?);
         Ok((side, supervisor))
     }
 
@@ -207,6 +199,7 @@ impl RsiSide {
         self.join()
     }
 
+    /// Ends both threads and waits for them (nothing left to do the second time).
     fn join(&mut self) -> Result<(), RsiThreadError> {
         self.done.store(true, Ordering::Relaxed);
         let rsi_result = match self.rsi.take() {
@@ -224,10 +217,8 @@ impl Drop for RsiSide {
     /// Without [`RsiSide::stop`] (an error or a panic on the way): both threads end all the
     /// same, and the robot is no longer answered.
     fn drop(&mut self) {
-        if self.rsi.is_some() {
-            if let Err(e) = self.join() {
-                log::error!("RSI side dropped: {e}");
-            }
+        if let Err(e) = self.join() {
+            log::error!("RSI side dropped: {e}");
         }
     }
 }
@@ -304,9 +295,8 @@ impl Cycle {
 
 /// With `simulator`: the robot-side RSI simulator on a thread of its own, sending to
 /// `pc_addr`; else a log line that the bridge waits for the robot's packets (and a warning
-/// when no robot address is set).
-/// A failure of the simulator is also sent on `events`, so that the node reports it then
-/// and not only when it stops.
+/// when no robot address is set). A failure of the simulator is also sent on `events`, so
+/// that the node reports it then and not only when it stops.
 fn start_simulator_or_wait(
     s: &RsiSettings,
     pc_addr: SocketAddr,

@@ -416,26 +416,12 @@ fn announce_type_hash(
         .map_err(|e| RosError::dds(format!("announce the type hash of {dds_type}"), e))
 }
 
-/// The parameter services of `node` in the node's own mapping (`crate::param_services`),
-/// their endpoints listed as the node's.
-fn serve_parameters(
-    node: &mut Node,
-    context: &Context,
-    spec: &NodeSpec,
-) -> Result<crate::param_services::ParameterServices, RosError> {
-    let handle = node.parameter_service_handle();
-    let qos: QosPolicies = (&qos_services()).into();
-    crate::param_services::ParameterServices::start(
-        &context.domain_participant(),
-        &spec.fully_qualified_name(),
-        &qos,
-        handle,
-        |(reader, writer)| {
-            node.add_reader(Gid::from(reader));
-            node.add_writer(Gid::from(writer));
-            Ok(())
-        },
-    )
+/// Lists a service's request reader and reply writer, created on the participant directly,
+/// among `node`'s endpoints in ros_discovery_info (`ros2 node info` then shows the service;
+/// patches/ros2-client-0.12.1-node-endpoints.patch).
+pub(crate) fn list_as_own(node: &mut Node, (reader, writer): (GUID, GUID)) {
+    node.add_reader(Gid::from(reader));
+    node.add_writer(Gid::from(writer));
 }
 
 impl RosNode {
@@ -490,7 +476,12 @@ impl RosNode {
         // from here on a set is a run-time change
         armed.store(true, Ordering::Release);
         let parameter_services = if own_parameter_services {
-            Some(serve_parameters(&mut node, &context, &spec)?)
+            let qos: QosPolicies = (&qos_services()).into();
+            Some(crate::param_services::ParameterServices::start(
+                &context.domain_participant(),
+                &mut node,
+                &qos,
+            )?)
         } else {
             None
         };
@@ -620,13 +611,13 @@ impl RosNode {
             Mapping::Auto => {
                 let s =
                     crate::service::auto_server(&participant, &full, S::PACKAGE, S::NAME, &qos)?;
-                self.list_as_own(s.endpoints())?;
+                list_as_own(self.ros_node()?, s.endpoints());
                 return Ok(ServiceServer::Auto(s));
             }
             Mapping::Cyclone => {
                 let s =
                     crate::service::cyclone_server(&participant, &full, S::PACKAGE, S::NAME, &qos)?;
-                self.list_as_own(s.endpoints())?;
+                list_as_own(self.ros_node()?, s.endpoints());
                 return Ok(ServiceServer::Cyclone(s));
             }
             Mapping::Enhanced => ros2_client::ServiceMapping::Enhanced,
@@ -642,16 +633,6 @@ impl RosNode {
             )
             .map(ServiceServer::Ros2)
             .map_err(|e| RosError::dds(format!("service {full}"), e))
-    }
-
-    /// List a service's request reader and reply writer, created on the participant
-    /// directly, among this node's endpoints in ros_discovery_info (`ros2 node info`
-    /// then shows the service; patches/ros2-client-0.12.1-node-endpoints.patch).
-    fn list_as_own(&mut self, (reader, writer): (GUID, GUID)) -> Result<(), RosError> {
-        let node = self.ros_node()?;
-        node.add_reader(Gid::from(reader));
-        node.add_writer(Gid::from(writer));
-        Ok(())
     }
 
     /// Service client for `S` on `name` (resolved).

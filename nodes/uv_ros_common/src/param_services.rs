@@ -18,11 +18,11 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use ros2_client::dds::rustdds::{DomainParticipant, QosPolicies, GUID};
-use ros2_client::dds::ParameterServiceHandle;
+use ros2_client::dds::{Node, ParameterServiceHandle};
 use ros2_client::rcl_interfaces as rcl;
 
 use crate::error::RosError;
-use crate::node::Waiter;
+use crate::node::{list_as_own, Waiter};
 use crate::service::{auto_server, ServiceServer};
 
 /// The parameter services' thread; stopped and joined on drop.
@@ -117,20 +117,19 @@ impl Servers {
 }
 
 impl ParameterServices {
-    /// Creates the six servers of node `node` (its fully qualified name) on `participant`,
-    /// hands their endpoints to `list_as_own` (so that `ros2 node info` shows them) and
-    /// answers them from `handle` on a thread of their own.
+    /// Creates the six servers of `node` on `participant`, lists their endpoints as the
+    /// node's (so that `ros2 node info` shows them) and answers them from the node's
+    /// [`ParameterServiceHandle`] on a thread of their own.
     pub(crate) fn start(
         participant: &DomainParticipant,
-        node: &str,
+        node: &mut Node,
         qos: &QosPolicies,
-        handle: ParameterServiceHandle,
-        mut list_as_own: impl FnMut((GUID, GUID)) -> Result<(), RosError>,
     ) -> Result<ParameterServices, RosError> {
-        let mut servers = Servers::create(participant, node, qos)?;
+        let mut servers = Servers::create(participant, &node.fully_qualified_name(), qos)?;
         for endpoints in servers.endpoints() {
-            list_as_own(endpoints)?;
+            list_as_own(node, endpoints);
         }
+        let handle = node.parameter_service_handle();
         // 100 ms: the stop flag is seen at least that often
         let mut waiter = Waiter::new(Duration::from_millis(100))?;
         servers.register(&mut waiter)?;
