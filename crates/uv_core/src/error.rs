@@ -119,3 +119,26 @@ impl OutOfRange {
         }
     }
 }
+
+/// serde_json's message for `e` without the ` at line L column C` it ends with: the errors
+/// that carry it give the location in front (`file:line:col: …`), once.
+pub fn json_why(e: &serde_json::Error) -> String {
+    let why = e.to_string();
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    match why.strip_suffix(&suffix) {
+        Some(bare) => bare.to_owned(),
+        None => why,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn json_why_drops_only_the_trailing_location() {
+        let e = serde_json::from_str::<Vec<u8>>("[1,\n x]").unwrap_err();
+        assert!(e.to_string().ends_with(" at line 2 column 2"), "{e}");
+        let why = super::json_why(&e);
+        assert!(!why.contains(" at line "), "{why}");
+        assert!(e.to_string().starts_with(&why), "{why}");
+    }
+}

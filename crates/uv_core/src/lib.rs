@@ -16,7 +16,7 @@ pub mod trajectory;
 pub mod yaml;
 
 pub use diff::central_velocities;
-pub use error::{CoreError, OutOfRange, Result};
+pub use error::{json_why, CoreError, OutOfRange, Result};
 pub use reference::{Placement, RefFrame, ReferencePath, ReferencePoint};
 pub use rng::SplitMix64;
 pub use trajectory::{JointTrajectory, TrajectoryPoint};

@@ -242,7 +242,7 @@ impl ReferencePath {
             line: u32::try_from(e.line()).unwrap_or(u32::MAX),
             col: u32::try_from(e.column()).unwrap_or(u32::MAX),
             field: "ref.json".into(),
-            why: e.to_string(),
+            why: crate::json_why(&e),
         })?;
         path.check(file)?;
         Ok(path)
@@ -358,6 +358,11 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(msg.contains("bogus"), "{msg}");
+        // the location once, in front (`t.json:L:C: …`), not again at the end
+        assert!(
+            msg.starts_with("t.json:") && !msg.contains(" at line "),
+            "{msg}"
+        );
     }
 
     #[test]

@@ -72,7 +72,7 @@ impl JointTrajectory {
                 file: file.to_owned(),
                 line: e.line(),
                 col: e.column(),
-                why: e.to_string(),
+                why: crate::json_why(&e),
             })?;
         traj.check(file)?;
         Ok(traj)

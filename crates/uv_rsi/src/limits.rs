@@ -141,11 +141,7 @@ impl JointLimits {
                 file: file.clone(),
                 line: e.line(),
                 column: e.column(),
-                // serde_json ends its message with the location, which the error gives
-                why: e
-                    .to_string()
-                    .trim_end_matches(&format!(" at line {} column {}", e.line(), e.column()))
-                    .to_owned(),
+                why: uv_core::json_why(&e),
             })?;
         limits
             .validate()
