@@ -1,5 +1,6 @@
 //! FK and all-solutions IK on the shipped KR210 model.
-//! Targets (issue 2): FK ≤ 0.3 µs, IK (8 solutions) ≤ 2 µs per pose.
+//! Targets (issue 2): FK ≤ 0.3 µs, IK (8 solutions) ≤ 2 µs per pose; issue 19: both at
+//! least as fast as opw_kinematics 0.5.5 in one run (README, "Benchmarks").
 
 use criterion::{criterion_group, criterion_main, Criterion};
 // std's black_box, not criterion 0.5's: that one is a volatile read of the whole value,
@@ -32,9 +33,22 @@ fn bench(c: &mut Criterion) {
             black_box(robot.jacobian(black_box(&q_rad), tcp));
         })
     });
+    // the result is looked at through a reference: black_box(value) would copy the
+    // ~0.7 kB result once more per call, a cost of the harness (opw_kinematics' side of
+    // the comparison in the README reads its result the same way)
     c.bench_function("ik_all_8_solutions", |b| {
         b.iter(|| {
-            let _ = black_box(ik.solve(&robot, tcp, black_box(&target), &opts));
+            let solutions = ik.solve(&robot, tcp, black_box(&target), &opts);
+            black_box(&solutions);
+        })
+    });
+    // link 6's pose (the flange's up to a constant offset), as opw_kinematics' `inverse`
+    // takes the flange's: no tool frame to take off
+    let link6_target = robot.fk(&q_rad, robot.frame("link_6").expect("link_6 frame"));
+    c.bench_function("ik_all_8_solutions_link6", |b| {
+        b.iter(|| {
+            let solutions = ik.solve_link6(black_box(&link6_target), &opts);
+            black_box(&solutions);
         })
     });
     c.bench_function("ik_within_limits_with_turns", |b| {

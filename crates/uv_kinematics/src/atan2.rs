@@ -1,9 +1,11 @@
 //! atan2 inlined into the IK's solve path.
 //!
-//! The IK takes 17 atan2 per solve. glibc's is a call that costs ~32 ns here and makes the
-//! compiler spill every live value around it; this one is inlined, has no data-dependent
-//! branch, and agrees with the standard library's to within 4.5e-16 rad (a test checks it
-//! over 2 million arguments, by far the IK's tolerance).
+//! The IK takes 17 atan2 per solve, 16 of them at the end in one batch
+//! ([`atan2_batch`]). glibc's is a call that makes the compiler spill every live value
+//! around it; this one is inlined, has no data-dependent branch, and agrees with the
+//! standard library's to within 4.5e-16 rad (a test checks it over 2 million arguments, by
+//! far the IK's tolerance). In the batch the lanes' chains overlap: the canonical solve
+//! went from 666 to 541 ns with the batch alone (session 19).
 //!
 //! Method: |y|/|x| or its inverse, whichever is ≤ 1, is t ∈ [0, 1]; above tan(π/12),
 //! atan t = π/6 + atan((√3 t − 1)/(t + √3)), which brings it into |t| ≤ tan(π/12) (the
@@ -33,14 +35,48 @@ const P: [f64; 9] = [
 /// The angle of (x, y) in (−π, π], as `y.atan2(x)` (see the module doc for its accuracy).
 #[inline(always)]
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    // zeros, infinities and NaN go to the standard library
+    if is_special(y, x) {
+        return y.atan2(x);
+    }
+    atan2_regular(y, x)
+}
+
+/// [`atan2`] of `N` pairs, bit for bit the same angles. The lanes are computed one after
+/// the other without a branch between them (the special arguments are put right in a
+/// second pass), so that the CPU overlaps their division and polynomial chains: one
+/// atan2 is ~50 cycles of latency, and the IK's 16 deferred ones cost that each when
+/// they are interleaved with the code that needs their arguments.
+#[inline(always)]
+pub(crate) fn atan2_batch<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
+    let mut angle = [0.0; N];
+    for ((a, &y), &x) in angle.iter_mut().zip(y).zip(x) {
+        *a = atan2_regular(y, x);
+    }
+    for ((a, &y), &x) in angle.iter_mut().zip(y).zip(x) {
+        if is_special(y, x) {
+            *a = y.atan2(x);
+        }
+    }
+    angle
+}
+
+/// True for the arguments [`atan2_regular`] does not handle: both zero, an infinity or a
+/// NaN in the larger magnitude (for which the comparisons are false; a NaN in the smaller
+/// one gives NaN either way).
+#[inline(always)]
+fn is_special(y: f64, x: f64) -> bool {
+    let (ax, ay) = (x.abs(), y.abs());
+    let den = if ay > ax { ay } else { ax };
+    !(den > 0.0 && den <= f64::MAX)
+}
+
+/// The method of the module doc for finite (x, y) not both zero; any value otherwise.
+#[inline(always)]
+fn atan2_regular(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
     let swap = ay > ax;
     let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
-    // zeros, infinities and NaN (for which the comparison is false) go to the standard
-    // library
-    if !(den > 0.0 && den <= f64::MAX) {
-        return y.atan2(x);
-    }
     // the reduction is chosen before the one division: t1 > tan(π/12) ⇔ num > tan(π/12)·den
     let reduce = num > TAN_PI_12 * den;
     let (n, d) = if reduce {
@@ -101,6 +137,43 @@ mod tests {
             worst.1,
             worst.2
         );
+    }
+
+    #[test]
+    fn the_batch_gives_the_same_angles_bit_for_bit() {
+        let mut rng = SplitMix64::new(11);
+        let specials = [
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1e-300,
+            1e300,
+        ];
+        for round in 0..20_000 {
+            let mut pick = |i: usize| {
+                if round % 5 == 0 && i % 3 == 0 {
+                    specials[(rng.next_u64() % specials.len() as u64) as usize]
+                } else {
+                    rng.range(-2.0, 2.0)
+                }
+            };
+            let y: [f64; 16] = std::array::from_fn(&mut pick);
+            let x: [f64; 16] = std::array::from_fn(&mut pick);
+            let batch = atan2_batch(&y, &x);
+            for i in 0..16 {
+                let one = atan2(y[i], x[i]);
+                assert!(
+                    batch[i].to_bits() == one.to_bits() || (batch[i].is_nan() && one.is_nan()),
+                    "atan2({}, {}): batch {} vs {}",
+                    y[i],
+                    x[i],
+                    batch[i],
+                    one
+                );
+            }
+        }
     }
 
     #[test]

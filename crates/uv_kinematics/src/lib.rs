@@ -29,6 +29,7 @@ pub mod ik;
 pub mod kinematics;
 pub mod params;
 pub mod robot;
+mod sincos;
 
 pub use error::{KinematicsError, SingularityKind};
 pub use ik::{

@@ -12,6 +12,7 @@ use nalgebra::{
 };
 
 use crate::error::KinematicsError;
+use crate::sincos::sin_cos_batch;
 
 pub use uv_core::{Joints, N_JOINTS};
 
@@ -66,6 +67,9 @@ struct Frame {
     after_joints: usize,
     /// Pose of this frame in the child link of joint `after_joints` (or the root link).
     link_from_frame: Isometry3<f64>,
+    /// Its inverse, kept for the IK (which turns a target of this frame into one of link 6
+    /// on every call).
+    frame_from_link: Isometry3<f64>,
 }
 
 /// A serial 6R robot: forward kinematics for every frame, geometric Jacobian and, for
@@ -307,6 +311,7 @@ impl<'u> UrdfTree<'u> {
                 name: l.name.clone(),
                 after_joints: after,
                 link_from_frame: t,
+                frame_from_link: t.inverse(),
             });
         }
         Ok(frames)
@@ -405,19 +410,20 @@ impl Robot {
         self.frames[frame.0].after_joints
     }
 
-    /// Pose of `frame` in link 6 (identity for frames not carried by joint 6 is wrong:
-    /// callers must check [`Robot::joints_before`] == 6).
-    pub(crate) fn link6_from_frame(
+    /// Link 6's pose in `frame` (a frame after all six joints), kept from load; an error
+    /// for a frame before joint 6.
+    #[inline]
+    pub(crate) fn frame_from_link6(
         &self,
         frame: FrameId,
-    ) -> Result<Isometry3<f64>, KinematicsError> {
+    ) -> Result<&Isometry3<f64>, KinematicsError> {
         let f = &self.frames[frame.0];
         if f.after_joints != N_JOINTS {
             return Err(KinematicsError::FrameNotOnFlange {
                 frame: f.name.clone(),
             });
         }
-        Ok(f.link_from_frame)
+        Ok(&f.frame_from_link)
     }
 
     /// Whether turning `frame` about its own z axis by δ is turning the last joint by
@@ -451,6 +457,7 @@ impl Robot {
             name: name.to_string(),
             after_joints: pf.after_joints,
             link_from_frame: pf.link_from_frame * parent_from_frame,
+            frame_from_link: (pf.link_from_frame * parent_from_frame).inverse(),
         };
         match self.frames.iter().position(|f| f.name == name) {
             Some(i) => {
@@ -499,23 +506,26 @@ impl Robot {
             .try_for_each(|(j, &q)| j.check(q))
     }
 
-    /// Rotation of joint i's frame in its parent link at joint value `q_rad`:
-    /// `parent_from_joint[i].rotation ⊗ from_axis_angle(axis, q_rad)`, as one sin/cos of
-    /// the half angle and a linear combination of two precomputed quaternions.
+    /// Rotation of joint i's frame in its parent link at joint value q:
+    /// `parent_from_joint[i].rotation ⊗ from_axis_angle(axis, q)`, from the sine and cosine
+    /// of q/2 as a linear combination of two precomputed quaternions.
     #[inline]
-    fn joint_rotation(&self, i: usize, q_rad: f64) -> UnitQuaternion<f64> {
-        let (sin_half, cos_half) = (0.5 * q_rad).sin_cos();
+    fn joint_rotation(&self, i: usize, sin_half: f64, cos_half: f64) -> UnitQuaternion<f64> {
         UnitQuaternion::new_unchecked(
             self.joint_rot_cos[i] * cos_half + self.joint_rot_sin[i] * sin_half,
         )
     }
 
+    /// The motion of every joint at `q_rad`, from one batch of sines and cosines.
     #[inline]
-    fn joint_motion(&self, i: usize, q_rad: f64) -> Isometry3<f64> {
-        Isometry3::from_parts(
-            self.parent_from_joint[i].translation,
-            self.joint_rotation(i, q_rad),
-        )
+    fn joint_motions(&self, q_rad: &Joints) -> [Isometry3<f64>; N_JOINTS] {
+        let (sin_half, cos_half) = sin_cos_batch(&q_rad.map(|q| 0.5 * q));
+        std::array::from_fn(|i| {
+            Isometry3::from_parts(
+                self.parent_from_joint[i].translation,
+                self.joint_rotation(i, sin_half[i], cos_half[i]),
+            )
+        })
     }
 
     /// Pose of `frame` in the root frame (`base_link`) at joint values `q_rad`.
@@ -525,21 +535,23 @@ impl Robot {
         if n == 0 {
             return f.link_from_frame;
         }
+        let motion = self.joint_motions(q_rad);
         // the first joint's motion is the pose itself (no product with the identity)
-        let mut link_in_base = self.joint_motion(0, q_rad[0]);
-        for i in 1..n {
-            link_in_base *= self.joint_motion(i, q_rad[i]);
+        let mut link_in_base = motion[0];
+        for m in &motion[1..n] {
+            link_in_base *= m;
         }
         link_in_base * f.link_from_frame
     }
 
     /// Poses of the six joint frames (after each joint's rotation) in the root frame.
     pub fn joint_frames(&self, q_rad: &Joints) -> [Isometry3<f64>; N_JOINTS] {
+        let motion = self.joint_motions(q_rad);
         let mut out = [Isometry3::identity(); N_JOINTS];
         let mut t = Isometry3::identity();
-        for i in 0..N_JOINTS {
-            t *= self.joint_motion(i, q_rad[i]);
-            out[i] = t;
+        for (o, m) in out.iter_mut().zip(&motion) {
+            t *= m;
+            *o = t;
         }
         out
     }

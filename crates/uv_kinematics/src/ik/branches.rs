@@ -2,8 +2,8 @@
 //! and the [`Collector`] of a solve's solutions with the evidence for its error.
 
 use super::{
-    atan2, wrap_pi, Config, Elbow, IkOptions, IkSolution, IkSolutions, KinematicsError, Shoulder,
-    SingularityKind, SingularityMeasures, Wrist, N_JOINTS,
+    atan2, Config, Elbow, IkOptions, IkSolution, IkSolutions, KinematicsError, Shoulder,
+    SingularityKind, SingularityMeasures, Wrist, N_JOINTS, PI, TAU,
 };
 
 /// The two roots of joint 1 with their cos and sin, from a·cos q1 + b·sin q1 = c
@@ -63,6 +63,7 @@ pub(super) fn q1_roots(
 }
 
 /// Joints 1–3 of a branch with its labels, shared by its two wrist roots.
+#[derive(Clone, Copy)]
 pub(super) struct Arm {
     pub(super) q: [f64; 3],
     pub(super) shoulder: Shoulder,
@@ -71,25 +72,39 @@ pub(super) struct Arm {
     pub(super) elbow_measure: f64,
 }
 
-/// The solutions of one solve as they are found, and the evidence for the error when
-/// there are none (the closest singularity met, the wrist centre's distance when out of
-/// reach).
-pub(super) struct Collector {
-    pub(super) out: IkSolutions,
-    pub(super) closest_singular: Option<(SingularityKind, f64, f64)>,
-    pub(super) reach_evidence: Option<f64>,
+/// [`wrap_pi`] for an angle within (−3π, 3π] (one whole turn at most; the same value
+/// bit for bit), any other value as it is, so that a non-finite one stays non-finite.
+#[inline(always)]
+fn wrap_once(a: f64) -> f64 {
+    if a > PI {
+        a - TAU
+    } else if a <= -PI {
+        a + TAU
+    } else {
+        a
+    }
 }
 
-impl Collector {
-    #[inline(always)]
-    pub(super) fn new() -> Self {
-        Collector {
-            out: IkSolutions::new(),
-            closest_singular: None,
-            reach_evidence: None,
-        }
-    }
+impl Arm {
+    /// Filler of a solve's unused branch slots; never pushed.
+    pub(super) const UNUSED: Arm = Arm {
+        q: [0.0; 3],
+        shoulder: Shoulder::Front,
+        elbow: Elbow::Up,
+        shoulder_m: 0.0,
+        elbow_measure: 0.0,
+    };
+}
 
+/// The evidence for a solve's error when it finds no solution: the closest singularity
+/// met, the wrist centre's distance when out of reach.
+#[derive(Default)]
+pub(super) struct Evidence {
+    pub(super) closest_singular: Option<(SingularityKind, f64, f64)>,
+    pub(super) reach: Option<f64>,
+}
+
+impl Evidence {
     #[inline(always)]
     pub(super) fn note_singular(&mut self, kind: SingularityKind, measure: f64, tolerance: f64) {
         if self.closest_singular.is_none_or(|(_, m, _)| measure < m) {
@@ -97,58 +112,85 @@ impl Collector {
         }
     }
 
-    /// Add the solution of `arm` with wrist joints `wrist` (angles wrapped here); a
-    /// non-finite one is dropped.
-    #[inline(always)]
-    pub(super) fn push(&mut self, arm: &Arm, wrist: [f64; 3], wrist_m: f64) {
-        let q_rad = [
-            wrap_pi(arm.q[0]),
-            wrap_pi(arm.q[1]),
-            wrap_pi(arm.q[2]),
-            wrap_pi(wrist[0]),
-            wrap_pi(wrist[1]),
-            wrap_pi(wrist[2]),
-        ];
-        if q_rad.iter().any(|x| !x.is_finite()) {
-            return;
+    /// The error the evidence supports: the closest singularity met, else out of reach
+    /// (`reach`: the arm's reach from axis 2).
+    #[cold]
+    pub(super) fn error(self, reach: (f64, f64)) -> KinematicsError {
+        if let Some((kind, measure, tolerance)) = self.closest_singular {
+            return KinematicsError::Singular {
+                kind,
+                measure,
+                tolerance,
+            };
         }
-        self.out.push(IkSolution {
-            q_rad,
-            config: Config {
-                shoulder: arm.shoulder,
-                elbow: arm.elbow,
-                wrist: if q_rad[4] < 0.0 {
-                    Wrist::Flip
-                } else {
-                    Wrist::NoFlip
-                },
+        KinematicsError::OutOfReach {
+            distance_m: self.reach.unwrap_or(f64::NAN),
+            min_m: reach.0,
+            max_m: reach.1,
+        }
+    }
+}
+
+/// The solution of `arm` with wrist joints `wrist`, its angles wrapped (each within
+/// (−3π, 3π]: the solve paths' angles are atan2s, half turns added to them and sums of two
+/// angles in [−π, π]), or `None` if one is not finite.
+#[inline(always)]
+pub(super) fn solution(arm: &Arm, wrist: [f64; 3], wrist_m: f64) -> Option<IkSolution> {
+    let q_rad = [arm.q[0], arm.q[1], arm.q[2], wrist[0], wrist[1], wrist[2]].map(wrap_once);
+    // a sum of six angles within (−π, π] is finite exactly when each is
+    if !q_rad.iter().sum::<f64>().is_finite() {
+        return None;
+    }
+    Some(IkSolution {
+        q_rad,
+        config: Config {
+            shoulder: arm.shoulder,
+            elbow: arm.elbow,
+            wrist: if q_rad[4] < 0.0 {
+                Wrist::Flip
+            } else {
+                Wrist::NoFlip
             },
-            singularity: SingularityMeasures {
-                shoulder_m: arm.shoulder_m,
-                elbow: arm.elbow_measure,
-                wrist: wrist_m,
-            },
-            turns: [0; N_JOINTS],
-        });
+        },
+        singularity: SingularityMeasures {
+            shoulder_m: arm.shoulder_m,
+            elbow: arm.elbow_measure,
+            wrist: wrist_m,
+        },
+        turns: [0; N_JOINTS],
+    })
+}
+
+/// The solutions of one solve as they are found (the general path's), and the evidence
+/// for the error when there are none.
+pub(super) struct Collector {
+    pub(super) out: IkSolutions,
+    pub(super) evidence: Evidence,
+}
+
+impl Collector {
+    #[inline(always)]
+    pub(super) fn new() -> Self {
+        Collector {
+            out: IkSolutions::new(),
+            evidence: Evidence::default(),
+        }
     }
 
-    /// The solutions, or the error the evidence supports: the closest singularity met,
-    /// else out of reach (`reach`: the arm's reach from axis 2).
+    /// Add the solution of `arm` with wrist joints `wrist` ([`solution`]); a non-finite
+    /// one is dropped.
+    #[inline(always)]
+    pub(super) fn push(&mut self, arm: &Arm, wrist: [f64; 3], wrist_m: f64) {
+        if let Some(s) = solution(arm, wrist, wrist_m) {
+            self.out.push(s);
+        }
+    }
+
+    /// The solutions, or the error the evidence supports ([`Evidence::error`]).
     pub(super) fn finish(self, reach: (f64, f64)) -> Result<IkSolutions, KinematicsError> {
         if !self.out.is_empty() {
             return Ok(self.out);
         }
-        if let Some((kind, measure, tolerance)) = self.closest_singular {
-            return Err(KinematicsError::Singular {
-                kind,
-                measure,
-                tolerance,
-            });
-        }
-        Err(KinematicsError::OutOfReach {
-            distance_m: self.reach_evidence.unwrap_or(f64::NAN),
-            min_m: reach.0,
-            max_m: reach.1,
-        })
+        Err(self.evidence.error(reach))
     }
 }

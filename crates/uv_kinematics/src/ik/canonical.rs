@@ -15,10 +15,10 @@
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use super::branches::{q1_roots, Arm, Collector};
-use super::vec3::{angle_cs, dot, from_na};
+use super::vec3::{dot, from_na};
 use super::{
-    atan2, IkOptions, IkSolutions, KinematicsError, OpwSolver, Shoulder, SingularityKind,
-    FLIP_SHORTCUT_TOL, PI, V3,
+    atan2, atan2_batch, IkOptions, IkSolutions, KinematicsError, OpwSolver, Shoulder,
+    SingularityKind, FLIP_SHORTCUT_TOL, PI, V3,
 };
 
 /// Load-time constants of the canonical path (see the module doc for the two bases).
@@ -146,11 +146,24 @@ impl OpwSolver {
         let q1_cs = q1_roots(wrist[1], -wrist[0], c.lateral_m, shoulder_m, opts)?;
 
         let mut col = Collector::new();
+        // The angles of joints 2, 4, 5 and 6 are taken last, in one batch: the loop below
+        // records the two numbers each is the atan2 of (their cos and sin, or multiples of
+        // them), per branch k of joints 1–3 (at most 4), in lanes k, 4 + k, 8 + k, 12 + k,
+        // and for each solution its branch and wrist root. Nothing in the loop needs an
+        // angle of those joints, only their cos and sin.
+        let mut atan2_y = [0.0; 16];
+        let mut atan2_x = [1.0; 16];
+        let mut arms = [Arm::UNUSED; 4];
+        let mut n_arms = 0;
+        // (branch, second wrist root, wrist measure)
+        let mut roots = [(0usize, false, 0.0); 8];
+        let mut n_roots = 0;
         for (q1, cos_q1, sin_q1) in q1_cs {
             // joint 1 undone: a rotation about z by −q1
             let w1 = rot_z(cos_q1, -sin_q1, &wrist);
             let w1_from_p2 = [w1[0] - c.p2[0], w1[1] - c.p2[1], w1[2] - c.p2[2]];
-            let Some((kappa, elbow)) = self.elbow_triangle(&w1_from_p2, opts, &mut col) else {
+            let Some((kappa, elbow)) = self.elbow_triangle(&w1_from_p2, opts, &mut col.evidence)
+            else {
                 continue;
             };
             let shoulder = if w1[0] * c.front[0] + w1[1] * c.front[1] >= 0.0 {
@@ -165,6 +178,8 @@ impl OpwSolver {
             let g1_omega6 = rot_z(cos_q1, -sin_q1, &target_omega6);
             let g1_x6 = rot_z(cos_q1, -sin_q1, &target_x6);
             for (q3, cos_q3, sin_q3) in self.q3_roots(kappa, elbow) {
+                // two q1 roots × two q3 roots: k < 4
+                let k = n_arms;
                 let x = [0, 1, 2].map(|k| {
                     c.p3_plus_w0p3_along[k]
                         + cos_q3 * c.w0p3_across[k]
@@ -174,7 +189,7 @@ impl OpwSolver {
                 let (ax, az) = (x[0] - c.p2[0], x[2] - c.p2[2]);
                 let (bx, bz) = (w1_from_p2[0], w1_from_p2[2]);
                 let (y_q2, x_q2) = (az * bx - ax * bz, ax * bx + az * bz);
-                let q2 = atan2(y_q2, x_q2);
+                (atan2_y[k], atan2_x[k]) = (y_q2, x_q2);
                 let (cos_q2, sin_q2) = (x_q2 * inv_len2_q2, y_q2 * inv_len2_q2);
                 // joints 2 and 3 turn about the same axis y: undo both by −(q2 + q3)
                 let cos_q23 = cos_q2 * cos_q3 - sin_q2 * sin_q3;
@@ -185,43 +200,65 @@ impl OpwSolver {
                 // path's α = u·x, β = 0 and |ω4 × ω5| = 1
                 let al = u[0];
                 let ga = (1.0 - al * al).max(0.0).sqrt();
-                let arm = Arm {
-                    q: [q1, q2, q3],
+                arms[k] = Arm {
+                    // q2 is set from the batch
+                    q: [q1, 0.0, q3],
                     shoulder,
                     elbow: self.elbow_config(q3),
                     shoulder_m,
                     elbow_measure: elbow,
                 };
-                let mut first_root: Option<(f64, f64, f64)> = None;
-                for sgn in [1.0, -1.0] {
-                    // cvec = (α, 0, ±γ): its distance from ω4 is |γ|
-                    let cz = ga * sgn;
-                    let wrist_m = cz.abs();
-                    if wrist_m < opts.wrist_tolerance {
-                        col.note_singular(SingularityKind::Wrist, wrist_m, opts.wrist_tolerance);
-                        continue;
-                    }
-                    let (q4, q5, q6) = match first_root {
-                        Some((q4, q5, q6)) => (q4 + PI, -q5, q6 + PI),
-                        None => {
-                            // q5: ω6 → cvec about y; q4: cvec → u about x
-                            // (α, γ) is a unit vector (γ = √(1 − α²)): it is q5's cos/sin
-                            let (cos_q5, sin_q5) = (c.sigma * al, -c.sigma * cz);
-                            let q5 = atan2(sin_q5, cos_q5);
-                            let (q4, cos_q4, sin_q4) = angle_cs(-cz * u[1], cz * u[2]);
-                            // y = (R4 R5)^T g x6, then q6: x6 → y about σx
-                            let y = rot_y(cos_q5, -sin_q5, &rot_x(cos_q4, -sin_q4, &g_x6));
-                            let q6 = atan2(
-                                c.sigma * (c.x6_y * y[2] - c.x6_z * y[1]),
-                                c.x6_y * y[1] + c.x6_z * y[2],
-                            );
-                            (q4, q5, q6)
-                        }
-                    };
-                    first_root.get_or_insert((q4, q5, q6));
-                    col.push(&arm, [q4, q5, q6], wrist_m);
+                n_arms += 1;
+                // cvec = (α, 0, ±γ): its distance from ω4 is |γ| for both wrist roots
+                let wrist_m = ga;
+                if wrist_m < opts.wrist_tolerance {
+                    col.evidence.note_singular(
+                        SingularityKind::Wrist,
+                        wrist_m,
+                        opts.wrist_tolerance,
+                    );
+                    continue;
                 }
+                // the first root (cvec's z = +γ); the second is (q4 + π, −q5, q6 + π)
+                let cz = ga;
+                // q5: ω6 → cvec about y; q4: cvec → u about x
+                // (α, γ) is a unit vector (γ = √(1 − α²)): it is q5's cos/sin
+                let (cos_q5, sin_q5) = (c.sigma * al, -c.sigma * cz);
+                (atan2_y[8 + k], atan2_x[8 + k]) = (sin_q5, cos_q5);
+                // (−u1, u2) has the length γ (u is a unit vector, γ ≥ the wrist tolerance > 0):
+                // q4's cos and sin without a second square root
+                (atan2_y[4 + k], atan2_x[4 + k]) = (-cz * u[1], cz * u[2]);
+                let (cos_q4, sin_q4) = if ga > 0.0 {
+                    let inv_ga = 1.0 / ga;
+                    (u[2] * inv_ga, -u[1] * inv_ga)
+                } else {
+                    // only with a wrist tolerance of 0, on the singularity itself
+                    let (s, c) = atan2(-cz * u[1], cz * u[2]).sin_cos();
+                    (c, s)
+                };
+                // y = (R4 R5)^T g x6, then q6: x6 → y about σx
+                let y = rot_y(cos_q5, -sin_q5, &rot_x(cos_q4, -sin_q4, &g_x6));
+                (atan2_y[12 + k], atan2_x[12 + k]) = (
+                    c.sigma * (c.x6_y * y[2] - c.x6_z * y[1]),
+                    c.x6_y * y[1] + c.x6_z * y[2],
+                );
+                roots[n_roots] = (k, false, wrist_m);
+                roots[n_roots + 1] = (k, true, wrist_m);
+                n_roots += 2;
             }
+        }
+        let angle = atan2_batch(&atan2_y, &atan2_x);
+        for (arm, q2) in arms[..n_arms].iter_mut().zip(angle) {
+            arm.q[1] = q2;
+        }
+        for &(k, second, wrist_m) in &roots[..n_roots] {
+            let (q4, q5, q6) = (angle[4 + k], angle[8 + k], angle[12 + k]);
+            let wrist = if second {
+                [q4 + PI, -q5, q6 + PI]
+            } else {
+                [q4, q5, q6]
+            };
+            col.push(&arms[k], wrist, wrist_m);
         }
         col.finish(self.reach_m())
     }
@@ -315,7 +352,7 @@ mod tests {
                 _ => {}
             }
             let l6 = robot.frame("tool0").unwrap();
-            let pose = robot.fk(&q, l6) * robot.link6_from_frame(l6).unwrap().inverse();
+            let pose = robot.fk(&q, l6) * *robot.frame_from_link6(l6).unwrap();
             assert_paths_agree(&ik, &pose)?;
         }
 
