@@ -173,7 +173,8 @@ fn windshield_import_plan_and_evaluate_match_the_golden_files() {
 /// of each part holds: print-grade (≤ 0.021 mm, no issues, accepted by the stream check)
 /// with the print-grade planner, or — out of reach — one refusal naming the first point.
 /// `helmet_cap` is the corpus' open case (its 60° walls need the wrist beyond the RSI
-/// range and prints at ~7 mm/s): its figures are held by the golden file, not passed.
+/// range, and its outer swaths print at 4–14 mm/s): its figures are held by the golden
+/// file, not passed.
 #[test]
 fn parts_corpus_matches_the_golden_table_and_is_print_grade() {
     let out = std::env::temp_dir().join(format!("uv_print_parts_{}", std::process::id()));

@@ -349,6 +349,42 @@ mod tests {
         assert!(resample(&tcp_frames(&huge, 0.0, &no_leads()), 1.0, false, "t").is_err());
     }
 
+    /// A print run along an arc whose moves are longer than the resampling step: the
+    /// nozzle row turns about the tool axis by the same angle on every resampled piece.
+    /// (The inserted points once held their move's own direction, so the whole turn fell
+    /// on the original points: the roll went 0, 0, 2α, 0, 0, 2α, … — on the helmet cap a
+    /// staircase the planner could only follow at 4–18 mm/s.)
+    #[test]
+    fn resampled_print_moves_spread_the_turn_of_the_nozzle_row_evenly() {
+        let up = Vector3::z();
+        let radius_mm = 60.0;
+        // 7.5° per move: 7.85 mm moves, cut into three pieces by a 3 mm step
+        let poses: Vec<ToolPose> = (0..=12)
+            .map(|k| {
+                let a = (k as f64 * 7.5).to_radians();
+                pose(radius_mm * a.cos(), radius_mm * a.sin(), 0.0, up, k > 0)
+            })
+            .collect();
+        let f = tcp_frames(&poses, 2.0, &no_leads());
+        let r = resample(&f, 3.0, false, "t").unwrap();
+        assert_eq!(r.len(), 1 + 12 * 3);
+        // from the second move on (the first key point takes its own move's direction)
+        // to the last but one (the last point reuses the feed before it)
+        let rolls: Vec<f64> = r[3..r.len() - 3]
+            .windows(2)
+            .map(|w| {
+                let (xa, xb) = (w[0].x_axis(), w[1].x_axis());
+                xa.cross(&xb).dot(&up).atan2(xa.dot(&xb)).to_degrees()
+            })
+            .collect();
+        for roll in &rolls {
+            assert!(
+                (roll - 2.5).abs() < 0.05,
+                "a piece turns the nozzle row by {roll}° instead of 2.5°: {rolls:?}"
+            );
+        }
+    }
+
     fn rot_angle(a: &TcpPoint, b: &TcpPoint) -> f64 {
         let q = |m: &Matrix3<f64>| {
             nalgebra::UnitQuaternion::from_rotation_matrix(

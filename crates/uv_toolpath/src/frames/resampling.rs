@@ -12,9 +12,10 @@ pub const MAX_POINTS: usize = 2_000_000;
 /// print move (or any move with `include_rapid`) is cut into `m = ⌈L / step_mm⌉` equal
 /// pieces, so spacing is uniform within a move and never above `step_mm`; the original
 /// points stay, each with its source line. Inserted points interpolate the position
-/// linearly and Z by normalised linear interpolation; on print moves their X is the
-/// move's feed orthogonalised against the interpolated Z, with the sign the move's end
-/// points print with; on links X is blended from the two ends.
+/// linearly, Z by normalised linear interpolation and X by blending the two ends' X
+/// (orthogonalised against the interpolated Z), on print moves as on links: the ends'
+/// X are the path's tangents there (the feeds of `key_feeds`), and the move's own
+/// direction held along it would put the whole turn of the nozzle row at its end points.
 pub fn resample(
     points: &[TcpPoint],
     step_mm: f64,
@@ -44,15 +45,13 @@ pub fn resample(
             let t = k as f64 / m as f64;
             let z = (za * (1.0 - t) + zb * t).try_normalize(1e-12).unwrap_or(za);
             let blend = xa * (1.0 - t) + xb * t;
-            // the feed with the sign its end points print with (bidirectional printing)
-            let feed = orth(&d, &z, MIN_FEED_MM.max(MIN_FEED_RATIO * d.norm())).map(|f| {
-                if f.dot(&blend) < 0.0 {
-                    -f
-                } else {
-                    f
-                }
-            });
-            let x_ref = if b.print { feed } else { None }.or(Some(blend));
+            // the move's feed where the blend vanishes (ends turned by half a turn: a move
+            // that is not inside one print run), with the blend's sign
+            let x_ref = if blend.norm() > 1e-6 {
+                Some(blend)
+            } else {
+                orth(&d, &z, MIN_FEED_MM.max(MIN_FEED_RATIO * d.norm()))
+            };
             out.push(TcpPoint {
                 position_in_workpiece_mm: a.position_in_workpiece_mm + d * t,
                 workpiece_from_tcp: frame(&z, x_ref.as_ref()),
