@@ -10,7 +10,16 @@ tool:
   parent_frame: tool0
   xyz_m: [0.0, 0.0, 0.150]
   rpy_rad: [0.0, 0.0, 0.0]
-# Published KR210 R2700-2 axis accelerations (not part of URDF), rad/s^2.
+# Axis acceleration limits (not part of URDF), rad/s^2.
+# Where they come from is NOT recorded: the foundation commit called them "published" but
+# kept no source, and KUKA's KR210 R2700-2 specification gives axis speeds (the URDF's
+# velocities) and no accelerations. Treat them as unverified, and as conservative: A6 at
+# 1.87 rad/s^2 needs 2.05 s to reach its 3.84 rad/s, A5 1.7 s. They are what binds on the
+# parts with steep walls and tight turns: every limited swath in `uv_print plan`'s notes
+# names the joint and the point (A6 on the helmet cap, the half pipe and the dome spiral;
+# elsewhere the short leads). Replace them with the values of the robot at
+# hand (the controller's machine data, or a measurement) before trusting job times; a limit
+# raised here is trusted by the planner, the stream check and the bridge alike.
 acceleration_limits_rad_s2:
   joint_1: 1.98271
   joint_2: 1.26288
