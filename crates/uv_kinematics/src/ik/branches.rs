@@ -177,6 +177,11 @@ impl Collector {
         }
     }
 
+    #[inline(always)]
+    pub(super) fn note_singular(&mut self, kind: SingularityKind, measure: f64, tolerance: f64) {
+        self.evidence.note_singular(kind, measure, tolerance);
+    }
+
     /// Add the solution of `arm` with wrist joints `wrist` ([`solution`]); a non-finite
     /// one is dropped.
     #[inline(always)]

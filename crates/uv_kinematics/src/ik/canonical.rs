@@ -212,11 +212,7 @@ impl OpwSolver {
                 // cvec = (α, 0, ±γ): its distance from ω4 is |γ| for both wrist roots
                 let wrist_m = ga;
                 if wrist_m < opts.wrist_tolerance {
-                    col.evidence.note_singular(
-                        SingularityKind::Wrist,
-                        wrist_m,
-                        opts.wrist_tolerance,
-                    );
+                    col.note_singular(SingularityKind::Wrist, wrist_m, opts.wrist_tolerance);
                     continue;
                 }
                 // the first root (cvec's z = +γ); the second is (q4 + π, −q5, q6 + π)

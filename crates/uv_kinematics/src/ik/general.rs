@@ -110,11 +110,7 @@ impl OpwSolver {
                     let cvec = [0, 1, 2].map(|k| om[3][k] * al + om[4][k] * be + h.cr45[k] * gs);
                     let wrist_m = norm(&perp_a(&cvec, &om[3]));
                     if wrist_m < opts.wrist_tolerance {
-                        col.evidence.note_singular(
-                            SingularityKind::Wrist,
-                            wrist_m,
-                            opts.wrist_tolerance,
-                        );
+                        col.note_singular(SingularityKind::Wrist, wrist_m, opts.wrist_tolerance);
                         continue;
                     }
                     let (q4, q5, q6) = match first_root {
