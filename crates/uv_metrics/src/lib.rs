@@ -22,8 +22,8 @@
 //!
 //! # Scale
 //! Cost is linear in the number of points: FK and the per-point accuracy in parallel
-//! chunks, the nearest-point search (Eq. 11) through a hierarchy of the reference's
-//! consecutive segments, O(1) per point on the path and independent of the path's length
+//! chunks, the nearest-point search (Eq. 11) through a hierarchy over runs of the
+//! reference's consecutive segments, O(1) per point on the path and independent of the path's length
 //! off it ([`polyline`]). `cargo run --release -p uv_metrics --example scale` times
 //! [`Evaluator::new`] + [`Evaluator::evaluate`] on a windshield raster with swaths 2.6 mm
 //! apart (3 mm point spacing), one sample per reference point, and reports the peak
@@ -46,6 +46,13 @@
 //! (on / off / far-off, new + evaluate); `uv_print evaluate` wall time 1.23–1.24 s /
 //! 1.50–1.54 s / 3.36–3.45 s (1.49–1.54 / 1.77–1.80 / 3.65–3.69 s before reading the
 //! two files at once), peak 372 MiB (353 before).
+//!
+//! Session 19, quiet, the hierarchy split by space above its leaves ([`polyline`]; the tree
+//! before it in the same run in brackets; ms, in process, new + evaluate): 10,001 points
+//! 10 (10) / 10 (12) / 15 (21); 100,309 points 101 (105) / 104 (119) / 243 (447); 387,090
+//! points 367 (403) / 477 (569) / 1,151 (2,542). `uv_print evaluate` of the 387k-point
+//! files: 1.16 s (1.27) / 1.28 s (1.38) / 2.00–2.15 s (3.34–3.47), peak 373 MiB, output
+//! byte-identical.
 
 pub mod error;
 pub mod metrics;

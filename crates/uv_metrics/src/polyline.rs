@@ -2,14 +2,20 @@
 //! search.
 //!
 //! # Method
-//! A bounding-volume hierarchy over *runs of consecutive segments*: a leaf holds
-//! [`LEAF`] consecutive segments, a node of level k + 1 the two neighbouring runs of level
-//! k, up to one root. Each node bounds its run twice: an axis-aligned box, and a capsule
-//! around the chord from the run's first to its last point (radius: the farthest point;
-//! for a parent, each child's chord ends plus its radius, so O(1) per node). A tool path is
-//! spatially coherent in its own order (a swath, a lead, a link), so these bounds are tight
-//! without any sorting — the capsule along a swath (its radius is the sagitta), the box
-//! across swaths; building is O(n).
+//! A bounding-volume hierarchy whose leaves are *runs of consecutive segments*: a leaf
+//! holds [`LEAF`] consecutive segments (a piece of a swath, a lead or a link is spatially
+//! coherent in the path's own order). Above the leaves the tree is built by space: the
+//! leaves are ordered by a top-down median split of their boxes' centres ([`spatial_order`]),
+//! and a node of level k + 1 holds two neighbouring nodes of level k in that order, up to
+//! one root. Each node bounds its segments twice: an axis-aligned box, and a capsule
+//! around a chord (a leaf's from its first to its last point, radius: the farthest
+//! point; a parent's from its first child's first end to its second child's last, radius:
+//! each child's chord ends plus its radius, so O(1) per node): the capsule is the tight
+//! one along a swath (its radius is the sagitta), the box across swaths. Building is
+//! O(n log n) for the order (a median selection per level), O(n) for the nodes. (Until
+//! session 19 the nodes above the leaves followed the path's order too; a node of a few
+//! thousand segments then held a swath and the link back across the part, its bounds
+//! spanned the part, and a query far off the path entered ~220 nodes for ~5 leaves.)
 //!
 //! A query takes an index hint (the reference point the trajectory point corresponds to):
 //! 1. *Window*: the exact distance to the segments on either side of the hint (`WINDOW`
@@ -37,8 +43,8 @@
 //! example's cases).
 //!
 //! # Cost
-//! Building: O(n) for the hierarchy, plus one capped search per point for the clearances
-//! (in parallel). A query on the path: O(1) (the clearance test). Off the path: O(log n)
+//! Building: O(n log n) for the hierarchy, plus one capped search per point for the
+//! clearances (in parallel). A query on the path: O(1) (the clearance test). Off the path: O(log n)
 //! node tests plus the leaves whose bounds come within the distance found; for a point
 //! at distance d above a raster that is about the swaths within d of it (their runs'
 //! boxes are thin slabs), independent of n. Measured by
@@ -203,15 +209,59 @@ impl Node {
 #[derive(Debug, Clone)]
 pub struct PolylineIndex {
     points: Vec<Vector3<f64>>,
-    /// `levels[0][j]`: the segments `LEAF·j .. LEAF·(j + 1)`; `levels[k + 1][i]`: those of
-    /// `levels[k][2i]` and `levels[k][2i + 1]`; the last level has one node (none for an
-    /// empty polyline).
+    /// `levels[0][j]`: the segments `LEAF·o .. LEAF·(o + 1)` of run `o = leaf_order[j]`;
+    /// `levels[k + 1][i]`: those of `levels[k][2i]` and `levels[k][2i + 1]`; the last level
+    /// has one node (none for an empty polyline).
     levels: Vec<Vec<Node>>,
+    /// The runs in the leaves' order ([`spatial_order`]), and each run's leaf.
+    leaf_order: Vec<usize>,
+    leaf_position: Vec<usize>,
     /// Margin on the pruning distance (see the module doc), raised per query to 1e-9 × the
     /// query point's own size.
     slack: f64,
     /// Per point i: a lower bound of its distance to the segments outside `window(i)`.
     clearance: Vec<f64>,
+}
+
+/// The order of the runs (leaves) under the hierarchy: every node of the implicit tree
+/// (`levels[k + 1][i]` over `levels[k][2i]`, `levels[k][2i + 1]`, so the node of span 2^k
+/// from leaf i·2^k) gets the runs on one side of the median of its runs' box centres, along
+/// the axis on which they spread most, and its sibling the rest (a top-down median split).
+///
+/// In the path's own order a node of a few thousand segments holds a swath with its
+/// lead-in, lead-out and the link back across the part: its bounds spanned the part, and a
+/// query far off the path entered ~220 nodes to measure ~5 leaves (the scale example's
+/// far-off case, session 19). Split by space, a node is a compact patch. The leaves stay
+/// runs of consecutive segments (a swath's are coherent), and the answer is the same bit
+/// for bit: it does not depend on the order in which segments are measured.
+fn spatial_order(runs: &[Node]) -> Vec<usize> {
+    fn split(order: &mut [usize], span: usize, centre: &dyn Fn(usize) -> Vector3<f64>) {
+        if order.len() <= 1 || span <= 1 {
+            return;
+        }
+        let half = span / 2;
+        if order.len() <= half {
+            // every run of this node lies in its first child (the tree's last, short node)
+            split(order, half, centre);
+            return;
+        }
+        let (lo, hi) = order.iter().fold(
+            (
+                Vector3::repeat(f64::INFINITY),
+                Vector3::repeat(f64::NEG_INFINITY),
+            ),
+            |(lo, hi), &o| (lo.inf(&centre(o)), hi.sup(&centre(o))),
+        );
+        let axis = (hi - lo).iamax();
+        order.select_nth_unstable_by(half, |&a, &b| centre(a)[axis].total_cmp(&centre(b)[axis]));
+        let (first, second) = order.split_at_mut(half);
+        split(first, half, centre);
+        split(second, half, centre);
+    }
+    let mut order: Vec<usize> = (0..runs.len()).collect();
+    let centre = |o: usize| (runs[o].lo + runs[o].hi) * 0.5;
+    split(&mut order, runs.len().next_power_of_two(), &centre);
+    order
 }
 
 /// Squared distance from `p` to segment `a`→`b` and the fraction of the foot point.
@@ -236,16 +286,18 @@ impl PolylineIndex {
     /// Indexes `points` (at least one; all finite — the caller checks).
     pub fn new(points: Vec<Vector3<f64>>) -> Self {
         let n_seg = points.len().saturating_sub(1).max(1);
-        let mut levels = Vec::new();
+        let mut levels: Vec<Vec<Node>> = Vec::new();
+        let mut leaf_order = Vec::new();
         if !points.is_empty() {
-            let leaves: Vec<Node> = (0..n_seg.div_ceil(LEAF))
+            let runs: Vec<Node> = (0..n_seg.div_ceil(LEAF))
                 .map(|j| {
                     let first = j * LEAF;
                     let last = ((j + 1) * LEAF).min(points.len() - 1);
                     Node::leaf(&points[first..=last.max(first)])
                 })
                 .collect();
-            levels.push(leaves);
+            leaf_order = spatial_order(&runs);
+            levels.push(leaf_order.iter().map(|&o| runs[o]).collect());
             while let Some(below) = levels.last().filter(|l| l.len() > 1) {
                 let up = below
                     .chunks(2)
@@ -259,9 +311,15 @@ impl PolylineIndex {
             .map(|p| p.amax())
             .fold(0.0, f64::max)
             .max(f64::MIN_POSITIVE);
+        let mut leaf_position = vec![0; leaf_order.len()];
+        for (j, &o) in leaf_order.iter().enumerate() {
+            leaf_position[o] = j;
+        }
         let mut index = PolylineIndex {
             points,
             levels,
+            leaf_order,
+            leaf_position,
             slack: 1e-9 * magnitude,
             clearance: Vec::new(),
         };
@@ -357,7 +415,7 @@ impl PolylineIndex {
         };
         // the leaf of the hint's segment, then, on the way up to the root, the other child
         // of each ancestor: together every segment, each once
-        let mut i = h.min(search.n_seg - 1) / LEAF;
+        let mut i = self.leaf_position[h.min(search.n_seg - 1) / LEAF];
         search.leaf(i);
         let mut stack = [(0usize, 0usize, 0.0f64); STACK];
         let hint_leaf = &self.levels[0][i];
@@ -446,7 +504,8 @@ impl Search<'_> {
     }
 
     fn leaf(&mut self, j: usize) {
-        for s in j * LEAF..((j + 1) * LEAF).min(self.n_seg) {
+        let run = self.index.leaf_order[j];
+        for s in run * LEAF..((run + 1) * LEAF).min(self.n_seg) {
             self.consider(s);
         }
     }
@@ -656,8 +715,11 @@ mod tests {
             assert_eq!(w[1].len(), w[0].len().div_ceil(2));
         }
         assert_eq!(idx.levels.last().unwrap().len(), 1);
+        let mut order = idx.leaf_order.clone();
+        order.sort_unstable();
+        assert_eq!(order, (0..idx.levels[0].len()).collect::<Vec<_>>());
         for (s, w) in pts.windows(2).enumerate() {
-            let mut i = s / LEAF;
+            let mut i = idx.leaf_position[s / LEAF];
             for level in &idx.levels {
                 for p in w {
                     // 0 up to the rounding of the capsule's radius
