@@ -68,7 +68,7 @@ fn sin_cos_reduced(x: f64) -> (f64, f64) {
     let c_poly = (C[0] + C[1] * z) + z2 * (C[2] + C[3] * z) + z2 * z2 * (C[4] + C[5] * z);
     let sin_r = r + r * z * s_poly;
     let cos_r = (1.0 - 0.5 * z) + z2 * c_poly;
-    // the quadrant: k mod 4 (k is a whole number of at most 17 bits here)
+    // the quadrant: k mod 4 (k is a whole number of at most 16 bits here: |x| ≤ 10⁵)
     let quadrant = (k as i64) & 3;
     let (s, c) = if quadrant & 1 == 0 {
         (sin_r, cos_r)

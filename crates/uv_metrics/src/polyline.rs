@@ -143,7 +143,8 @@ impl Node {
         Node::new(lo, hi, a, b, radius)
     }
 
-    /// The parent of consecutive runs `first` and `second` (`second` may be absent):
+    /// The parent of `first` and `second` (neighbours in the leaves' spatial order, not
+    /// in the path's; `second` may be absent):
     /// every child's capsule lies within `radius` of the new chord (the child's chord
     /// endpoints' distance plus its radius, by convexity again).
     fn parent(first: &Node, second: Option<&Node>) -> Self {

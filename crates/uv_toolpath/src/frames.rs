@@ -349,19 +349,26 @@ mod tests {
         assert!(resample(&tcp_frames(&huge, 0.0, &no_leads()), 1.0, false, "t").is_err());
     }
 
-    /// A print run along an arc whose moves are longer than the resampling step: the
-    /// nozzle row turns about the tool axis by the same angle on every resampled piece.
-    /// (The inserted points once held their move's own direction, so the whole turn fell
-    /// on the original points: the roll went 0, 0, 2α, 0, 0, 2α, … — on the helmet cap a
+    /// The signed turn from `xa` to `xb` about `up`, degrees.
+    fn roll_deg(xa: &Vector3<f64>, xb: &Vector3<f64>, up: &Vector3<f64>) -> f64 {
+        xa.cross(xb).dot(up).atan2(xa.dot(xb)).to_degrees()
+    }
+
+    /// A print run along an arc whose moves are longer than the resampling step and turn
+    /// by 1.5° each: the nozzle row turns about the tool axis by the same 0.5° on every
+    /// resampled piece, and stays within the move's turn of the move's own direction.
+    /// (The inserted points once held their move's own direction, so the whole 1.5° fell on
+    /// the original points: the roll went 0, 0, 1.5°, 0, 0, 1.5°, … — on the helmet cap a
     /// staircase the planner could only follow at 4–18 mm/s.)
     #[test]
     fn resampled_print_moves_spread_the_turn_of_the_nozzle_row_evenly() {
         let up = Vector3::z();
-        let radius_mm = 60.0;
-        // 7.5° per move: 7.85 mm moves, cut into three pieces by a 3 mm step
+        let turn_deg: f64 = 1.5;
+        // 9 mm moves, cut into three pieces by a 3 mm step
+        let radius_mm = 9.0 / (2.0 * (0.5 * turn_deg).to_radians().sin());
         let poses: Vec<ToolPose> = (0..=12)
             .map(|k| {
-                let a = (k as f64 * 7.5).to_radians();
+                let a = (k as f64 * turn_deg).to_radians();
                 pose(radius_mm * a.cos(), radius_mm * a.sin(), 0.0, up, k > 0)
             })
             .collect();
@@ -372,15 +379,43 @@ mod tests {
         // to the last but one (the last point reuses the feed before it)
         let rolls: Vec<f64> = r[3..r.len() - 3]
             .windows(2)
-            .map(|w| {
-                let (xa, xb) = (w[0].x_axis(), w[1].x_axis());
-                xa.cross(&xb).dot(&up).atan2(xa.dot(&xb)).to_degrees()
-            })
+            .map(|w| roll_deg(&w[0].x_axis(), &w[1].x_axis(), &up))
             .collect();
         for roll in &rolls {
             assert!(
-                (roll - 2.5).abs() < 0.05,
-                "a piece turns the nozzle row by {roll}° instead of 2.5°: {rolls:?}"
+                (roll - turn_deg / 3.0).abs() < 0.01,
+                "a piece turns the nozzle row by {roll}° instead of 0.5°: {rolls:?}"
+            );
+        }
+        for w in r.windows(2) {
+            let feed = w[1].position_in_workpiece_mm - w[0].position_in_workpiece_mm;
+            let skew = roll_deg(&feed.normalize(), &w[0].x_axis(), &up).abs();
+            assert!(skew <= turn_deg + 1e-9, "the row is {skew}° off its feed");
+        }
+    }
+
+    /// A kink of 15° (below the raster-corner angle, above the blend's 2°) between two
+    /// straight print moves longer than the step: every inserted point keeps its move's
+    /// own feed, so the row is exactly across the feed up to the kink and turns there.
+    #[test]
+    fn resampled_print_moves_keep_their_feed_up_to_a_kink() {
+        let up = Vector3::z();
+        let kink = 15.0f64.to_radians();
+        let poses = [
+            pose(0.0, 0.0, 0.0, up, false),
+            pose(9.0, 0.0, 0.0, up, true),
+            pose(18.0, 0.0, 0.0, up, true),
+            pose(18.0 + 9.0 * kink.cos(), 9.0 * kink.sin(), 0.0, up, true),
+            pose(18.0 + 18.0 * kink.cos(), 18.0 * kink.sin(), 0.0, up, true),
+        ];
+        let f = tcp_frames(&poses, 2.0, &no_leads());
+        let r = resample(&f, 3.0, false, "t").unwrap();
+        for w in r.windows(2).filter(|w| !w[1].original) {
+            let feed = w[1].position_in_workpiece_mm - w[0].position_in_workpiece_mm;
+            let skew = roll_deg(&feed.normalize(), &w[1].x_axis(), &up).abs();
+            assert!(
+                skew < 1e-9,
+                "an inserted point's row is {skew}° off its feed"
             );
         }
     }

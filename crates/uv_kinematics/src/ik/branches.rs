@@ -101,7 +101,7 @@ impl Arm {
 #[derive(Default)]
 pub(super) struct Evidence {
     pub(super) closest_singular: Option<(SingularityKind, f64, f64)>,
-    pub(super) reach: Option<f64>,
+    pub(super) wrist_distance_m: Option<f64>,
 }
 
 impl Evidence {
@@ -113,9 +113,9 @@ impl Evidence {
     }
 
     /// The error the evidence supports: the closest singularity met, else out of reach
-    /// (`reach`: the arm's reach from axis 2).
+    /// (`reach_m`: the arm's reach from axis 2, least and most).
     #[cold]
-    pub(super) fn error(self, reach: (f64, f64)) -> KinematicsError {
+    pub(super) fn error(self, reach_m: (f64, f64)) -> KinematicsError {
         if let Some((kind, measure, tolerance)) = self.closest_singular {
             return KinematicsError::Singular {
                 kind,
@@ -124,9 +124,9 @@ impl Evidence {
             };
         }
         KinematicsError::OutOfReach {
-            distance_m: self.reach.unwrap_or(f64::NAN),
-            min_m: reach.0,
-            max_m: reach.1,
+            distance_m: self.wrist_distance_m.unwrap_or(f64::NAN),
+            min_m: reach_m.0,
+            max_m: reach_m.1,
         }
     }
 }
@@ -192,10 +192,10 @@ impl Collector {
     }
 
     /// The solutions, or the error the evidence supports ([`Evidence::error`]).
-    pub(super) fn finish(self, reach: (f64, f64)) -> Result<IkSolutions, KinematicsError> {
+    pub(super) fn finish(self, reach_m: (f64, f64)) -> Result<IkSolutions, KinematicsError> {
         if !self.out.is_empty() {
             return Ok(self.out);
         }
-        Err(self.evidence.error(reach))
+        Err(self.evidence.error(reach_m))
     }
 }

@@ -221,8 +221,11 @@ impl OpwSolver {
                 // (α, γ) is a unit vector (γ = √(1 − α²)): it is q5's cos/sin
                 let (cos_q5, sin_q5) = (c.sigma * al, -c.sigma * cz);
                 (atan2_y[8 + k], atan2_x[8 + k]) = (sin_q5, cos_q5);
-                // (−u1, u2) has the length γ (u is a unit vector, γ ≥ the wrist tolerance > 0):
-                // q4's cos and sin without a second square root
+                // (−u1, u2) has the length γ (u is a unit vector; to rounding: with
+                // δ = |u|² − 1 ≈ 1e-15 the pair is off unit length by δ/(2γ²), 5e-4 at the
+                // default wrist tolerance 1e-6, which moves q6 by ≈ δ/(2γ), 5e-10 rad, as
+                // much as q4's own conditioning there): q4's cos and sin without a second
+                // square root; γ = 0 only with a wrist tolerance of 0
                 (atan2_y[4 + k], atan2_x[4 + k]) = (-cz * u[1], cz * u[2]);
                 let (cos_q4, sin_q4) = if ga > 0.0 {
                     let inv_ga = 1.0 / ga;

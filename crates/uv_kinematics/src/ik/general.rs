@@ -140,7 +140,7 @@ impl OpwSolver {
 
     /// The elbow triangle for the wrist centre at `w1_from_p2` from axis 2 (joint 1
     /// undone): cos and sin of the angle at the elbow (κ, sin γ), or None when the centre
-    /// is out of the arm's reach or the elbow is singular (the reason goes to `col`).
+    /// is out of the arm's reach or the elbow is singular (the reason goes to `evidence`).
     #[inline(always)]
     pub(super) fn elbow_triangle(
         &self,
@@ -153,7 +153,7 @@ impl OpwSolver {
         let uu_vv = self.u_norm * self.u_norm + self.v_norm * self.v_norm;
         let kappa = (uu_vv - delta2) / two_uv;
         if kappa.abs() > 1.0 + 1e-12 {
-            evidence.reach = Some(delta2.sqrt());
+            evidence.wrist_distance_m = Some(delta2.sqrt());
             return None;
         }
         let kappa = kappa.clamp(-1.0, 1.0);

@@ -5,6 +5,14 @@
 use super::{frame, orth, TcpPoint, MIN_FEED_MM, MIN_FEED_RATIO};
 use crate::error::{Result, ToolpathError};
 
+/// The largest turn between a print move's direction and the next one's over which the
+/// inserted points blend X (degrees; see [`resample`]). A CAM polyline of a smooth curve
+/// turns by a degree or two per move (the helmet cap's rim swath 1.2°); with the blend the
+/// nozzle row fans round continuously, as it must along a curve, instead of turning in
+/// steps at the original points, and stays within this angle of the move's own direction
+/// (half a move ahead of the curve's tangent). A larger turn is a kink of the program.
+pub const BLEND_MAX_TURN_DEG: f64 = 2.0;
+
 /// Upper bound on resampled points, so a wild file cannot exhaust memory.
 pub const MAX_POINTS: usize = 2_000_000;
 
@@ -13,9 +21,17 @@ pub const MAX_POINTS: usize = 2_000_000;
 /// pieces, so spacing is uniform within a move and never above `step_mm`; the original
 /// points stay, each with its source line. Inserted points interpolate the position
 /// linearly, Z by normalised linear interpolation and X by blending the two ends' X
-/// (orthogonalised against the interpolated Z), on print moves as on links: the ends'
-/// X are the path's tangents there (the feeds of `key_feeds`), and the move's own
-/// direction held along it would put the whole turn of the nozzle row at its end points.
+/// (orthogonalised against the interpolated Z). On a print move the ends' X are the
+/// directions of the move and of the next one (`key_feeds`), so they differ by the
+/// path's turn at the move's far end:
+/// * up to [`BLEND_MAX_TURN_DEG`] (a polyline of a smooth curve, such as a swath over a
+///   cap), the blend spreads that turn of the nozzle row over the move. Holding the move's
+///   own direction put the whole turn at the original points, a staircase of roll the
+///   planner could follow only at a crawl (the helmet cap's swaths at 4–18 mm/s);
+/// * beyond it (a kink below the raster-corner angle), the inserted points keep the
+///   move's own feed, so that the row stays exactly across it up to the kink.
+///
+/// On links X is blended from the two ends.
 pub fn resample(
     points: &[TcpPoint],
     step_mm: f64,
@@ -41,16 +57,29 @@ pub fn resample(
         };
         let (za, zb) = (a.z_axis(), b.z_axis());
         let (xa, xb) = (a.x_axis(), b.x_axis());
+        // a print move whose ends' X differ by more than BLEND_MAX_TURN_DEG holds its own
+        // feed (see the doc)
+        let hold_feed = b.print && xa.dot(&xb) < BLEND_MAX_TURN_DEG.to_radians().cos();
         for k in 1..m {
             let t = k as f64 / m as f64;
             let z = (za * (1.0 - t) + zb * t).try_normalize(1e-12).unwrap_or(za);
             let blend = xa * (1.0 - t) + xb * t;
-            // the move's feed where the blend vanishes (ends turned by half a turn: a move
-            // that is not inside one print run), with the blend's sign
-            let x_ref = if blend.norm() > 1e-6 {
-                Some(blend)
+            // the move's feed, with the sign its ends print with (bidirectional printing)
+            let feed = || {
+                orth(&d, &z, MIN_FEED_MM.max(MIN_FEED_RATIO * d.norm())).map(|f| {
+                    if f.dot(&blend) < 0.0 {
+                        -f
+                    } else {
+                        f
+                    }
+                })
+            };
+            // the feed also where the blend vanishes or lies along Z (ends half a turn
+            // apart: a move that is not inside one print run)
+            let x_ref = if hold_feed {
+                feed()
             } else {
-                orth(&d, &z, MIN_FEED_MM.max(MIN_FEED_RATIO * d.norm()))
+                orth(&blend, &z, 1e-6).or_else(feed)
             };
             out.push(TcpPoint {
                 position_in_workpiece_mm: a.position_in_workpiece_mm + d * t,
