@@ -1,10 +1,10 @@
 //! atan2 inlined into the IK's solve path.
 //!
 //! The IK's canonical path takes 17 atan2 per solve, 16 of them at the end in one batch
-//! ([`atan2_batch`]); the general path calls [`atan2`] one at a time. glibc's is a call that makes the compiler spill every live value
-//! around it; this one is inlined, has no data-dependent branch, and agrees with the
-//! standard library's to within 4.5e-16 rad (a test checks it over 2 million arguments, by
-//! far the IK's tolerance). In the batch the lanes' chains overlap: the canonical solve
+//! ([`atan2_batch`]); the general path calls [`atan2`] one at a time. glibc's is a call
+//! that makes the compiler spill every live value around it; this one is inlined, has no
+//! data-dependent branch, and agrees with the standard library's to within 4.5e-16 rad (a
+//! test checks it over 2 million arguments, by far the IK's tolerance). In the batch the lanes' chains overlap: the canonical solve
 //! went from 666 to 541 ns with the batch alone (session 19).
 //!
 //! Method: |y|/|x| or its inverse, whichever is ≤ 1, is t ∈ [0, 1]; above tan(π/12),

@@ -72,6 +72,18 @@ struct Frame {
     frame_from_link: Isometry3<f64>,
 }
 
+impl Frame {
+    /// A frame at `link_from_frame` (with its inverse); name and joints to be set.
+    fn at(link_from_frame: Isometry3<f64>) -> Frame {
+        Frame {
+            name: String::new(),
+            after_joints: 0,
+            link_from_frame,
+            frame_from_link: link_from_frame.inverse(),
+        }
+    }
+}
+
 /// A serial 6R robot: forward kinematics for every frame, geometric Jacobian and, for
 /// ortho-parallel arms with a spherical wrist, closed-form IK ([`crate::Kinematics`], which
 /// pairs a robot with its [`crate::OpwSolver`]).
@@ -310,8 +322,7 @@ impl<'u> UrdfTree<'u> {
             frames.push(Frame {
                 name: l.name.clone(),
                 after_joints: after,
-                link_from_frame: t,
-                frame_from_link: t.inverse(),
+                ..Frame::at(t)
             });
         }
         Ok(frames)
@@ -456,8 +467,7 @@ impl Robot {
         let frame = Frame {
             name: name.to_string(),
             after_joints: pf.after_joints,
-            link_from_frame: pf.link_from_frame * parent_from_frame,
-            frame_from_link: (pf.link_from_frame * parent_from_frame).inverse(),
+            ..Frame::at(pf.link_from_frame * parent_from_frame)
         };
         match self.frames.iter().position(|f| f.name == name) {
             Some(i) => {

@@ -23,8 +23,8 @@
 //! # Scale
 //! Cost is linear in the number of points: FK and the per-point accuracy in parallel
 //! chunks, the nearest-point search (Eq. 11) through a hierarchy over runs of the
-//! reference's consecutive segments, O(1) per point on the path and independent of the path's length
-//! off it ([`polyline`]). `cargo run --release -p uv_metrics --example scale` times
+//! reference's consecutive segments, O(1) per point on the path and independent of the
+//! path's length off it ([`polyline`]). `cargo run --release -p uv_metrics --example scale` times
 //! [`Evaluator::new`] + [`Evaluator::evaluate`] on a windshield raster with swaths 2.6 mm
 //! apart (3 mm point spacing), one sample per reference point, and reports the peak
 //! memory of each case's process (VmHWM: reference, trajectories, evaluator, evaluation).

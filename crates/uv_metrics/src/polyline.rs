@@ -5,8 +5,8 @@
 //! A bounding-volume hierarchy whose leaves are *runs of consecutive segments*: a leaf
 //! holds [`LEAF`] consecutive segments (a piece of a swath, a lead or a link is spatially
 //! coherent in the path's own order). Above the leaves the tree is built by space: the
-//! leaves are ordered by a top-down median split of their boxes' centres ([`spatial_order`]),
-//! and a node of level k + 1 holds two neighbouring nodes of level k in that order, up to
+//! leaves are ordered by a top-down median split of their boxes' centres
+//! ([`spatial_order`]), and a node of level k + 1 holds two neighbouring nodes of level k in that order, up to
 //! one root. Each node bounds its segments twice: an axis-aligned box, and a capsule
 //! around a chord (a leaf's from its first to its last point, radius: the farthest
 //! point; a parent's from its first child's first end to its second child's last, radius:
@@ -44,8 +44,8 @@
 //!
 //! # Cost
 //! Building: O(n log n) for the hierarchy, plus one capped search per point for the
-//! clearances (in parallel). A query on the path: O(1) (the clearance test). Off the path: O(log n)
-//! node tests plus the leaves whose bounds come within the distance found; for a point
+//! clearances (in parallel). A query on the path: O(1) (the clearance test). Off the
+//! path: O(log n) node tests plus the leaves whose bounds come within the distance found; for a point
 //! at distance d above a raster that is about the swaths within d of it (their runs'
 //! boxes are thin slabs), independent of n. Measured by
 //! `cargo run --release -p uv_metrics --example scale` (figures in the crate doc).

@@ -72,7 +72,7 @@ pub(super) struct Arm {
     pub(super) elbow_measure: f64,
 }
 
-/// [`wrap_pi`] for an angle within (−3π, 3π] (one whole turn at most; the same value
+/// [`super::wrap_pi`] for an angle within (−3π, 3π] (one whole turn at most; the same value
 /// bit for bit), any other value as it is, so that a non-finite one stays non-finite.
 #[inline(always)]
 fn wrap_once(a: f64) -> f64 {
@@ -96,76 +96,13 @@ impl Arm {
     };
 }
 
-/// The evidence for a solve's error when it finds no solution: the closest singularity
-/// met, the wrist centre's distance when out of reach.
-#[derive(Default)]
-pub(super) struct Evidence {
-    pub(super) closest_singular: Option<(SingularityKind, f64, f64)>,
-    pub(super) wrist_distance_m: Option<f64>,
-}
-
-impl Evidence {
-    #[inline(always)]
-    pub(super) fn note_singular(&mut self, kind: SingularityKind, measure: f64, tolerance: f64) {
-        if self.closest_singular.is_none_or(|(_, m, _)| measure < m) {
-            self.closest_singular = Some((kind, measure, tolerance));
-        }
-    }
-
-    /// The error the evidence supports: the closest singularity met, else out of reach
-    /// (`reach_m`: the arm's reach from axis 2, least and most).
-    #[cold]
-    pub(super) fn error(self, reach_m: (f64, f64)) -> KinematicsError {
-        if let Some((kind, measure, tolerance)) = self.closest_singular {
-            return KinematicsError::Singular {
-                kind,
-                measure,
-                tolerance,
-            };
-        }
-        KinematicsError::OutOfReach {
-            distance_m: self.wrist_distance_m.unwrap_or(f64::NAN),
-            min_m: reach_m.0,
-            max_m: reach_m.1,
-        }
-    }
-}
-
-/// The solution of `arm` with wrist joints `wrist`, its angles wrapped (each within
-/// (−3π, 3π]: the solve paths' angles are atan2s, half turns added to them and sums of two
-/// angles in [−π, π]), or `None` if one is not finite.
-#[inline(always)]
-pub(super) fn solution(arm: &Arm, wrist: [f64; 3], wrist_m: f64) -> Option<IkSolution> {
-    let q_rad = [arm.q[0], arm.q[1], arm.q[2], wrist[0], wrist[1], wrist[2]].map(wrap_once);
-    // a sum of six angles within (−π, π] is finite exactly when each is
-    if !q_rad.iter().sum::<f64>().is_finite() {
-        return None;
-    }
-    Some(IkSolution {
-        q_rad,
-        config: Config {
-            shoulder: arm.shoulder,
-            elbow: arm.elbow,
-            wrist: if q_rad[4] < 0.0 {
-                Wrist::Flip
-            } else {
-                Wrist::NoFlip
-            },
-        },
-        singularity: SingularityMeasures {
-            shoulder_m: arm.shoulder_m,
-            elbow: arm.elbow_measure,
-            wrist: wrist_m,
-        },
-        turns: [0; N_JOINTS],
-    })
-}
-
-/// The solutions of one solve as they are found (the general path's), and the evidence
-/// for the error when there are none.
+/// The solutions of one solve as they are found, and the evidence for the error when
+/// there are none (the closest singularity met, the wrist centre's distance when out of
+/// reach).
 pub(super) struct Collector {
     pub(super) out: IkSolutions,
-    pub(super) evidence: Evidence,
+    pub(super) closest_singular: Option<(SingularityKind, f64, f64)>,
+    pub(super) wrist_distance_m: Option<f64>,
 }
 
 impl Collector {
@@ -173,29 +110,65 @@ impl Collector {
     pub(super) fn new() -> Self {
         Collector {
             out: IkSolutions::new(),
-            evidence: Evidence::default(),
+            closest_singular: None,
+            wrist_distance_m: None,
         }
     }
 
     #[inline(always)]
     pub(super) fn note_singular(&mut self, kind: SingularityKind, measure: f64, tolerance: f64) {
-        self.evidence.note_singular(kind, measure, tolerance);
-    }
-
-    /// Add the solution of `arm` with wrist joints `wrist` ([`solution`]); a non-finite
-    /// one is dropped.
-    #[inline(always)]
-    pub(super) fn push(&mut self, arm: &Arm, wrist: [f64; 3], wrist_m: f64) {
-        if let Some(s) = solution(arm, wrist, wrist_m) {
-            self.out.push(s);
+        if self.closest_singular.is_none_or(|(_, m, _)| measure < m) {
+            self.closest_singular = Some((kind, measure, tolerance));
         }
     }
 
-    /// The solutions, or the error the evidence supports ([`Evidence::error`]).
+    /// Add the solution of `arm` with wrist joints `wrist`, its angles wrapped (each
+    /// within (−3π, 3π]: the solve paths' angles are atan2s, half turns added to them and
+    /// sums of two angles in [−π, π]); a non-finite one is dropped.
+    #[inline(always)]
+    pub(super) fn push(&mut self, arm: &Arm, wrist: [f64; 3], wrist_m: f64) {
+        let q_rad = [arm.q[0], arm.q[1], arm.q[2], wrist[0], wrist[1], wrist[2]].map(wrap_once);
+        // a sum of six angles within (−π, π] is finite exactly when each is
+        if !q_rad.iter().sum::<f64>().is_finite() {
+            return;
+        }
+        self.out.push(IkSolution {
+            q_rad,
+            config: Config {
+                shoulder: arm.shoulder,
+                elbow: arm.elbow,
+                wrist: if q_rad[4] < 0.0 {
+                    Wrist::Flip
+                } else {
+                    Wrist::NoFlip
+                },
+            },
+            singularity: SingularityMeasures {
+                shoulder_m: arm.shoulder_m,
+                elbow: arm.elbow_measure,
+                wrist: wrist_m,
+            },
+            turns: [0; N_JOINTS],
+        });
+    }
+
+    /// The solutions, or the error the evidence supports: the closest singularity met,
+    /// else out of reach (`reach_m`: the arm's reach from axis 2, least and most).
     pub(super) fn finish(self, reach_m: (f64, f64)) -> Result<IkSolutions, KinematicsError> {
         if !self.out.is_empty() {
             return Ok(self.out);
         }
-        Err(self.evidence.error(reach_m))
+        if let Some((kind, measure, tolerance)) = self.closest_singular {
+            return Err(KinematicsError::Singular {
+                kind,
+                measure,
+                tolerance,
+            });
+        }
+        Err(KinematicsError::OutOfReach {
+            distance_m: self.wrist_distance_m.unwrap_or(f64::NAN),
+            min_m: reach_m.0,
+            max_m: reach_m.1,
+        })
     }
 }

@@ -162,8 +162,7 @@ impl OpwSolver {
             // joint 1 undone: a rotation about z by −q1
             let w1 = rot_z(cos_q1, -sin_q1, &wrist);
             let w1_from_p2 = [w1[0] - c.p2[0], w1[1] - c.p2[1], w1[2] - c.p2[2]];
-            let Some((kappa, elbow)) = self.elbow_triangle(&w1_from_p2, opts, &mut col.evidence)
-            else {
+            let Some((kappa, elbow)) = self.elbow_triangle(&w1_from_p2, opts, &mut col) else {
                 continue;
             };
             let shoulder = if w1[0] * c.front[0] + w1[1] * c.front[1] >= 0.0 {
@@ -216,23 +215,22 @@ impl OpwSolver {
                     continue;
                 }
                 // the first root (cvec's z = +γ); the second is (q4 + π, −q5, q6 + π)
-                let cz = ga;
                 // q5: ω6 → cvec about y; q4: cvec → u about x
                 // (α, γ) is a unit vector (γ = √(1 − α²)): it is q5's cos/sin
-                let (cos_q5, sin_q5) = (c.sigma * al, -c.sigma * cz);
+                let (cos_q5, sin_q5) = (c.sigma * al, -c.sigma * ga);
                 (atan2_y[8 + k], atan2_x[8 + k]) = (sin_q5, cos_q5);
                 // (−u1, u2) has the length γ (u is a unit vector; to rounding: with
                 // δ = |u|² − 1 ≈ 1e-15 the pair is off unit length by δ/(2γ²), 5e-4 at the
                 // default wrist tolerance 1e-6, which moves q6 by ≈ δ/(2γ), 5e-10 rad, as
                 // much as q4's own conditioning there): q4's cos and sin without a second
-                // square root; γ = 0 only with a wrist tolerance of 0
-                (atan2_y[4 + k], atan2_x[4 + k]) = (-cz * u[1], cz * u[2]);
+                // square root
+                (atan2_y[4 + k], atan2_x[4 + k]) = (-ga * u[1], ga * u[2]);
                 let (cos_q4, sin_q4) = if ga > 0.0 {
                     let inv_ga = 1.0 / ga;
                     (u[2] * inv_ga, -u[1] * inv_ga)
                 } else {
                     // only with a wrist tolerance of 0, on the singularity itself
-                    let (s, c) = atan2(-cz * u[1], cz * u[2]).sin_cos();
+                    let (s, c) = atan2(-ga * u[1], ga * u[2]).sin_cos();
                     (c, s)
                 };
                 // y = (R4 R5)^T g x6, then q6: x6 → y about σx

@@ -3,7 +3,7 @@
 
 use nalgebra::Isometry3;
 
-use super::branches::{q1_roots, Arm, Collector, Evidence};
+use super::branches::{q1_roots, Arm, Collector};
 use super::vec3::{
     add, dot, from_na, norm, perp_a, rotate, signed_angle, signed_angle_cs, sub, to_na,
 };
@@ -55,8 +55,7 @@ impl OpwSolver {
             let w1 = add(&rotate(&om[0], cos_q1, -sin_q1, &d), &h.p1);
             // --- joint 3 from the elbow triangle
             let w1_from_p2 = sub(&w1, &h.p2);
-            let Some((kappa, elbow)) = self.elbow_triangle(&w1_from_p2, opts, &mut col.evidence)
-            else {
+            let Some((kappa, elbow)) = self.elbow_triangle(&w1_from_p2, opts, &mut col) else {
                 continue;
             };
             let shoulder = if dot(&sub(&w1, &h.p1), &h.front) >= 0.0 {
@@ -140,27 +139,27 @@ impl OpwSolver {
 
     /// The elbow triangle for the wrist centre at `w1_from_p2` from axis 2 (joint 1
     /// undone): cos and sin of the angle at the elbow (κ, sin γ), or None when the centre
-    /// is out of the arm's reach or the elbow is singular (the reason goes to `evidence`).
+    /// is out of the arm's reach or the elbow is singular (the reason goes to `col`).
     #[inline(always)]
     pub(super) fn elbow_triangle(
         &self,
         w1_from_p2: &V3,
         opts: &IkOptions,
-        evidence: &mut Evidence,
+        col: &mut Collector,
     ) -> Option<(f64, f64)> {
         let delta2 = dot(w1_from_p2, w1_from_p2);
         let two_uv = 2.0 * self.u_norm * self.v_norm;
         let uu_vv = self.u_norm * self.u_norm + self.v_norm * self.v_norm;
         let kappa = (uu_vv - delta2) / two_uv;
         if kappa.abs() > 1.0 + 1e-12 {
-            evidence.wrist_distance_m = Some(delta2.sqrt());
+            col.wrist_distance_m = Some(delta2.sqrt());
             return None;
         }
         let kappa = kappa.clamp(-1.0, 1.0);
         // = sin γ (γ ∈ [0, π])
         let elbow = (1.0 - kappa * kappa).max(0.0).sqrt();
         if elbow < opts.elbow_tolerance {
-            evidence.note_singular(SingularityKind::Elbow, elbow, opts.elbow_tolerance);
+            col.note_singular(SingularityKind::Elbow, elbow, opts.elbow_tolerance);
             // both elbow roots coincide here; still skip the degenerate branch
             return None;
         }
