@@ -15,6 +15,7 @@ use uv_metrics::plot::{write_figures, Run};
 use uv_planning::PlannerConfig;
 use uv_toolpath::{import_file, ImportParams, RefFrame, ReferencePath};
 
+use crate::demo_compare::Comparison;
 use crate::plan_rl::learned_planner;
 use crate::robot_args::RobotArgs;
 
@@ -129,9 +130,15 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let mut results = Results::default();
     demo.classical_methods(&mut results)?;
     demo.learned_methods(&mut results)?;
-    let figures = demo.figures(&results.evaluations, &mut results.notes)?;
+    let mut figures = demo.figures(&results.evaluations, &mut results.notes)?;
+    let comparison = crate::demo_compare::comparison(
+        &uv_methods::policies_dir().join("compare"),
+        &a.out.join("figures"),
+        &mut results.notes,
+    )?;
+    figures.extend(comparison.figures.iter().cloned());
 
-    write_reports(&a.out, &cnc, &results.rows, &results.notes, &figures)?;
+    write_reports(&a.out, &cnc, &results, &comparison, &figures)?;
     eprintln!(
         "[demo] done in {:.1} s: {}",
         t_all.elapsed().as_secs_f64(),
@@ -370,28 +377,41 @@ fn save_and_evaluate(
     Ok((r, ev))
 }
 
-/// The table on stdout with the notes, and `table.json`, `table.csv`, `report.md` and
-/// `report.html` in `out` (figures linked relative to it).
+/// The table on stdout with the algorithm comparison and the notes, and `table.json`,
+/// `table.csv`, `compare.json`, `report.md` and `report.html` in `out` (figures linked
+/// relative to it).
 fn write_reports(
     out: &Path,
     cnc: &Path,
-    rows: &[Row],
-    notes: &[String],
+    results: &Results,
+    comparison: &Comparison,
     figures: &[PathBuf],
 ) -> anyhow::Result<()> {
+    let (rows, notes) = (&results.rows[..], &results.notes[..]);
     let table = text_table(rows);
     println!("{table}");
+    print!("{}", crate::demo_compare::markdown(comparison));
     for n in notes {
         println!("note: {n}");
     }
     std::fs::write(out.join("table.json"), serde_json::to_string_pretty(rows)?)?;
     std::fs::write(out.join("table.csv"), csv_table(rows))?;
+    std::fs::write(
+        out.join("compare.json"),
+        serde_json::to_string_pretty(&comparison.rows)?,
+    )?;
     let rel: Vec<String> = figures
         .iter()
         .filter_map(|f| f.strip_prefix(out).ok().map(|p| p.display().to_string()))
         .collect();
-    std::fs::write(out.join("report.md"), markdown(cnc, rows, notes, &rel))?;
-    std::fs::write(out.join("report.html"), html(cnc, rows, notes, &rel))?;
+    std::fs::write(
+        out.join("report.md"),
+        markdown(cnc, rows, comparison, notes, &rel),
+    )?;
+    std::fs::write(
+        out.join("report.html"),
+        html(cnc, rows, comparison, notes, &rel),
+    )?;
     Ok(())
 }
 
@@ -550,13 +570,20 @@ fn csv_table(rows: &[Row]) -> String {
     s
 }
 
-fn markdown(cnc: &Path, rows: &[Row], notes: &[String], figures: &[String]) -> String {
+fn markdown(
+    cnc: &Path,
+    rows: &[Row],
+    comparison: &Comparison,
+    notes: &[String],
+    figures: &[String],
+) -> String {
     let mut s = format!("# uv_print demo\n\nPart: `{}`. Every method evaluated by the same evaluator (`uv_metrics`).\n\n", cnc.display());
     let _ = writeln!(s, "| {} |", HEADERS.join(" | "));
     let _ = writeln!(s, "|{}", "---|".repeat(HEADERS.len()));
     for r in rows {
         let _ = writeln!(s, "| {} |", cells(r).join(" | "));
     }
+    s.push_str(&crate::demo_compare::markdown(comparison));
     s.push_str("\n## Notes\n\n");
     for n in notes {
         let _ = writeln!(s, "- {n}");
@@ -574,7 +601,13 @@ fn html_escape(t: &str) -> String {
         .replace('>', "&gt;")
 }
 
-fn html(cnc: &Path, rows: &[Row], notes: &[String], figures: &[String]) -> String {
+fn html(
+    cnc: &Path,
+    rows: &[Row],
+    comparison: &Comparison,
+    notes: &[String],
+    figures: &[String],
+) -> String {
     let mut s = String::from(
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>uv_print demo</title>\
          <style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}\
@@ -596,7 +629,27 @@ fn html(cnc: &Path, rows: &[Row], notes: &[String], figures: &[String]) -> Strin
         }
         s.push_str("</tr>");
     }
-    s.push_str("</table><h2>Notes</h2><ul>");
+    s.push_str("</table>");
+    if !comparison.rows.is_empty() {
+        let _ = write!(
+            s,
+            "<h2>Algorithm comparison (paper Table 3)</h2><p>{}</p><table><tr>",
+            html_escape(&crate::demo_compare::legend())
+        );
+        for h in crate::demo_compare::HEADERS {
+            let _ = write!(s, "<th>{}</th>", html_escape(h));
+        }
+        s.push_str("</tr>");
+        for r in &comparison.rows {
+            s.push_str("<tr>");
+            for c in crate::demo_compare::cells(r) {
+                let _ = write!(s, "<td>{}</td>", html_escape(&c));
+            }
+            s.push_str("</tr>");
+        }
+        s.push_str("</table>");
+    }
+    s.push_str("<h2>Notes</h2><ul>");
     for n in notes {
         let _ = write!(s, "<li>{}</li>", html_escape(n));
     }

@@ -194,9 +194,6 @@ pub fn run(a: &TrainArgs) -> anyhow::Result<()> {
     } else {
         Vec::new()
     };
-    if algo == Algo::HerSac && env == EnvKind::Print {
-        anyhow::bail!("her-sac needs a goal-conditioned environment: use --env reacher");
-    }
     let job = Job {
         env,
         algo,

@@ -17,6 +17,7 @@ mod cmd_parts;
 mod cmd_plan;
 mod cmd_stream;
 mod cmd_train;
+mod demo_compare;
 mod plan_rl;
 mod robot_args;
 mod train_common;

@@ -35,6 +35,7 @@
 pub mod algo;
 pub mod buffer;
 pub mod callbacks;
+pub mod compare;
 
 /// libtorch's random generator is one per process: unit tests that seed it and build
 /// networks take this lock, or another test's draws land between their seed and their

@@ -93,3 +93,83 @@ pub fn reward_curves(path: &Path, title: &str, curves: &[Curve], window: usize) 
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// One algorithm's band: a label and (episode, mean, standard deviation) across its seeds
+/// (`uv_rl::compare::band`), with the number of seeds for the legend.
+#[derive(Debug, Clone)]
+pub struct Band {
+    pub label: String,
+    pub points: Vec<(usize, f64, f64)>,
+}
+
+/// Draw `bands` into `path` (PNG, 1000×600): each mean bold, mean ± one standard deviation
+/// shaded (the paper's Figs. 7 and 9 with seeds).
+pub fn reward_bands(path: &Path, title: &str, bands: &[Band]) -> Result<()> {
+    let err = |e: &dyn std::fmt::Display| io_err(path, "draw the reward bands", e);
+    uv_metrics::plot::ensure_font().map_err(|e| err(&e))?;
+    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let xmax = bands
+        .iter()
+        .flat_map(|b| b.points.iter().map(|p| p.0))
+        .max()
+        .unwrap_or(1)
+        .max(1) as f64;
+    let (mut ymin, mut ymax) = bands
+        .iter()
+        .flat_map(|b| b.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]))
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !ymin.is_finite() || !ymax.is_finite() {
+        (ymin, ymax) = (-1.0, 1.0);
+    }
+    if ymax - ymin < 1e-9 {
+        ymax = ymin + 1.0;
+    }
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..xmax, ymin..ymax)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("episode")
+        .y_desc("episode reward (moving average; mean ± std over seeds)")
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (k, b) in bands.iter().enumerate() {
+        let col = COLOURS[k % COLOURS.len()];
+        let outline: Vec<(f64, f64)> = b
+            .points
+            .iter()
+            .map(|p| (p.0 as f64, p.1 + p.2))
+            .chain(b.points.iter().rev().map(|p| (p.0 as f64, p.1 - p.2)))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                outline,
+                col.mix(0.18).filled(),
+            )))
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(LineSeries::new(
+                b.points.iter().map(|p| (p.0 as f64, p.1)),
+                col.stroke_width(2),
+            ))
+            .map_err(|e| err(&e))?
+            .label(b.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

@@ -21,6 +21,9 @@ pub struct HerStep {
     pub done: bool,
     /// The goal the step achieved (the environment's `achieved_goal`).
     pub achieved: Vec<f32>,
+    /// The goals `obs` and `next_obs` hold, where the goal moves with the step (the
+    /// environment's `desired_goals`).
+    pub desired: Option<[Vec<f32>; 2]>,
 }
 
 /// SAC with hindsight relabelling.
@@ -64,12 +67,13 @@ impl Algorithm for HerSac {
             next_obs: step.obs.clone(),
             done: step.terminated,
             achieved: g.clone(),
+            desired: step.desired_goals.clone(),
         });
     }
 
     /// "Future" strategy: `k_future` relabelled copies of each kept transition, each with
-    /// a goal achieved at that step or later; stops at the first transition the environment
-    /// cannot relabel.
+    /// a goal achieved at that step or later; a copy the environment cannot relabel is left
+    /// out (the printing MDP refuses an observation whose goal inputs were clipped).
     fn on_episode_end(
         &mut self,
         env_index: usize,
@@ -86,11 +90,14 @@ impl Algorithm for HerSac {
                 let f = t + rng.below(ep.len() - t);
                 let goal = &ep[f].achieved;
                 let (mut o, mut no) = (ep[t].obs.clone(), ep[t].next_obs.clone());
-                if !env.relabel(&mut o, goal) || !env.relabel(&mut no, goal) {
-                    return;
+                let desired = ep[t].desired.as_ref();
+                let before = desired.map(|d| d[0].as_slice());
+                let after = desired.map(|d| d[1].as_slice());
+                if !env.relabel(&mut o, before, goal) || !env.relabel(&mut no, after, goal) {
+                    continue;
                 }
                 let Some(r) = env.goal_reward(&ep[t].achieved, goal) else {
-                    return;
+                    continue;
                 };
                 buffer.push(&o, &ep[t].act, r, &no, ep[t].done);
             }

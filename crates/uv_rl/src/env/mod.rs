@@ -25,6 +25,11 @@ pub struct Step {
     pub success: bool,
     /// Goal-conditioned environments: the goal achieved in `obs` (for HER).
     pub achieved_goal: Option<Vec<f32>>,
+    /// Goal-conditioned environments whose goal moves with every step (the printing MDP:
+    /// the goal is the next reference pose): the goal inside the observation the step
+    /// started from, and the one inside `obs`, which [`Env::relabel`] reads to replace them.
+    /// `None` where the goal stays for the episode (Reacher) or there is none.
+    pub desired_goals: Option<[Vec<f32>; 2]>,
 }
 
 /// A continuous-control environment.
@@ -34,8 +39,10 @@ pub trait Env: Send {
     /// Start an episode; `Some(seed)` reseeds the environment's generator first.
     fn reset(&mut self, seed: Option<u64>) -> Vec<f32>;
     fn step(&mut self, action: &[f32]) -> Step;
-    /// Goal-conditioned environments: replace the goal inside `obs` (HER relabelling).
-    fn relabel(&self, _obs: &mut [f32], _goal: &[f32]) -> bool {
+    /// Goal-conditioned environments: replace the goal inside `obs` by `goal` (HER
+    /// relabelling); `desired` is the goal `obs` holds now where the environment reports it
+    /// ([`Step::desired_goals`]). False where `obs` cannot be relabelled.
+    fn relabel(&self, _obs: &mut [f32], _desired: Option<&[f32]>, _goal: &[f32]) -> bool {
         false
     }
     /// Goal-conditioned environments: the reward of reaching `achieved` when aiming at `goal`.

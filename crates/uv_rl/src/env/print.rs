@@ -55,7 +55,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use uv_core::JointTrajectory;
 use uv_core::ReferencePath;
 use uv_kinematics::{FrameId, Joints, Robot, N_JOINTS};
@@ -254,11 +254,21 @@ impl PrintMdp {
         }
     }
 
+    /// The reference pose the step from `st` aims at (point i+1; the last point at the end).
+    pub fn target(&self, st: &TrackState) -> &Isometry3<f64> {
+        &self.task.targets[(st.i + 1).min(self.task.len() - 1)]
+    }
+
     /// The observation at `st` (heading for point i+1).
     pub fn observe(&self, st: &TrackState) -> Vec<f32> {
+        self.observe_towards(st, self.target(st))
+    }
+
+    /// The observation at `st` with `target` as the pose the step aims at (the goal; HER's
+    /// relabelling writes what this gives for another goal, see [`PrintEnv`]'s `relabel`).
+    pub fn observe_towards(&self, st: &TrackState, target: &Isometry3<f64>) -> Vec<f32> {
         let robot = &self.task.robot;
         let pose = robot.fk(&st.q, self.task.tcp);
-        let target = &self.task.targets[(st.i + 1).min(self.task.len() - 1)];
         let nominal = self.nominal(st);
         let mut q_ah = st.q;
         for j in 0..N_JOINTS {
@@ -535,6 +545,7 @@ impl Env for PrintEnv {
     }
 
     fn step(&mut self, action: &[f32]) -> Step {
+        let desired_before = goal_vector(self.mdp.target(&self.st));
         let next = self.mdp.advance(&self.st, action);
         let (mut r, ep, ee) = self.mdp.reward(&next.q, next.i, self.i0, self.i_end);
         self.last_errors = (ep, ee);
@@ -551,9 +562,86 @@ impl Env for PrintEnv {
             terminated,
             truncated,
             success: truncated,
-            achieved_goal: None,
+            achieved_goal: Some(goal_vector(
+                &self.mdp.task.robot.fk(&next.q, self.mdp.task.tcp),
+            )),
+            desired_goals: Some([desired_before, goal_vector(self.mdp.target(&next))]),
         }
     }
+
+    /// HER: the goal is the pose the step aims at, as [`goal_vector`] writes it; the four
+    /// goal inputs of the observation (D_t and AH_t: the goal relative to the TCP pose and
+    /// to the nominal pose) are written anew for `goal` from what they say about `desired`,
+    /// the goal they hold now, exactly as [`PrintMdp::observe_towards`] computes them (to
+    /// f32 rounding). Refused where one of them was clipped (it then no longer tells where
+    /// the TCP or the nominal pose is) or a goal is not a pose.
+    fn relabel(&self, obs: &mut [f32], desired: Option<&[f32]>, goal: &[f32]) -> bool {
+        let (Some(desired), Some(goal)) = (desired.and_then(goal_pose), goal_pose(goal)) else {
+            return false;
+        };
+        if obs.len() != OBS_DIM || obs[GOAL_INPUTS].iter().any(|v| v.abs() >= CLIP) {
+            return false;
+        }
+        let v = |k: usize| Vector3::new(obs[k] as f64, obs[k + 1] as f64, obs[k + 2] as f64);
+        let p_tcp = desired.translation.vector - v(9) * (5.0 / 1000.0);
+        let r_tcp = UnitQuaternion::from_scaled_axis(v(12) * 5.0f64.to_radians()).inverse()
+            * desired.rotation;
+        let p_ah = desired.translation.vector - v(15) / 1000.0;
+        let r_ah = UnitQuaternion::from_scaled_axis(v(18) * 0.1f64.to_radians()).inverse()
+            * desired.rotation;
+        let pg = goal.translation.vector;
+        let inputs = [
+            (pg - p_tcp) * (1000.0 / 5.0),
+            (goal.rotation * r_tcp.inverse()).scaled_axis() * (1.0f64.to_degrees() / 5.0),
+            (pg - p_ah) * 1000.0,
+            (goal.rotation * r_ah.inverse()).scaled_axis() * (1.0f64.to_degrees() / 0.1),
+        ];
+        for (k, input) in inputs.iter().enumerate() {
+            for (c, value) in input.iter().enumerate() {
+                obs[GOAL_INPUTS.start + 3 * k + c] = (*value as f32).clamp(-CLIP, CLIP);
+            }
+        }
+        true
+    }
+
+    /// Eq. 25 at `achieved` with `goal` as the step's reference pose, without the completion
+    /// term: a relabelled goal is no point of the path, so it has no completed fraction.
+    fn goal_reward(&self, achieved: &[f32], goal: &[f32]) -> Option<f32> {
+        let (achieved, goal) = (goal_pose(achieved)?, goal_pose(goal)?);
+        let (ep, ee) = pose_errors(&achieved, &goal);
+        let p = &self.mdp.params;
+        Some(-((1.0 + p.w_position_per_mm * ep + p.w_orientation_per_deg * ee).ln() as f32))
+    }
+}
+
+/// Where the goal sits in the observation: D_t (position, rotation) then AH_t (position,
+/// rotation), three values each.
+const GOAL_INPUTS: std::ops::Range<usize> = 9..21;
+
+/// A pose in `base_link` as a goal vector (HER): position (m) then the unit quaternion
+/// (i, j, k, w).
+pub fn goal_vector(pose: &Isometry3<f64>) -> Vec<f32> {
+    let t = pose.translation.vector;
+    let q = pose.rotation.coords;
+    vec![
+        t.x as f32, t.y as f32, t.z as f32, q.x as f32, q.y as f32, q.z as f32, q.w as f32,
+    ]
+}
+
+/// The pose of a goal vector ([`goal_vector`]): `None` unless it has 7 finite values and a
+/// quaternion of unit length (to f32 rounding).
+fn goal_pose(g: &[f32]) -> Option<Isometry3<f64>> {
+    let [x, y, z, i, j, k, w] = *g else {
+        return None;
+    };
+    let q = nalgebra::Quaternion::new(w as f64, i as f64, j as f64, k as f64);
+    if !g.iter().all(|v| v.is_finite()) || (q.norm() - 1.0).abs() > 1e-5 {
+        return None;
+    }
+    Some(Isometry3::from_parts(
+        nalgebra::Translation3::new(x as f64, y as f64, z as f64),
+        UnitQuaternion::new_normalize(q),
+    ))
 }
 
 #[cfg(test)]
@@ -622,5 +710,55 @@ mod tests {
             assert_eq!(one.reset(None), list.reset(None));
             assert_eq!(one.window(), list.window());
         }
+    }
+
+    /// HER's relabelling writes the observation that [`PrintMdp::observe_towards`] gives
+    /// for the new goal, from the observation alone and the goal it held.
+    #[test]
+    fn relabelling_a_step_towards_another_goal_matches_observing_it() {
+        let mut env = PrintEnv::new(Arc::new(task(60)), PrintMdpParams::default(), 7).unwrap();
+        let obs0 = env.reset(None);
+        let st0 = *env.state();
+        // a step with some correction: the nominal and the TCP pose both off the path
+        let step = env.step(&[0.3, -0.2, 0.1, 0.4, -0.5, 0.2]);
+        let st1 = *env.state();
+        let [before, after] = step
+            .desired_goals
+            .clone()
+            .expect("the printing MDP reports its goals");
+        let achieved = step.achieved_goal.clone().expect("and what it reached");
+        let mdp = &env.mdp;
+        assert_eq!(before, goal_vector(mdp.target(&st0)));
+        let close = |a: &[f32], b: &[f32], what: &str| {
+            for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                assert!((x - y).abs() < 2e-3, "{what}: input {k}: {x} vs {y}");
+            }
+        };
+        // relabelled with the goal it holds: unchanged
+        let mut same = obs0.clone();
+        assert!(env.relabel(&mut same, Some(&before), &before));
+        close(&same, &obs0, "own goal");
+        // with a pose further along the path, and with the pose the step reached
+        for g in [goal_vector(&mdp.task.targets[9]), achieved.clone()] {
+            let pose = goal_pose(&g).unwrap();
+            let (mut o, mut no) = (obs0.clone(), step.obs.clone());
+            assert!(env.relabel(&mut o, Some(&before), &g));
+            assert!(env.relabel(&mut no, Some(&after), &g));
+            close(&o, &mdp.observe_towards(&st0, &pose), "obs");
+            close(&no, &mdp.observe_towards(&st1, &pose), "next obs");
+        }
+        // the goal reached is worth Eq. 25's best, a goal away from it less
+        let r_own = env.goal_reward(&achieved, &achieved).unwrap();
+        assert!(r_own.abs() < 1e-5, "{r_own}");
+        let r_far = env
+            .goal_reward(&achieved, &goal_vector(&mdp.task.targets[30]))
+            .unwrap();
+        assert!(r_far < -1.0, "{r_far}");
+        // refused: not a pose, no goal to read from, a clipped goal input
+        assert!(!env.relabel(&mut obs0.clone(), Some(&before), &[0.0; 7]));
+        assert!(!env.relabel(&mut obs0.clone(), None, &before));
+        let mut clipped = obs0.clone();
+        clipped[16] = CLIP;
+        assert!(!env.relabel(&mut clipped, Some(&before), &before));
     }
 }

@@ -152,10 +152,11 @@ impl Env for ReacherEnv {
             truncated: self.t >= self.params.episode_steps,
             success: self.success,
             achieved_goal: Some(p.iter().map(|v| *v as f32).collect()),
+            desired_goals: None,
         }
     }
 
-    fn relabel(&self, obs: &mut [f32], goal: &[f32]) -> bool {
+    fn relabel(&self, obs: &mut [f32], _desired: Option<&[f32]>, goal: &[f32]) -> bool {
         if obs.len() != OBS_DIM || goal.len() != 3 {
             return false;
         }
@@ -197,7 +198,7 @@ mod tests {
         let o = env.reset(Some(4));
         let mut o2 = env.observe(&env.q, &Vector3::new(1.0, 0.5, 0.3));
         let g = env.goal.map(|v| v as f32);
-        assert!(env.relabel(&mut o2, g.as_slice()));
+        assert!(env.relabel(&mut o2, None, g.as_slice()));
         for (a, b) in o.iter().zip(&o2) {
             assert!((a - b).abs() < 1e-5);
         }

@@ -51,6 +51,7 @@ impl Env for ToyEnv {
             truncated: self.t >= 20,
             success: self.x.abs() < 0.1,
             achieved_goal: None,
+            desired_goals: None,
         }
     }
 }

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# The paper's algorithm comparison (Table 3, Figs. 7 and 9; issue 21 item 5): SAC, BC-SAC,
+# GAIL-SAC and HER-SAC, three seeds each, on the same budget, the same task and the same
+# recipe per environment, from scratch:
+#   - Reacher (paper §5.3): params/rl/reacher.yaml, 600 episodes of 50 steps (the paper's);
+#   - printing, the windshield as `uv_print import` makes it by default:
+#     params/rl/compare_print.yaml, 3,000 episodes (the paper's "3000 training epochs").
+# The budget is the paper's, in episodes; every run also logs its env steps and wall time,
+# which differ by algorithm (a printing episode ends at its first step past the error limit).
+#
+#   bash scripts/compare_rl.sh            # every run not yet shipped, two at a time
+#   JOBS=1 bash scripts/compare_rl.sh     # one at a time
+#   ONLY="print:her-sac" bash scripts/compare_rl.sh   # a subset (env:algo, space-separated)
+#   UV_PRINT_BIN=path/to/uv_print bash scripts/compare_rl.sh   # train with that binary
+#
+# Each run trains in runs/compare/<env>/<algo>/seed<S>/ (git-ignored) with 1 torch thread
+# and 1 environment thread, so a run is deterministic for its seed; an interrupted run
+# (Ctrl-C, SIGTERM) checkpoints and goes on from its checkpoint when the script is run again
+# (a resumed run starts its replay buffer afresh, so it is not bit-identical to an
+# uninterrupted one). A finished run ships its logs as
+# policies/compare/<env>_<algo>_seed<S>.csv (rewards; `_eval.csv` beside it for the
+# printing runs' whole-path evaluations); a run whose log shipped is not run again.
+# `uv_print demo` draws the figures and the table from those logs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+JOBS=${JOBS:-2}
+ONLY=${ONLY:-}
+run=runs/compare
+ship=policies/compare
+# UV_PRINT_BIN: a built uv_print to train with (default: build target/release/uv_print now)
+bin=${UV_PRINT_BIN:-}
+if [ -z "$bin" ]; then
+    cargo build --release --locked --bin uv_print
+    bin=target/release/uv_print
+fi
+mkdir -p "$run" "$ship"
+ref=$run/windshield/ref.json
+mkdir -p "$(dirname "$ref")"
+if [ ! -f "$ref" ]; then
+    "$bin" import crates/uv_toolpath/tests/fixtures/windshield/windshield.nc --out "$ref"
+fi
+
+run_one() {
+    local env=$1 algo=$2 seed=$3
+    local name=${env}_${algo//-/_}_seed${seed}
+    local out=$run/$env/$algo/seed$seed
+    if [ -f "$ship/$name.csv" ]; then
+        echo "compare_rl: $name shipped, skipped"
+        return 0
+    fi
+    local episodes args=(--env "$env" --algo "$algo" --seed "$seed" --out "$out")
+    case $env in
+        reacher) episodes=600 args+=(--params params/rl/reacher.yaml) ;;
+        print) episodes=3000 args+=(--params params/rl/compare_print.yaml --reference "$ref") ;;
+    esac
+    args+=(--episodes "$episodes")
+    if [ -f "$out/checkpoint/state.json" ]; then
+        args+=(--resume "$out/checkpoint")
+    fi
+    mkdir -p "$out"
+    echo "compare_rl: $name started $(date -u +%H:%M:%S)"
+    if ! nice -n 10 "$bin" train "${args[@]}" > "$out/train.log" 2>&1; then
+        echo "compare_rl: $name failed, see $out/train.log" >&2
+        return 1
+    fi
+    local last
+    last=$(tail -n 1 "$out/rewards.csv" | cut -d, -f1)
+    if [ "$last" -lt "$episodes" ]; then
+        echo "compare_rl: $name stopped at episode $last (not shipped; run again to go on)"
+        return 0
+    fi
+    if [ -f "$out/eval.csv" ]; then
+        cp "$out/eval.csv" "$ship/${name}_eval.csv.tmp"
+        mv "$ship/${name}_eval.csv.tmp" "$ship/${name}_eval.csv"
+    fi
+    cp "$out/rewards.csv" "$ship/$name.csv.tmp"
+    mv "$ship/$name.csv.tmp" "$ship/$name.csv"
+    echo "compare_rl: $name shipped $(date -u +%H:%M:%S)"
+}
+export -f run_one
+export run ship bin ref
+
+for env in reacher print; do
+    for algo in gail-sac sac bc-sac her-sac; do
+        if [ -n "$ONLY" ] && [[ " $ONLY " != *" $env:$algo "* ]]; then
+            continue
+        fi
+        for seed in 1 2 3; do
+            echo "$env $algo $seed"
+        done
+    done
+done | xargs -P "$JOBS" -L 1 bash -c 'run_one "$@"' _
