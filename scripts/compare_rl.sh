@@ -15,9 +15,9 @@
 #
 # Each run trains in runs/compare/<env>/<algo>/seed<S>/ (git-ignored) with 1 torch thread
 # and 1 environment thread, so a run is deterministic for its seed; an interrupted run
-# (Ctrl-C, SIGTERM) checkpoints and goes on from its checkpoint when the script is run again
-# (a resumed run starts its replay buffer afresh, so it is not bit-identical to an
-# uninterrupted one). A finished run ships its logs as
+# (Ctrl-C, SIGTERM to the script or to the run) checkpoints and goes on from its checkpoint
+# when the script is run again (a resumed run starts its replay buffer afresh, so it is not
+# bit-identical to an uninterrupted one; rows logged after its last checkpoint are dropped). A finished run ships its logs as
 # policies/compare/<env>_<algo>_seed<S>.csv (rewards; `_eval.csv` beside it for the
 # printing runs' whole-path evaluations); a run whose log shipped is not run again.
 # `uv_print demo` draws the figures and the table from those logs.
@@ -41,6 +41,7 @@ if [ ! -f "$ref" ]; then
 fi
 
 run_one() {
+    set -euo pipefail
     local env=$1 algo=$2 seed=$3
     local name=${env}_${algo//-/_}_seed${seed}
     local out=$run/$env/$algo/seed$seed
@@ -63,9 +64,11 @@ run_one() {
         echo "compare_rl: $name failed, see $out/train.log" >&2
         return 1
     fi
-    local last
-    last=$(tail -n 1 "$out/rewards.csv" | cut -d, -f1)
-    if [ "$last" -lt "$episodes" ]; then
+    local last=""
+    if [ -f "$out/rewards.csv" ]; then
+        last=$(tail -n 1 "$out/rewards.csv" | cut -d, -f1)
+    fi
+    if ! [[ "$last" =~ ^[0-9]+$ ]] || [ "$last" -lt "$episodes" ]; then
         echo "compare_rl: $name stopped at episode $last (not shipped; run again to go on)"
         return 0
     fi
@@ -89,4 +92,16 @@ for env in reacher print; do
             echo "$env $algo $seed"
         done
     done
-done | xargs -P "$JOBS" -L 1 bash -c 'run_one "$@"' _
+done | xargs -P "$JOBS" -L 1 bash -c 'run_one "$@"' _ &
+xargs_pid=$!
+# Ctrl-C or SIGTERM to the script: no further run starts, every running one checkpoints
+# and stops (its log is not shipped), then the script exits
+stop() {
+    trap - TERM INT
+    kill "$xargs_pid" 2> /dev/null || true
+    pkill -TERM -f -- "--out $run/" || true
+    while pgrep -f -- "--out $run/" > /dev/null; do sleep 1; done
+    exit 143
+}
+trap stop TERM INT
+wait "$xargs_pid"

@@ -396,10 +396,12 @@ fn write_reports(
     }
     std::fs::write(out.join("table.json"), serde_json::to_string_pretty(rows)?)?;
     std::fs::write(out.join("table.csv"), csv_table(rows))?;
+    let compare_json = out.join("compare.json");
     std::fs::write(
-        out.join("compare.json"),
+        &compare_json,
         serde_json::to_string_pretty(&comparison.rows)?,
-    )?;
+    )
+    .with_context(|| format!("writing {}", compare_json.display()))?;
     let rel: Vec<String> = figures
         .iter()
         .filter_map(|f| f.strip_prefix(out).ok().map(|p| p.display().to_string()))

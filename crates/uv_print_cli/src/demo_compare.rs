@@ -135,13 +135,14 @@ pub fn comparison(
 }
 
 /// The table's header.
-pub const HEADERS: [&str; 9] = [
+pub const HEADERS: [&str; 10] = [
     "env",
     "algorithm",
     "seeds",
     "final reward",
     "success",
     "episodes to threshold",
+    "peak reward (episode)",
     "env steps",
     "wall s",
     "last eval max / print mm",
@@ -152,7 +153,7 @@ fn pm(v: (f64, f64), prec: usize) -> String {
 }
 
 /// One row's cells.
-pub fn cells(r: &CompareRow) -> [String; 9] {
+pub fn cells(r: &CompareRow) -> [String; 10] {
     let s = &r.summary;
     let reached = match s.episodes_to_threshold {
         Some(e) if s.reached == s.seeds => pm(e, 0),
@@ -179,6 +180,7 @@ pub fn cells(r: &CompareRow) -> [String; 9] {
             100.0 * s.final_success.1
         ),
         reached,
+        format!("{} ({})", pm(s.peak_reward, 1), pm(s.peak_episode, 0)),
         pm(s.env_steps, 0),
         pm(s.wall_s, 0),
         eval,
@@ -191,7 +193,9 @@ pub fn legend() -> String {
         "Mean ± sample std over seeds. Final reward and success: the last {LAST_EPISODES} \
          training episodes (stochastic policy). Episodes to threshold: the first episode whose \
          {THRESHOLD_WINDOW}-episode mean reward reaches {REACHER_REWARD_THRESHOLD} (Reacher) \
-         or {PRINT_REWARD_THRESHOLD:.1} (printing, −64 ln 2), fixed before the runs. Last \
+         or {PRINT_REWARD_THRESHOLD:.1} (printing, −64 ln 2), fixed before the runs. Peak \
+         reward: each run's highest {THRESHOLD_WINDOW}-episode mean and the episode it ended \
+         at (a run can learn and lose it again). Last \
          eval: the deterministic policy over the whole part at the run's last whole-path \
          evaluation, no selection. The printing recipe (params/rl/compare_print.yaml) was \
          tuned for GAIL-SAC."

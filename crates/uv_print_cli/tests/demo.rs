@@ -21,6 +21,7 @@ fn reduced_demo_writes_a_complete_report() {
         "report.html",
         "table.csv",
         "table.json",
+        "compare.json",
         "ref.json",
         "figures/fig10_path_projections.png",
         "figures/fig11_error_along_path.png",
@@ -79,6 +80,29 @@ fn reduced_demo_writes_a_complete_report() {
         html.contains("<img src=\"figures/fig10_path_projections.png\""),
         "figures inline"
     );
+    // the algorithm comparison (paper Table 3, Figs. 7 and 9 with bands) from the shipped
+    // comparison logs, when there are any
+    let compare = policies.join("compare");
+    let shipped = |prefix: &str| {
+        std::fs::read_dir(&compare)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .any(|e| e.file_name().to_string_lossy().starts_with(prefix))
+            })
+            .unwrap_or(false)
+    };
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for (prefix, fig) in [
+        ("reacher_", "figures/fig07_reacher_compare.png"),
+        ("print_", "figures/fig09_print_compare.png"),
+    ] {
+        if shipped(prefix) {
+            assert!(out.join(fig).exists(), "{fig} missing");
+            assert!(md.contains(fig), "{fig} not in report.md");
+            assert!(md.contains("## Algorithm comparison (paper Table 3)"));
+            assert!(md.contains(&format!("| {} |", prefix.trim_end_matches('_'))));
+        }
+    }
     // 20 MB of report and figures per run: not left behind in the shared temp directory
     std::fs::remove_dir_all(&out).unwrap();
 }

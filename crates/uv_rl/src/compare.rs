@@ -83,9 +83,10 @@ fn parse_rows<T>(
     Ok(out)
 }
 
-/// Read every column of a run's `rewards.csv`.
+/// Read every column of a run's `rewards.csv`; episodes must increase from row to row (a
+/// log with repeated episodes, e.g. of a resume that did not drop them, is refused).
 pub fn read_log(path: &Path) -> Result<Vec<LogRow>> {
-    parse_rows(
+    let rows = parse_rows(
         path,
         "episode,reward,length,success,env_steps,wall_s,...",
         6,
@@ -99,7 +100,19 @@ pub fn read_log(path: &Path) -> Result<Vec<LogRow>> {
                 wall_s: c[5].parse().ok()?,
             })
         },
-    )
+    )?;
+    if let Some(k) = (1..rows.len()).find(|&k| rows[k].episode <= rows[k - 1].episode) {
+        return Err(RlError::Params {
+            file: path.display().to_string(),
+            reason: format!(
+                "line {}: episode {} does not follow episode {}",
+                k + 2,
+                rows[k].episode,
+                rows[k - 1].episode
+            ),
+        });
+    }
+    Ok(rows)
 }
 
 /// Read a printing run's `eval.csv`.
@@ -144,8 +157,12 @@ pub struct SeedSummary {
     pub final_reward: f64,
     /// Success rate over the last [`LAST_EPISODES`] episodes (0–1).
     pub final_success: f64,
-    /// The first episode at which the success threshold held; `None` if it never did.
+    /// The first episode at which the reward threshold held; `None` if it never did.
     pub episodes_to_threshold: Option<usize>,
+    /// The highest [`THRESHOLD_WINDOW`]-episode mean reward of the run (over whole windows;
+    /// the whole run where it is shorter) and the episode it ended at: a run can learn and
+    /// lose it again, which the final reward does not show.
+    pub peak_reward: (f64, usize),
     /// The last whole-path evaluation (printing runs): max error over all points and over
     /// the print points, mm.
     pub last_eval_mm: Option<(f64, f64)>,
@@ -158,12 +175,21 @@ pub fn summarize_seed(rows: &[LogRow], evals: &[EvalRow], threshold: f64) -> Opt
     let tail = &rows[rows.len().saturating_sub(LAST_EPISODES)..];
     let n = tail.len() as f64;
     let rewards: Vec<f64> = rows.iter().map(|r| r.reward).collect();
-    let reached = moving_average(&rewards, THRESHOLD_WINDOW)
-        .iter()
-        .zip(rows)
-        .skip(THRESHOLD_WINDOW - 1)
+    let avg = moving_average(&rewards, THRESHOLD_WINDOW);
+    let whole = || {
+        avg.iter()
+            .zip(rows)
+            .skip((THRESHOLD_WINDOW - 1).min(rows.len() - 1))
+    };
+    let reached = whole()
         .find(|(avg, _)| **avg >= threshold)
         .map(|(_, r)| r.episode);
+    let peak_reward = whole()
+        .fold(None::<(f64, usize)>, |best, (a, r)| match best {
+            Some((b, _)) if b >= *a => best,
+            _ => Some((*a, r.episode)),
+        })
+        .unwrap_or((f64::NAN, last.episode));
     Some(SeedSummary {
         episodes: last.episode,
         env_steps: last.env_steps,
@@ -171,6 +197,7 @@ pub fn summarize_seed(rows: &[LogRow], evals: &[EvalRow], threshold: f64) -> Opt
         final_reward: tail.iter().map(|r| r.reward).sum::<f64>() / n,
         final_success: tail.iter().map(|r| r.success).sum::<f64>() / n,
         episodes_to_threshold: reached,
+        peak_reward,
         last_eval_mm: evals.last().map(|e| (e.max_error_mm, e.print_max_error_mm)),
     })
 }
@@ -184,6 +211,9 @@ pub struct AlgoSummary {
     /// Over the seeds that reached the threshold, with their count.
     pub episodes_to_threshold: Option<(f64, f64)>,
     pub reached: usize,
+    /// The seeds' peak moving-average rewards, and the episodes they ended at.
+    pub peak_reward: (f64, f64),
+    pub peak_episode: (f64, f64),
     pub env_steps: (f64, f64),
     pub wall_s: (f64, f64),
     pub last_eval_max_mm: Option<(f64, f64)>,
@@ -206,6 +236,8 @@ pub fn summarize_algo(seeds: &[SeedSummary]) -> Option<AlgoSummary> {
         final_success: of(&|s| s.final_success)?,
         episodes_to_threshold: mean_std(&reached),
         reached: reached.len(),
+        peak_reward: of(&|s| s.peak_reward.0)?,
+        peak_episode: of(&|s| s.peak_reward.1 as f64)?,
         env_steps: of(&|s| s.env_steps as f64)?,
         wall_s: of(&|s| s.wall_s)?,
         last_eval_max_mm: mean_std(&evals.iter().map(|e| e.0).collect::<Vec<_>>()),
@@ -262,12 +294,9 @@ mod tests {
         // 19 episodes at 20 then zeros: the first 20-episode mean, at episode 20, is 19
         let mut r = vec![20.0; 19];
         r.extend([0.0; 30]);
-        assert_eq!(
-            summarize_seed(&rows(&r), &[], 19.0)
-                .unwrap()
-                .episodes_to_threshold,
-            Some(20)
-        );
+        let s = summarize_seed(&rows(&r), &[], 19.0).unwrap();
+        assert_eq!(s.episodes_to_threshold, Some(20));
+        assert_eq!(s.peak_reward, (19.0, 20));
         // a short early burst does not count before a whole window exists
         let mut burst = vec![200.0; 5];
         burst.extend([0.0; 30]);
@@ -330,6 +359,16 @@ mod tests {
         .unwrap();
         let e = read_log(&p).unwrap_err().to_string();
         assert!(e.contains("line 3"), "{e}");
+        std::fs::write(
+            &p,
+            "episode,reward,length,success,env_steps,wall_s\n1,0.5,50,1,50,0.1\n2,0.5,50,1,100,0.2\n2,0.5,50,1,100,0.2\n",
+        )
+        .unwrap();
+        let e = read_log(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("line 4: episode 2 does not follow episode 2"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -445,6 +445,11 @@ fn resume_or_start_clean(
                 reason: format!("was trained on {}, not {}", st.env, job.env.name()),
             });
         }
+        // a run stopped between two checkpoints (killed, crashed) logged episodes the
+        // checkpoint does not hold: they are trained again, so their rows go
+        for f in [csv, eval_csv, &eval_csv.with_file_name("eval_parts.csv")] {
+            truncate_log(f, st.episode)?;
+        }
         // the best policy so far stays the one to beat
         let ej = best_policy.with_file_name("eval.json");
         if trainer.eval.is_some() && ej.exists() {
@@ -466,6 +471,39 @@ fn resume_or_start_clean(
         if let Some(dir) = best_policy.parent().filter(|d| d.exists()) {
             std::fs::remove_dir_all(dir).map_err(|e| io_err(dir, "replace", e))?;
         }
+    }
+    Ok(())
+}
+
+/// Drop the rows of log `path` (a CSV whose first column is the episode) past `episode`;
+/// a missing log is left missing, the header stays.
+fn truncate_log(path: &Path, episode: usize) -> Result<()> {
+    if !path.exists() {
+        return Ok(());
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, "read", e))?;
+    let mut kept = String::with_capacity(text.len());
+    let mut dropped = 0usize;
+    for (ln, line) in text.lines().enumerate() {
+        let past = ln > 0
+            && line
+                .split(',')
+                .next()
+                .and_then(|e| e.trim().parse::<usize>().ok())
+                .is_some_and(|e| e > episode);
+        if past {
+            dropped += 1;
+        } else {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    if dropped > 0 {
+        eprintln!(
+            "resume: {}: {dropped} rows past the checkpoint's episode {episode} dropped",
+            path.display()
+        );
+        std::fs::write(path, kept).map_err(|e| io_err(path, "rewrite", e))?;
     }
     Ok(())
 }
@@ -532,4 +570,33 @@ pub fn overlay(dirs: &[PathBuf], out: &Path, window: usize) -> Result<()> {
         });
     }
     crate::plot::reward_curves(out, "episode reward", &curves, window)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_resumed_log_drops_the_rows_past_its_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("uv_rl_truncate_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("rewards.csv");
+        let mut text = String::from("episode,reward\n");
+        for e in 1..=130 {
+            text.push_str(&format!("{e},-1.0\n"));
+        }
+        std::fs::write(&p, &text).unwrap();
+        truncate_log(&p, 100).unwrap();
+        let kept = std::fs::read_to_string(&p).unwrap();
+        let lines: Vec<&str> = kept.lines().collect();
+        assert_eq!(lines.len(), 101);
+        assert_eq!(lines[0], "episode,reward");
+        assert_eq!(lines[100], "100,-1.0");
+        // nothing past it: unchanged; no log: nothing made
+        truncate_log(&p, 100).unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), kept);
+        truncate_log(&dir.join("none.csv"), 5).unwrap();
+        assert!(!dir.join("none.csv").exists());
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

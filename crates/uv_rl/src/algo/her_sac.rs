@@ -17,7 +17,8 @@ pub struct HerStep {
     pub act: Vec<f32>,
     /// Observation after the step.
     pub next_obs: Vec<f32>,
-    /// Whether the step terminated the episode (no bootstrapping).
+    /// Whether the step terminated the episode (kept for the record; relabelled copies
+    /// bootstrap, see `on_episode_end`).
     pub done: bool,
     /// The goal the step achieved (the environment's `achieved_goal`).
     pub achieved: Vec<f32>,
@@ -99,7 +100,11 @@ impl Algorithm for HerSac {
                 let Some(r) = env.goal_reward(&ep[t].achieved, goal) else {
                     continue;
                 };
-                buffer.push(&o, &ep[t].act, r, &no, ep[t].done);
+                // never `done`: a step ends its episode when it leaves the *original* goal
+                // (the printing MDP's error limit); towards the substituted goal nothing
+                // ended, and a terminal copy would be worth Q = 0, the best value there is,
+                // to a step that failed (the Reacher never terminates: no change there)
+                buffer.push(&o, &ep[t].act, r, &no, false);
             }
         }
     }

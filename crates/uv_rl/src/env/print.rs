@@ -579,7 +579,11 @@ impl Env for PrintEnv {
         let (Some(desired), Some(goal)) = (desired.and_then(goal_pose), goal_pose(goal)) else {
             return false;
         };
-        if obs.len() != OBS_DIM || obs[GOAL_INPUTS].iter().any(|v| v.abs() >= CLIP) {
+        if obs.len() != OBS_DIM
+            || obs[GOAL_INPUTS]
+                .iter()
+                .any(|v| !v.is_finite() || v.abs() >= CLIP)
+        {
             return false;
         }
         let v = |k: usize| Vector3::new(obs[k] as f64, obs[k + 1] as f64, obs[k + 2] as f64);
