@@ -109,7 +109,7 @@ pub fn comparison(
                 continue;
             };
             bands.push(uv_rl::plot::Band {
-                label: format!("{label} ({} seeds)", seeds.len()),
+                label: format!("{label} (n = {})", seeds.len()),
                 points: band(&runs, window),
             });
             out.rows.push(CompareRow {
