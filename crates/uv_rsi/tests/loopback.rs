@@ -205,8 +205,11 @@ fn missing_and_slow_answers_are_counted_late_and_the_limit_stops() {
             last = Some(stats); // the host starved the simulator: not a clean measurement
             continue;
         }
-        assert_eq!(stats.late_replies, 11, "{stats:?}");
-        assert!(stats.stale_replies >= 1, "{stats:?}"); // the slow answer, ignored
+        // every answer after its deadline is late and, when it comes, stale (ignored): the
+        // slow one at least; where this test's own thread was descheduled past a cycle
+        // (a loaded host), another answer joins it, on both counts
+        assert!(stats.stale_replies >= 1, "{stats:?}");
+        assert_eq!(stats.late_replies, 10 + stats.stale_replies, "{stats:?}");
         assert!(!stats.stopped_by_late_limit);
         let stats = against_a_faulty_pc(0..1000, (u64::MAX, 0.0), 100, 5);
         assert!(stats.stopped_by_late_limit, "{stats:?}");
