@@ -91,7 +91,11 @@ pub fn comparison(
                 } else {
                     Vec::new()
                 };
-                if let Some(s) = summarize_seed(&rows, &evals, threshold) {
+                if let Some(mut s) = summarize_seed(&rows, &evals, threshold) {
+                    let final_json = logs.join(format!("{env}_{algo}_seed{seed}_final.json"));
+                    if final_json.exists() {
+                        s.final_policy_mm = Some(final_policy_mm(&final_json)?);
+                    }
                     seeds.push((seed, s));
                     runs.push(rows);
                 }
@@ -134,8 +138,25 @@ pub fn comparison(
     Ok(out)
 }
 
+/// Max position error over all points and over the print points (mm) of an `uv_print
+/// evaluate --json` report.
+fn final_policy_mm(path: &Path) -> anyhow::Result<(f64, f64)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let field = |k: &str| {
+        v[k].as_f64()
+            .with_context(|| format!("{}: no number `{k}`", path.display()))
+    };
+    Ok((
+        field("max_position_error_mm")?,
+        field("max_print_position_error_mm")?,
+    ))
+}
+
 /// The table's header.
-pub const HEADERS: [&str; 10] = [
+pub const HEADERS: [&str; 11] = [
     "env",
     "algorithm",
     "seeds",
@@ -146,6 +167,7 @@ pub const HEADERS: [&str; 10] = [
     "env steps",
     "wall s",
     "last eval max / print mm",
+    "final policy max / print mm",
 ];
 
 fn pm(v: (f64, f64), prec: usize) -> String {
@@ -153,7 +175,7 @@ fn pm(v: (f64, f64), prec: usize) -> String {
 }
 
 /// One row's cells.
-pub fn cells(r: &CompareRow) -> [String; 10] {
+pub fn cells(r: &CompareRow) -> [String; 11] {
     let s = &r.summary;
     let reached = match s.episodes_to_threshold {
         Some(e) if s.reached == s.seeds => pm(e, 0),
@@ -165,10 +187,12 @@ pub fn cells(r: &CompareRow) -> [String; 10] {
         ),
         None => format!("never (0 of {})", s.seeds),
     };
-    let eval = match (s.last_eval_max_mm, s.last_eval_print_mm) {
+    let mm = |a: Option<(f64, f64)>, p: Option<(f64, f64)>| match (a, p) {
         (Some(a), Some(p)) => format!("{} / {}", pm(a, 2), pm(p, 3)),
         _ => "—".to_string(),
     };
+    let eval = mm(s.last_eval_max_mm, s.last_eval_print_mm);
+    let final_policy = mm(s.final_policy_max_mm, s.final_policy_print_mm);
     [
         r.env.clone(),
         r.algorithm.clone(),
@@ -184,6 +208,7 @@ pub fn cells(r: &CompareRow) -> [String; 10] {
         pm(s.env_steps, 0),
         pm(s.wall_s, 0),
         eval,
+        final_policy,
     ]
 }
 
@@ -197,7 +222,8 @@ pub fn legend() -> String {
          reward: each run's highest {THRESHOLD_WINDOW}-episode mean and the episode it ended \
          at (a run can learn and lose it again). Last \
          eval: the deterministic policy over the whole part at the run's last whole-path \
-         evaluation, no selection. The printing recipe (params/rl/compare_print.yaml) was \
+         evaluation, no selection. Final policy: the policy each run ended with, planned over \
+         the whole part as `uv_print plan` does. The printing recipe (params/rl/compare_print.yaml) was \
          tuned for GAIL-SAC."
     )
 }
@@ -247,6 +273,11 @@ mod tests {
             write_log(&logs, &format!("reacher_her_sac_seed{seed}.csv"), &r);
         }
         write_log(&logs, "reacher_sac_seed1.csv", &[0.0; 200]);
+        std::fs::write(
+            logs.join("reacher_sac_seed1_final.json"),
+            r#"{"max_position_error_mm": 12.5, "max_print_position_error_mm": 0.25}"#,
+        )
+        .unwrap();
         let mut notes = Vec::new();
         let c = comparison(&logs, &dir.join("fig"), &mut notes).unwrap();
         assert_eq!(c.rows.len(), 2);
@@ -256,6 +287,8 @@ mod tests {
         assert_eq!(her.summary.episodes_to_threshold, Some((47.0, 0.0)));
         let sac = cells(c.rows.iter().find(|r| r.algorithm == "SAC").unwrap());
         assert_eq!(sac[5], "never (0 of 1)");
+        assert_eq!(sac[10], "12.50 ± 0.00 / 0.250 ± 0.000");
+        assert_eq!(cells(her)[10], "—");
         assert!(
             notes
                 .iter()

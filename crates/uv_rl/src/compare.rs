@@ -166,6 +166,10 @@ pub struct SeedSummary {
     /// The last whole-path evaluation (printing runs): max error over all points and over
     /// the print points, mm.
     pub last_eval_mm: Option<(f64, f64)>,
+    /// The run's final policy planned over the whole part (printing runs; filled in by the
+    /// caller from `uv_print evaluate --json`): max error over all points and over the print
+    /// points, mm.
+    pub final_policy_mm: Option<(f64, f64)>,
 }
 
 /// Summarise one run's log (and its evaluations, if any) against a reward `threshold`;
@@ -199,6 +203,7 @@ pub fn summarize_seed(rows: &[LogRow], evals: &[EvalRow], threshold: f64) -> Opt
         episodes_to_threshold: reached,
         peak_reward,
         last_eval_mm: evals.last().map(|e| (e.max_error_mm, e.print_max_error_mm)),
+        final_policy_mm: None,
     })
 }
 
@@ -218,6 +223,9 @@ pub struct AlgoSummary {
     pub wall_s: (f64, f64),
     pub last_eval_max_mm: Option<(f64, f64)>,
     pub last_eval_print_mm: Option<(f64, f64)>,
+    /// Over the seeds whose final policy was evaluated.
+    pub final_policy_max_mm: Option<(f64, f64)>,
+    pub final_policy_print_mm: Option<(f64, f64)>,
 }
 
 /// Summarise the seeds of one algorithm; `None` for no seeds.
@@ -230,6 +238,7 @@ pub fn summarize_algo(seeds: &[SeedSummary]) -> Option<AlgoSummary> {
         .filter_map(|s| s.episodes_to_threshold.map(|e| e as f64))
         .collect();
     let evals: Vec<(f64, f64)> = seeds.iter().filter_map(|s| s.last_eval_mm).collect();
+    let finals: Vec<(f64, f64)> = seeds.iter().filter_map(|s| s.final_policy_mm).collect();
     Some(AlgoSummary {
         seeds: seeds.len(),
         final_reward: of(&|s| s.final_reward)?,
@@ -242,6 +251,8 @@ pub fn summarize_algo(seeds: &[SeedSummary]) -> Option<AlgoSummary> {
         wall_s: of(&|s| s.wall_s)?,
         last_eval_max_mm: mean_std(&evals.iter().map(|e| e.0).collect::<Vec<_>>()),
         last_eval_print_mm: mean_std(&evals.iter().map(|e| e.1).collect::<Vec<_>>()),
+        final_policy_max_mm: mean_std(&finals.iter().map(|e| e.0).collect::<Vec<_>>()),
+        final_policy_print_mm: mean_std(&finals.iter().map(|e| e.1).collect::<Vec<_>>()),
     })
 }
 
