@@ -11,6 +11,7 @@
 #   bash scripts/compare_rl.sh            # every run not yet shipped, two at a time
 #   JOBS=1 bash scripts/compare_rl.sh     # one at a time
 #   ONLY="print:her-sac" bash scripts/compare_rl.sh   # a subset (env:algo, space-separated)
+#   SEEDS="3" bash scripts/compare_rl.sh              # some seeds only (default "1 2 3")
 #   UV_PRINT_BIN=path/to/uv_print bash scripts/compare_rl.sh   # train with that binary
 #
 # Each run trains in runs/compare/<env>/<algo>/seed<S>/ (git-ignored) with 1 torch thread
@@ -18,13 +19,15 @@
 # (Ctrl-C, SIGTERM to the script or to the run) checkpoints and goes on from its checkpoint
 # when the script is run again (a resumed run starts its replay buffer afresh, so it is not
 # bit-identical to an uninterrupted one; rows logged after its last checkpoint are dropped). A finished run ships its logs as
-# policies/compare/<env>_<algo>_seed<S>.csv (rewards; `_eval.csv` beside it for the
-# printing runs' whole-path evaluations); a run whose log shipped is not run again.
+# policies/compare/<env>_<algo>_seed<S>.csv (rewards; for the printing runs `_eval.csv`
+# beside it, the whole-path evaluations during training, and `_final.json`, the final
+# policy's); a run whose log shipped is not run again.
 # `uv_print demo` draws the figures and the table from those logs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-2}
 ONLY=${ONLY:-}
+SEEDS=${SEEDS:-1 2 3}
 run=runs/compare
 ship=policies/compare
 # UV_PRINT_BIN: a built uv_print to train with (default: build target/release/uv_print now)
@@ -40,6 +43,27 @@ if [ ! -f "$ref" ]; then
     "$bin" import crates/uv_toolpath/tests/fixtures/windshield/windshield.nc --out "$ref"
 fi
 
+# A printing run's final policy (no selection), planned over the whole part as `uv_print
+# plan` does and evaluated: policies/compare/<name>_final.json (`uv_print evaluate --json`).
+final_eval() {
+    local algo=$1 out=$2 name=$3 method
+    case $algo in
+        gail-sac) method=gail-sac ;;
+        bc-sac) method=bc ;;
+        *) method=sac ;; # sac, her-sac: a SAC actor
+    esac
+    [ -f "$ship/${name}_final.json" ] && return 0
+    if [ ! -f "$out/policy.safetensors" ]; then
+        echo "compare_rl: $name: no final policy in $out to evaluate" >&2
+        return 0
+    fi
+    "$bin" plan --reference "$ref" --method "$method" --policy "$out/policy.safetensors" \
+        --allow-issues --out "$out/final_traj.json" > "$out/final_plan.log" 2>&1
+    "$bin" evaluate --reference "$ref" --trajectory "$out/final_traj.json" --json \
+        > "$ship/${name}_final.json.tmp"
+    mv "$ship/${name}_final.json.tmp" "$ship/${name}_final.json"
+}
+
 run_one() {
     set -euo pipefail
     local env=$1 algo=$2 seed=$3
@@ -47,6 +71,7 @@ run_one() {
     local out=$run/$env/$algo/seed$seed
     if [ -f "$ship/$name.csv" ]; then
         echo "compare_rl: $name shipped, skipped"
+        if [ "$env" = print ]; then final_eval "$algo" "$out" "$name"; fi
         return 0
     fi
     local episodes args=(--env "$env" --algo "$algo" --seed "$seed" --out "$out")
@@ -76,11 +101,12 @@ run_one() {
         cp "$out/eval.csv" "$ship/${name}_eval.csv.tmp"
         mv "$ship/${name}_eval.csv.tmp" "$ship/${name}_eval.csv"
     fi
+    if [ "$env" = print ]; then final_eval "$algo" "$out" "$name"; fi
     cp "$out/rewards.csv" "$ship/$name.csv.tmp"
     mv "$ship/$name.csv.tmp" "$ship/$name.csv"
     echo "compare_rl: $name shipped $(date -u +%H:%M:%S)"
 }
-export -f run_one
+export -f run_one final_eval
 export run ship bin ref
 
 for env in reacher print; do
@@ -88,7 +114,7 @@ for env in reacher print; do
         if [ -n "$ONLY" ] && [[ " $ONLY " != *" $env:$algo "* ]]; then
             continue
         fi
-        for seed in 1 2 3; do
+        for seed in $SEEDS; do
             echo "$env $algo $seed"
         done
     done
