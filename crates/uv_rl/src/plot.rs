@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::error::{io_err, Result};
@@ -24,100 +25,25 @@ pub struct Curve {
     pub points: Vec<(usize, f64)>,
 }
 
-/// Draw `curves` into `path` (PNG, 1000×600) with a moving average of `window` episodes.
-pub fn reward_curves(path: &Path, title: &str, curves: &[Curve], window: usize) -> Result<()> {
-    let err = |e: &dyn std::fmt::Display| io_err(path, "draw the reward curve", e);
+type Chart<'a> = ChartContext<'a, BitMapBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type DrawResult = std::result::Result<(), String>;
+
+/// A 1000×600 PNG at `path`: axes over episodes 0..`xmax` and the finite values of `ys`
+/// (`y_desc`), what `draw` puts in, then the legend; `what` names the figure in errors.
+fn episode_chart(
+    path: &Path,
+    what: &'static str,
+    title: &str,
+    y_desc: &str,
+    xmax: usize,
+    ys: impl Iterator<Item = f64>,
+    draw: impl FnOnce(&mut Chart<'_>) -> DrawResult,
+) -> Result<()> {
+    let err = |e: &dyn std::fmt::Display| io_err(path, what, e);
     uv_metrics::plot::ensure_font().map_err(|e| err(&e))?;
     let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let xmax = curves
-        .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.0))
-        .max()
-        .unwrap_or(1)
-        .max(1) as f64;
-    let ys: Vec<f64> = curves
-        .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.1))
-        .filter(|v| v.is_finite())
-        .collect();
     let (mut ymin, mut ymax) = ys
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
-    if !ymin.is_finite() || !ymax.is_finite() {
-        (ymin, ymax) = (-1.0, 1.0);
-    }
-    if ymax - ymin < 1e-9 {
-        ymax = ymin + 1.0;
-    }
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 24))
-        .margin(15)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..xmax, ymin..ymax)
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("episode")
-        .y_desc("episode reward")
-        .draw()
-        .map_err(|e| err(&e))?;
-    for (k, c) in curves.iter().enumerate() {
-        let col = COLOURS[k % COLOURS.len()];
-        chart
-            .draw_series(LineSeries::new(
-                c.points.iter().map(|p| (p.0 as f64, p.1)),
-                col.mix(0.2),
-            ))
-            .map_err(|e| err(&e))?;
-        let ys: Vec<f64> = c.points.iter().map(|p| p.1).collect();
-        let avg = moving_average(&ys, window);
-        chart
-            .draw_series(LineSeries::new(
-                c.points.iter().zip(avg).map(|(p, a)| (p.0 as f64, a)),
-                col.stroke_width(2),
-            ))
-            .map_err(|e| err(&e))?
-            .label(c.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
-}
-
-/// One algorithm's band: a label and (episode, mean, standard deviation) across its seeds
-/// (`uv_rl::compare::band`), with the number of seeds for the legend.
-#[derive(Debug, Clone)]
-pub struct Band {
-    pub label: String,
-    pub points: Vec<(usize, f64, f64)>,
-}
-
-/// Draw `bands` into `path` (PNG, 1000×600): each mean bold, mean ± one standard deviation
-/// shaded (the paper's Figs. 7 and 9 with seeds).
-pub fn reward_bands(path: &Path, title: &str, bands: &[Band]) -> Result<()> {
-    let err = |e: &dyn std::fmt::Display| io_err(path, "draw the reward bands", e);
-    uv_metrics::plot::ensure_font().map_err(|e| err(&e))?;
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let xmax = bands
-        .iter()
-        .flat_map(|b| b.points.iter().map(|p| p.0))
-        .max()
-        .unwrap_or(1)
-        .max(1) as f64;
-    let (mut ymin, mut ymax) = bands
-        .iter()
-        .flat_map(|b| b.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]))
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
@@ -133,37 +59,15 @@ pub fn reward_bands(path: &Path, title: &str, bands: &[Band]) -> Result<()> {
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..xmax, ymin..ymax)
+        .build_cartesian_2d(0.0..xmax.max(1) as f64, ymin..ymax)
         .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
         .x_desc("episode")
-        .y_desc("episode reward (moving average; mean ± std over seeds)")
+        .y_desc(y_desc)
         .draw()
         .map_err(|e| err(&e))?;
-    for (k, b) in bands.iter().enumerate() {
-        let col = COLOURS[k % COLOURS.len()];
-        let outline: Vec<(f64, f64)> = b
-            .points
-            .iter()
-            .map(|p| (p.0 as f64, p.1 + p.2))
-            .chain(b.points.iter().rev().map(|p| (p.0 as f64, p.1 - p.2)))
-            .collect();
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                outline,
-                col.mix(0.18).filled(),
-            )))
-            .map_err(|e| err(&e))?;
-        chart
-            .draw_series(LineSeries::new(
-                b.points.iter().map(|p| (p.0 as f64, p.1)),
-                col.stroke_width(2),
-            ))
-            .map_err(|e| err(&e))?
-            .label(b.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
-    }
+    draw(&mut chart).map_err(|e| err(&e))?;
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
@@ -172,4 +76,103 @@ pub fn reward_bands(path: &Path, title: &str, bands: &[Band]) -> Result<()> {
         .map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+/// Draw `curves` into `path` (PNG, 1000×600) with a moving average of `window` episodes.
+pub fn reward_curves(path: &Path, title: &str, curves: &[Curve], window: usize) -> Result<()> {
+    let xmax = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.0))
+        .max()
+        .unwrap_or(1);
+    let ys = curves.iter().flat_map(|c| c.points.iter().map(|p| p.1));
+    episode_chart(
+        path,
+        "draw the reward curve",
+        title,
+        "episode reward",
+        xmax,
+        ys,
+        |chart| {
+            for (k, c) in curves.iter().enumerate() {
+                let col = COLOURS[k % COLOURS.len()];
+                chart
+                    .draw_series(LineSeries::new(
+                        c.points.iter().map(|p| (p.0 as f64, p.1)),
+                        col.mix(0.2),
+                    ))
+                    .map_err(|e| e.to_string())?;
+                let ys: Vec<f64> = c.points.iter().map(|p| p.1).collect();
+                let avg = moving_average(&ys, window);
+                chart
+                    .draw_series(LineSeries::new(
+                        c.points.iter().zip(avg).map(|(p, a)| (p.0 as f64, a)),
+                        col.stroke_width(2),
+                    ))
+                    .map_err(|e| e.to_string())?
+                    .label(c.label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                    });
+            }
+            Ok(())
+        },
+    )
+}
+
+/// One algorithm's band: a label and (episode, mean, standard deviation) across its seeds
+/// (`uv_rl::compare::band`), with the number of seeds for the legend.
+#[derive(Debug, Clone)]
+pub struct Band {
+    pub label: String,
+    pub points: Vec<(usize, f64, f64)>,
+}
+
+/// Draw `bands` into `path` (PNG, 1000×600): each mean bold, mean ± one standard deviation
+/// shaded (the paper's Figs. 7 and 9 with seeds).
+pub fn reward_bands(path: &Path, title: &str, bands: &[Band]) -> Result<()> {
+    let xmax = bands
+        .iter()
+        .flat_map(|b| b.points.iter().map(|p| p.0))
+        .max()
+        .unwrap_or(1);
+    let ys = bands
+        .iter()
+        .flat_map(|b| b.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]));
+    episode_chart(
+        path,
+        "draw the reward bands",
+        title,
+        "episode reward (moving average; mean ± std over seeds)",
+        xmax,
+        ys,
+        |chart| {
+            for (k, b) in bands.iter().enumerate() {
+                let col = COLOURS[k % COLOURS.len()];
+                let outline: Vec<(f64, f64)> = b
+                    .points
+                    .iter()
+                    .map(|p| (p.0 as f64, p.1 + p.2))
+                    .chain(b.points.iter().rev().map(|p| (p.0 as f64, p.1 - p.2)))
+                    .collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        outline,
+                        col.mix(0.18).filled(),
+                    )))
+                    .map_err(|e| e.to_string())?;
+                chart
+                    .draw_series(LineSeries::new(
+                        b.points.iter().map(|p| (p.0 as f64, p.1)),
+                        col.stroke_width(2),
+                    ))
+                    .map_err(|e| e.to_string())?
+                    .label(b.label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                    });
+            }
+            Ok(())
+        },
+    )
 }
