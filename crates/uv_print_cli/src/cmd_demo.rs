@@ -580,11 +580,7 @@ fn markdown(
     figures: &[String],
 ) -> String {
     let mut s = format!("# uv_print demo\n\nPart: `{}`. Every method evaluated by the same evaluator (`uv_metrics`).\n\n", cnc.display());
-    let _ = writeln!(s, "| {} |", HEADERS.join(" | "));
-    let _ = writeln!(s, "|{}", "---|".repeat(HEADERS.len()));
-    for r in rows {
-        let _ = writeln!(s, "| {} |", cells(r).join(" | "));
-    }
+    s.push_str(&markdown_table(&HEADERS, rows.iter().map(cells)));
     s.push_str(&crate::demo_compare::markdown(comparison));
     s.push_str("\n## Notes\n\n");
     for n in notes {
@@ -594,6 +590,41 @@ fn markdown(
     for f in figures {
         let _ = writeln!(s, "![{f}]({f})\n");
     }
+    s
+}
+
+/// A markdown table: the header row, its rule, then one line per row of cells.
+pub(crate) fn markdown_table<const N: usize>(
+    headers: &[&str; N],
+    rows: impl Iterator<Item = [String; N]>,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "| {} |", headers.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(N));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s
+}
+
+/// An HTML table of escaped cells: the header row, then the rows.
+fn html_table<const N: usize>(
+    headers: &[&str; N],
+    rows: impl Iterator<Item = [String; N]>,
+) -> String {
+    let mut s = String::from("<table><tr>");
+    for h in headers {
+        let _ = write!(s, "<th>{}</th>", html_escape(h));
+    }
+    s.push_str("</tr>");
+    for r in rows {
+        s.push_str("<tr>");
+        for c in r {
+            let _ = write!(s, "<td>{}</td>", html_escape(&c));
+        }
+        s.push_str("</tr>");
+    }
+    s.push_str("</table>");
     s
 }
 
@@ -617,39 +648,20 @@ fn html(
     );
     let _ = write!(
         s,
-        "<h1>uv_print demo</h1><p>Part: <code>{}</code></p><table><tr>",
+        "<h1>uv_print demo</h1><p>Part: <code>{}</code></p>",
         html_escape(&cnc.display().to_string())
     );
-    for h in HEADERS {
-        let _ = write!(s, "<th>{}</th>", html_escape(h));
-    }
-    s.push_str("</tr>");
-    for r in rows {
-        s.push_str("<tr>");
-        for c in cells(r) {
-            let _ = write!(s, "<td>{}</td>", html_escape(&c));
-        }
-        s.push_str("</tr>");
-    }
-    s.push_str("</table>");
+    s.push_str(&html_table(&HEADERS, rows.iter().map(cells)));
     if !comparison.rows.is_empty() {
         let _ = write!(
             s,
-            "<h2>Algorithm comparison (paper Table 3)</h2><p>{}</p><table><tr>",
+            "<h2>Algorithm comparison (paper Table 3)</h2><p>{}</p>",
             html_escape(&crate::demo_compare::legend())
         );
-        for h in crate::demo_compare::HEADERS {
-            let _ = write!(s, "<th>{}</th>", html_escape(h));
-        }
-        s.push_str("</tr>");
-        for r in &comparison.rows {
-            s.push_str("<tr>");
-            for c in crate::demo_compare::cells(r) {
-                let _ = write!(s, "<td>{}</td>", html_escape(&c));
-            }
-            s.push_str("</tr>");
-        }
-        s.push_str("</table>");
+        s.push_str(&html_table(
+            &crate::demo_compare::HEADERS,
+            comparison.rows.iter().map(crate::demo_compare::cells),
+        ));
     }
     s.push_str("<h2>Notes</h2><ul>");
     for n in notes {

@@ -235,11 +235,10 @@ pub fn markdown(c: &Comparison) -> String {
     }
     let mut s = String::from("\n## Algorithm comparison (paper Table 3)\n\n");
     let _ = writeln!(s, "{}\n", legend());
-    let _ = writeln!(s, "| {} |", HEADERS.join(" | "));
-    let _ = writeln!(s, "|{}", "---|".repeat(HEADERS.len()));
-    for r in &c.rows {
-        let _ = writeln!(s, "| {} |", cells(r).join(" | "));
-    }
+    s.push_str(&crate::cmd_demo::markdown_table(
+        &HEADERS,
+        c.rows.iter().map(cells),
+    ));
     s
 }
 

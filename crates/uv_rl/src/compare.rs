@@ -17,8 +17,8 @@
 
 use std::path::Path;
 
-use crate::error::{io_err, Result, RlError};
-use crate::train::moving_average;
+use crate::error::{Result, RlError};
+use crate::train::{moving_average, parse_csv_rows};
 
 /// Episodes at the end of a run whose mean is its final reward (Table 3).
 pub const LAST_EPISODES: usize = 100;
@@ -52,41 +52,10 @@ pub struct EvalRow {
     pub print_max_error_mm: f64,
 }
 
-fn parse_rows<T>(
-    path: &Path,
-    header: &str,
-    min_cols: usize,
-    row: impl Fn(&[&str]) -> Option<T>,
-) -> Result<Vec<T>> {
-    let text = std::fs::read_to_string(path).map_err(|e| io_err(path, "read", e))?;
-    let mut out = Vec::new();
-    for (ln, line) in text.lines().enumerate().skip(1) {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let cols: Vec<&str> = line.split(',').collect();
-        let parsed = if cols.len() >= min_cols {
-            row(&cols)
-        } else {
-            None
-        };
-        match parsed {
-            Some(r) => out.push(r),
-            None => {
-                return Err(RlError::Params {
-                    file: path.display().to_string(),
-                    reason: format!("line {}: expected {header}", ln + 1),
-                })
-            }
-        }
-    }
-    Ok(out)
-}
-
 /// Read every column of a run's `rewards.csv`; episodes must increase from row to row (a
 /// log with repeated episodes, e.g. of a resume that did not drop them, is refused).
 pub fn read_log(path: &Path) -> Result<Vec<LogRow>> {
-    let rows = parse_rows(
+    let rows = parse_csv_rows(
         path,
         "episode,reward,length,success,env_steps,wall_s,...",
         6,
@@ -117,7 +86,7 @@ pub fn read_log(path: &Path) -> Result<Vec<LogRow>> {
 
 /// Read a printing run's `eval.csv`.
 pub fn read_eval(path: &Path) -> Result<Vec<EvalRow>> {
-    parse_rows(
+    parse_csv_rows(
         path,
         "episode,env_steps,wall_s,max_error_mm,print_max_error_mm,...",
         5,

@@ -423,27 +423,40 @@ pub fn append_csv(path: &Path, log: &EpisodeLog) -> Result<()> {
     )
 }
 
-/// Read the (episode, reward) columns of a run's CSV.
-pub fn read_csv(path: &Path) -> Result<Vec<(usize, f64, bool)>> {
+/// The rows of CSV log `path` after its header, each parsed by `row` from its columns; a
+/// line with fewer than `min_cols` columns, or one `row` refuses, is an error naming the file
+/// and the line and saying what was expected (`header`).
+pub(crate) fn parse_csv_rows<T>(
+    path: &Path,
+    header: &str,
+    min_cols: usize,
+    row: impl Fn(&[&str]) -> Option<T>,
+) -> Result<Vec<T>> {
     let text = std::fs::read_to_string(path).map_err(|e| io_err(path, "read", e))?;
     let mut out = Vec::new();
     for (ln, line) in text.lines().enumerate().skip(1) {
         let cols: Vec<&str> = line.split(',').collect();
-        let bad = || RlError::Params {
-            file: path.display().to_string(),
-            reason: format!(
-                "line {}: expected episode,reward,length,success,...",
-                ln + 1
-            ),
+        let parsed = if cols.len() >= min_cols {
+            row(&cols)
+        } else {
+            None
         };
-        if cols.len() < 4 {
-            return Err(bad());
-        }
-        let e = cols[0].parse().map_err(|_| bad())?;
-        let r = cols[1].parse().map_err(|_| bad())?;
-        out.push((e, r, cols[3] == "1"));
+        let Some(r) = parsed else {
+            return Err(RlError::Params {
+                file: path.display().to_string(),
+                reason: format!("line {}: expected {header}", ln + 1),
+            });
+        };
+        out.push(r);
     }
     Ok(out)
+}
+
+/// Read the (episode, reward) columns of a run's CSV.
+pub fn read_csv(path: &Path) -> Result<Vec<(usize, f64, bool)>> {
+    parse_csv_rows(path, "episode,reward,length,success,...", 4, |c| {
+        Some((c[0].parse().ok()?, c[1].parse().ok()?, c[3] == "1"))
+    })
 }
 
 /// Moving average over a window (the curves of Figs. 7 and 9 are smoothed this way).

@@ -292,25 +292,9 @@ impl PrintMdp {
                 o.push(m[(row, c)] as f32);
             }
         }
-        let pd = target.translation.vector;
-        o.extend(((pd - p) * 1000.0 / 5.0).iter().map(|v| *v as f32));
-        o.extend(
-            (target.rotation * pose.rotation.inverse())
-                .scaled_axis()
-                .iter()
-                .map(|v| (v.to_degrees() / 5.0) as f32),
-        );
-        o.extend(
-            ((pd - ah.translation.vector) * 1000.0)
-                .iter()
-                .map(|v| *v as f32),
-        );
-        o.extend(
-            (target.rotation * ah.rotation.inverse())
-                .scaled_axis()
-                .iter()
-                .map(|v| (v.to_degrees() / 0.1) as f32),
-        );
+        for input in goal_inputs(target, &pose, &ah) {
+            o.extend(input.iter().map(|v| *v as f32));
+        }
         o.extend(st.q.iter().map(|v| (v / std::f64::consts::PI) as f32));
         o.extend((0..N_JOINTS).map(|j| (nominal[j] / bound[j]) as f32));
         o.push((self.step_len(st.i + 1) * 1000.0 / 5.0) as f32);
@@ -351,8 +335,18 @@ impl PrintMdp {
 
     /// Eq. 25 reward of being at `q` on point `i`, with the episode's path from `i0` to `i_end`.
     pub fn reward(&self, q: &Joints, i: usize, i0: usize, i_end: usize) -> (f32, f64, f64) {
-        let pose = self.task.robot.fk(q, self.task.tcp);
-        let (ep, ee) = pose_errors(&pose, &self.task.targets[i]);
+        self.reward_at(&self.task.robot.fk(q, self.task.tcp), i, i0, i_end)
+    }
+
+    /// [`PrintMdp::reward`] with the TCP pose of the joints already at hand.
+    pub fn reward_at(
+        &self,
+        pose: &Isometry3<f64>,
+        i: usize,
+        i0: usize,
+        i_end: usize,
+    ) -> (f32, f64, f64) {
+        let (ep, ee) = pose_errors(pose, &self.task.targets[i]);
         let total = self.task.s_m[i_end] - self.task.s_m[i0];
         let c = if total > 0.0 {
             ((self.task.s_m[i] - self.task.s_m[i0]) / total).clamp(0.0, 1.0)
@@ -547,7 +541,10 @@ impl Env for PrintEnv {
     fn step(&mut self, action: &[f32]) -> Step {
         let desired_before = goal_vector(self.mdp.target(&self.st));
         let next = self.mdp.advance(&self.st, action);
-        let (mut r, ep, ee) = self.mdp.reward(&next.q, next.i, self.i0, self.i_end);
+        let tcp_in_base = self.mdp.task.robot.fk(&next.q, self.mdp.task.tcp);
+        let (mut r, ep, ee) = self
+            .mdp
+            .reward_at(&tcp_in_base, next.i, self.i0, self.i_end);
         self.last_errors = (ep, ee);
         self.st = next;
         let terminated =
@@ -562,9 +559,7 @@ impl Env for PrintEnv {
             terminated,
             truncated,
             success: truncated,
-            achieved_goal: Some(goal_vector(
-                &self.mdp.task.robot.fk(&next.q, self.mdp.task.tcp),
-            )),
+            achieved_goal: Some(goal_vector(&tcp_in_base)),
             desired_goals: Some([desired_before, goal_vector(self.mdp.target(&next))]),
         }
     }
@@ -587,20 +582,17 @@ impl Env for PrintEnv {
             return false;
         }
         let v = |k: usize| Vector3::new(obs[k] as f64, obs[k + 1] as f64, obs[k + 2] as f64);
-        let p_tcp = desired.translation.vector - v(9) * (5.0 / 1000.0);
-        let r_tcp = UnitQuaternion::from_scaled_axis(v(12) * 5.0f64.to_radians()).inverse()
-            * desired.rotation;
-        let p_ah = desired.translation.vector - v(15) / 1000.0;
-        let r_ah = UnitQuaternion::from_scaled_axis(v(18) * 0.1f64.to_radians()).inverse()
-            * desired.rotation;
-        let pg = goal.translation.vector;
-        let inputs = [
-            (pg - p_tcp) * (1000.0 / 5.0),
-            (goal.rotation * r_tcp.inverse()).scaled_axis() * (1.0f64.to_degrees() / 5.0),
-            (pg - p_ah) * 1000.0,
-            (goal.rotation * r_ah.inverse()).scaled_axis() * (1.0f64.to_degrees() / 0.1),
-        ];
-        for (k, input) in inputs.iter().enumerate() {
+        // the pose the inputs at `k` (position, then rotation) are relative to, inverting
+        // `goal_inputs` with its scales
+        let origin = |k: usize, mm: f64, deg: f64| {
+            let p = desired.translation.vector - v(k) * mm / 1000.0;
+            let r = UnitQuaternion::from_scaled_axis(v(k + 3) * deg.to_radians()).inverse()
+                * desired.rotation;
+            Isometry3::from_parts(p.into(), r)
+        };
+        let tcp = origin(GOAL_INPUTS.start, D_MM, D_DEG);
+        let ah = origin(GOAL_INPUTS.start + 6, AH_MM, AH_DEG);
+        for (k, input) in goal_inputs(&goal, &tcp, &ah).iter().enumerate() {
             for (c, value) in input.iter().enumerate() {
                 obs[GOAL_INPUTS.start + 3 * k + c] = (*value as f32).clamp(-CLIP, CLIP);
             }
@@ -621,6 +613,34 @@ impl Env for PrintEnv {
 /// Where the goal sits in the observation: D_t (position, rotation) then AH_t (position,
 /// rotation), three values each.
 const GOAL_INPUTS: std::ops::Range<usize> = 9..21;
+
+/// The scales of the goal inputs: D_t per 5 mm and 5°, AH_t per 1 mm and 0.1°.
+const D_MM: f64 = 5.0;
+const D_DEG: f64 = 5.0;
+const AH_MM: f64 = 1.0;
+const AH_DEG: f64 = 0.1;
+
+/// The goal inputs of the observation, unclipped: the `target` pose relative to the TCP
+/// pose `tcp` (D_t, position and rotation vector) and to the nominal pose `ah` (AH_t), in
+/// the units of [`D_MM`], [`D_DEG`], [`AH_MM`], [`AH_DEG`].
+fn goal_inputs(
+    target: &Isometry3<f64>,
+    tcp: &Isometry3<f64>,
+    ah: &Isometry3<f64>,
+) -> [Vector3<f64>; 4] {
+    let pd = target.translation.vector;
+    let rot = |from: &Isometry3<f64>, deg: f64| {
+        (target.rotation * from.rotation.inverse())
+            .scaled_axis()
+            .map(|v| v.to_degrees() / deg)
+    };
+    [
+        (pd - tcp.translation.vector) * 1000.0 / D_MM,
+        rot(tcp, D_DEG),
+        (pd - ah.translation.vector) * 1000.0 / AH_MM,
+        rot(ah, AH_DEG),
+    ]
+}
 
 /// A pose in `base_link` as a goal vector (HER): position (m) then the unit quaternion
 /// (i, j, k, w).
