@@ -310,6 +310,25 @@ mod tests {
         std::fs::write(dir.join("print_sac_seed2.csv"), "episode,reward\n1,oops\n").unwrap();
         let e = comparison(&dir, &dir.join("fig"), &mut Vec::new()).unwrap_err();
         assert!(format!("{e:#}").contains("print_sac_seed2.csv"), "{e:#}");
+        // a final-policy report without its figure names the file and the field
+        std::fs::write(
+            dir.join("print_sac_seed2.csv"),
+            "episode,reward,length,success,env_steps,wall_s\n1,-1.0,5,0,5,0.1\n",
+        )
+        .unwrap();
+        std::fs::write(
+            dir.join("print_sac_seed2_final.json"),
+            r#"{"max_position_error_mm": 3.0}"#,
+        )
+        .unwrap();
+        let e = format!(
+            "{:#}",
+            comparison(&dir, &dir.join("fig"), &mut Vec::new()).unwrap_err()
+        );
+        assert!(
+            e.contains("print_sac_seed2_final.json") && e.contains("max_print_position_error_mm"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }
